@@ -29,6 +29,7 @@
 !> names a tangential force but gives no law). Force and torque on the body
 !> are summed over all contacts (F_tol, T_tol of Eqs. 5-6).
 module sph_contact
+  use, intrinsic :: iso_fortran_env, only: int64
   use sph_kinds, only: rk
   use sph_neighbours, only: neighbour_list_t, neighbours_near
   implicit none
@@ -45,6 +46,7 @@ module sph_contact
     integer :: nb = 0
     real(rk), allocatable :: pb(:, :)   !< (2, nb) boundary points, body frame (centroid at 0)
     real(rk), allocatable :: nbf(:, :)  !< (2, nb) outward unit normals, body frame
+    integer, allocatable :: corner(:)   !< (nb) the polygon vertex (1-based) a point lies near, 0: none
     real(rk) :: hb = 0.0_rk             !< smoothing length h_k of the boundary points
     real(rk) :: mass = 1.0_rk, inertia = 1.0_rk
     real(rk) :: xc(2) = 0.0_rk, vc(2) = 0.0_rk, theta = 0.0_rk, omega = 0.0_rk
@@ -54,6 +56,7 @@ module sph_contact
     real(rk) :: force(2) = 0.0_rk, torque = 0.0_rk
     integer :: ncontact = 0
     real(rk) :: max_pen = 0.0_rk
+    integer(int64) :: corners = 0_int64 !< bit v-1 set: vertex v (v <= 62) touched the target
   end type body_t
 
 contains
@@ -83,7 +86,8 @@ contains
     type(body_t), intent(inout) :: b
     integer, intent(in) :: n, itype(n)
     real(rk), intent(in) :: x(2, n), v(2, n), mass(n), c(n), h(n), normal(2, n), dt, time
-    real(rk), intent(inout) :: tcon(2, n) !< first and last time each node was in contact (< 0: never)
+    real(rk), intent(inout) :: tcon(3, n) !< first and last time each node was in contact (< 0: never),
+                                          !! and its deepest penetration as a fraction of h_ik
     type(neighbour_list_t), intent(in) :: nl
     real(rk), intent(inout) :: fnode(2, n)
     integer, allocatable, intent(inout) :: idxbuf(:)
@@ -96,6 +100,7 @@ contains
     b%torque = 0.0_rk
     b%ncontact = 0
     b%max_pen = 0.0_rk
+    b%corners = 0_int64
     if (b%mode == BODY_NONE .or. b%nb == 0) return
     call body_points_world(b, pw, nw)
     radius = 0.5_rk*(maxval(h) + b%hb)
@@ -166,8 +171,12 @@ contains
       arm = x(:, i) - b%xc
       b%torque = b%torque - (arm(1)*f(2) - arm(2)*f(1))
       b%max_pen = max(b%max_pen, pen)
+      if (allocated(b%corner)) then
+        if (b%corner(k) > 0 .and. b%corner(k) <= 62) b%corners = ibset(b%corners, b%corner(k) - 1)
+      end if
       if (tcon(1, i) < 0.0_rk) tcon(1, i) = time
       tcon(2, i) = time
+      tcon(3, i) = max(tcon(3, i), pen/(0.5_rk*(h(i) + b%hb)))
     end do
     b%ncontact = ntouch
   end subroutine contact_forces

@@ -20,7 +20,7 @@ module sph_solid_integrator
   private
   public :: solid_advance, NHIST
 
-  integer, parameter :: NHIST = 17 !< rows of the per-step history
+  integer, parameter :: NHIST = 18 !< rows of the per-step history
 
 contains
 
@@ -37,7 +37,7 @@ contains
     real(rk), intent(inout) :: x(cfg%dim, n), v(cfg%dim, n), mass(n), rho(n), e(n), p(n), c(n), h(n)
     real(rk), intent(inout) :: tau(4, n), eps_p(n), eps_rate(n), temp(n)
     real(rk), intent(inout) :: dv(cfg%dim, n), drho(n), de(n), dtau(4, n)
-    real(rk), intent(inout) :: tcon(2, n)
+    real(rk), intent(inout) :: tcon(3, n)
     type(body_t), intent(inout) :: body
     integer, intent(inout) :: istep
     real(rk), intent(inout) :: time, dt_prev
@@ -185,6 +185,7 @@ contains
       hist(14, s) = sum(mass*e)
       hist(15:16, s) = ws%reaction
       hist(17, s) = body%max_pen
+      hist(18, s) = real(body%corners, rk)
 
       ibad = check_state(n, dim, x, v, rho, e, tau, itype, box)
       if (ibad > 0) then

@@ -145,3 +145,39 @@ def test_offset_angle_sign_sets_the_rotation(tmp_path, theta):
     assert np.sign(summary["offset_angle_deg"]) == np.sign(theta)
     assert np.sign(summary["rebound_omega"]) == np.sign(summary["offset_angle_deg"])
     assert abs(summary["rebound_omega"]) > 1000.0
+
+
+def test_vertex_impacts_are_told_apart_by_the_striking_corner():
+    t = np.arange(40) * 1e-6
+    mask = np.zeros(40, dtype=np.int64)
+    mask[2:30] |= 1 << 0     # vertex 0 from 2 us
+    mask[18:26] |= 1 << 3    # vertex 3 lands 16 us later while vertex 0 still touches
+    hits = analysis.vertex_impacts(mask, t)
+    assert [h["vertices"] for h in hits] == [[0], [3]]
+    assert hits[1]["t_from"] == pytest.approx(18e-6)
+    # a face landing flat: both of its corners within 1 us is one impact
+    flat = np.zeros(40, dtype=np.int64)
+    flat[5:20] |= 1 << 1
+    flat[6:20] |= 1 << 2
+    assert [h["vertices"] for h in analysis.vertex_impacts(flat, t)] == [[1, 2]]
+    # the same corner back after a pause longer than 5 us is a new impact
+    again = np.zeros(40, dtype=np.int64)
+    again[1:5] = 1
+    again[15:20] = 1
+    assert len(analysis.vertex_impacts(again, t)) == 2
+    assert analysis.vertex_impacts(np.zeros(40, dtype=np.int64), t) == []
+
+
+@pytest.mark.slow
+def test_default_case_rotates_backward_with_two_impacts(tmp_path):
+    """The paper's validation case (section 3, Fig. 6): backward rotation, a
+    primary and a secondary crater made by two corners. About 80 s."""
+    c = case.apply_set(case.load("default"), "output.gif", False)
+    s, r, h = run(c, tmp_path)
+    res = analysis.impact_summary(s, r.frames, h)
+    assert res["rebound_omega"] > 0
+    assert res["contact_episodes"] >= 2
+    first, second = res["impacts"][:2]
+    assert first["vertices"] == [s.descriptors.vertex]
+    assert second["vertices"] != first["vertices"]
+    assert res["craters"] >= 2

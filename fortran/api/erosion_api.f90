@@ -166,14 +166,14 @@ end subroutine api_fluid_advance
 
 !> Advance the elastic-plastic solid (and the rigid body, if any) nsteps steps.
 !> clock = [steps done, time, dt of the last step]; bstate = [xc, yc, vx, vy,
-!> theta, omega, fx, fy, torque, contacts] of the body; hist(17, nsteps) as
+!> theta, omega, fx, fy, torque, contacts] of the body; hist(18, nsteps) as
 !> in sph_solid_integrator. Integers: body_mode 0 none, 1 free, 2 prescribed.
 subroutine api_solid_advance(dim, n, nb, x, v, mass, rho, e, p, c, h, itype, tau, eps_p, eps_rate, temp, &
                              dv, drho, de, dtau, tcon, clock, nsteps, dt_fixed, dt_max, box, &
                              skf, form, alpha, beta, etq, art_stress, as_eps, as_n, as_dp, xsph, xsph_eps, &
                              eos, rho0, c0, s, gamma0, shear_modulus, strength, jc_a, jc_b, jc_n, jc_c, jc_m, &
                              t_ref, t_melt, eps_rate_0, cv, beta_tq, cfl, &
-                             body_mode, pb, nbf, hb, body_mass, body_inertia, chi, mu, contact_model, bstate, &
+                             body_mode, pb, nbf, corner, hb, body_mass, body_inertia, chi, mu, contact_model, bstate, &
                              hist, ierr, errmsg)
   use iso_c_binding, only: c_double
   use sph_status, only: status_t
@@ -186,16 +186,17 @@ subroutine api_solid_advance(dim, n, nb, x, v, mass, rho, e, p, c, h, itype, tau
   integer, intent(in) :: itype(n)
   real(c_double), intent(inout) :: tau(4, n), eps_p(n), eps_rate(n), temp(n)
   real(c_double), intent(inout) :: dv(dim, n), drho(n), de(n), dtau(4, n)
-  real(c_double), intent(inout) :: tcon(2, n)
+  real(c_double), intent(inout) :: tcon(3, n)
   real(c_double), intent(inout) :: clock(3)
   integer, intent(in) :: nsteps
   real(c_double), intent(in) :: dt_fixed, dt_max, box(4)
   integer, intent(in) :: skf, form, art_stress, xsph, eos, strength, body_mode, contact_model
   real(c_double), intent(in) :: alpha, beta, etq, as_eps, as_n, as_dp, xsph_eps, rho0, c0, s, gamma0, shear_modulus
   real(c_double), intent(in) :: jc_a, jc_b, jc_n, jc_c, jc_m, t_ref, t_melt, eps_rate_0, cv, beta_tq, cfl
+  integer, intent(in) :: corner(nb)
   real(c_double), intent(in) :: pb(2, nb), nbf(2, nb), hb, body_mass, body_inertia, chi, mu
   real(c_double), intent(inout) :: bstate(10)
-  real(c_double), intent(out) :: hist(17, nsteps)
+  real(c_double), intent(out) :: hist(18, nsteps)
   integer, intent(out) :: ierr
   character(len=512), intent(out) :: errmsg
   !f2py threadsafe
@@ -212,8 +213,9 @@ subroutine api_solid_advance(dim, n, nb, x, v, mass, rho, e, p, c, h, itype, tau
                        beta_tq=beta_tq, cfl=cfl)
   body%mode = body_mode
   body%nb = nb
-  allocate (body%pb(2, nb), body%nbf(2, nb))
+  allocate (body%pb(2, nb), body%nbf(2, nb), body%corner(nb))
   body%pb = pb
+  body%corner = corner
   body%nbf = nbf
   body%hb = hb
   body%mass = body_mass
@@ -232,7 +234,7 @@ subroutine api_solid_advance(dim, n, nb, x, v, mass, rho, e, p, c, h, itype, tau
   dt_prev = clock(3)
   if (size(hist, 1) /= NHIST) then
     ierr = 2
-    errmsg = 'hist must have 17 rows'
+    errmsg = 'hist must have 18 rows'
     return
   end if
   call solid_advance(cfg, n, x, v, mass, rho, e, p, c, h, itype, tau, eps_p, eps_rate, temp, dv, drho, de, &

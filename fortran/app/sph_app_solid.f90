@@ -6,10 +6,10 @@
 !> mass, inertia, chi, mu, model, xc, yc, vx, vy, theta, omega). Input files in
 !> the deck's directory: target.dat (n, then per node: index, itype, x, y,
 !> vx, vy, mass, rho, e, h) and body.dat (nb, then per boundary point: x, y,
-!> nx, ny in the body frame). Output: frames.dat (one line per stored frame:
+!> nx, ny in the body frame, the vertex it lies near or 0). Output: frames.dat (one line per stored frame:
 !> index, step, time and the body state), frame_NNNNNN.dat (per node: x, y,
 !> vx, vy, rho, p, e, tau_xx, tau_yy, tau_xy, tau_zz, eps_p, eps_rate,
-!> temperature), history.dat (one line per step, the 17 history columns) and
+!> temperature), history.dat (one line per step, the 18 history columns) and
 !> contact.dat (per node: first and last contact time). `python -m erosion.run
 !> --post DIR` turns them into results.h5, summary.json and the figures.
 module sph_app_solid
@@ -142,7 +142,7 @@ contains
       goto 900
     end if
     allocate (x(2, n), v(2, n), mass(n), rho(n), e(n), p(n), c(n), h(n), tau(4, n), eps_p(n), eps_rate(n), &
-              temp(n), dv(2, n), drho(n), de(n), dtau(4, n), tcon(2, n), itype(n))
+              temp(n), dv(2, n), drho(n), de(n), dtau(4, n), tcon(3, n), itype(n))
     do i = 1, n
       read (u, *, iostat=io, iomsg=msg) k, itype(i), x(:, i), v(:, i), mass(i), rho(i), e(i), h(i)
       if (io /= 0) then
@@ -171,9 +171,9 @@ contains
       msg = 'body.dat: bad point count line'
       goto 900
     end if
-    allocate (b%pb(2, b%nb), b%nbf(2, b%nb))
+    allocate (b%pb(2, b%nb), b%nbf(2, b%nb), b%corner(b%nb))
     do k = 1, b%nb
-      read (u, *, iostat=io, iomsg=msg) b%pb(:, k), b%nbf(:, k)
+      read (u, *, iostat=io, iomsg=msg) b%pb(:, k), b%nbf(:, k), b%corner(k)
       if (io /= 0) then
         msg = 'body.dat: '//trim(msg)
         goto 900
@@ -230,7 +230,7 @@ contains
     open (newunit=u, file=dir//'contact.dat', status='replace', action='write', iostat=io, iomsg=msg)
     if (io /= 0) goto 900
     do i = 1, n
-      write (u, '(2(es25.17e3,1x))') tcon(:, i)
+      write (u, '(3(es25.17e3,1x))') tcon(:, i)
     end do
     close (u)
     return

@@ -112,12 +112,12 @@ def contact_episodes(contacts: np.ndarray, time: np.ndarray, min_gap: float) -> 
     return eps
 
 
-def impacts(x0: np.ndarray, tcon: np.ndarray, d: float, min_gap_time: float = 5.0e-6) -> list:
-    """Separate impacts: groups of target nodes touched by the particle.
+def footprints(x0: np.ndarray, tcon: np.ndarray, d: float, min_gap_time: float = 5.0e-6) -> list:
+    """Footprints: groups of target nodes touched by the particle.
 
     Nodes that were in contact are sorted by their initial x; a gap of more than
     2 d between touched nodes starts a new footprint, and within a footprint a
-    pause of more than min_gap_time between contacts starts a new impact.
+    pause of more than min_gap_time between contacts starts a new one.
     Returns [(x_from, x_to, t_from, t_to), ...] in time order.
     """
     hit = tcon[0] >= 0.0
@@ -146,6 +146,41 @@ def impacts(x0: np.ndarray, tcon: np.ndarray, d: float, min_gap_time: float = 5.
     return sorted(out, key=lambda e: e[2])
 
 
+def vertex_impacts(corners: np.ndarray, time: np.ndarray, min_gap: float = 5.0e-6,
+                   merge: float = 5.0e-6) -> list:
+    """Separate impacts, told apart by the corner of the particle that strikes.
+
+    The paper counts impacts by vertex (its Fig. 15: "the sharper vertex
+    contacts the surface ... for the second impact"). corners is the history's
+    bit mask per step (bit v set: a boundary point within h of vertex v had a
+    contact partner). A vertex's contact episode ends after a pause longer
+    than min_gap; an episode that starts within `merge` of the start of the
+    running impact, while it is still in contact, joins it (a face landing
+    flat touches both its corners at once). Faces touching between corners
+    (the particle rolling onto a face) do not start impacts.
+    Returns [{"vertices": [v, ...] (0-based, the polygon's CCW order),
+    "t_from", "t_to"}, ...] in time order.
+    """
+    mask = np.asarray(corners, dtype=np.int64)
+    eps = []  # (t_from, t_to, vertex)
+    if mask.size:
+        nv = int(mask.max()).bit_length()
+        for v in range(nv):
+            on = (mask >> v) & 1
+            for a, b in contact_episodes(on, time, min_gap):
+                eps.append((a, b, v))
+    eps.sort()
+    out = []
+    for a, b, v in eps:
+        cur = out[-1] if out else None
+        if cur is not None and a - cur["t_from"] <= merge and a <= cur["t_to"] + min_gap:
+            cur["vertices"].append(v)
+            cur["t_to"] = max(cur["t_to"], b)
+        else:
+            out.append({"vertices": [v], "t_from": float(a), "t_to": float(b)})
+    return out
+
+
 def impact_summary(s, frames, hist) -> dict:
     """The impact's results (PHYSICS.md sec. 2; DESIGN.md summary keys, SI units)."""
     step, t, f, b = frames[-1]
@@ -163,7 +198,8 @@ def impact_summary(s, frames, hist) -> dict:
     e_r = 0.5 * s.mass * v_r**2 + 0.5 * s.inertia * w_r**2
     direction = 1.0 if b0[2] >= 0 else -1.0
     eps = contact_episodes(hist["contacts"], hist["time"], min_gap=5e-6)
-    hits = impacts(frames[0][2]["x"], s.state.tcon, s.d)
+    feet = footprints(frames[0][2]["x"], s.state.tcon, s.d)
+    hits = vertex_impacts(hist["corners"], hist["time"]) if "corners" in hist else []
     desc = s.descriptors
     e_target0 = float(hist["target_kinetic"][0] + hist["target_internal"][0]) if hist["time"].size else 0.0
     summary = {
@@ -180,9 +216,10 @@ def impact_summary(s, frames, hist) -> dict:
         "crater_volume": m["crater_area"] * bt, "craters": m["craters"],
         "lip_front": m["lip_front"], "lip_back": m["lip_back"], "lip_height": m["lip_height"],
         "removed_mass": removed, "removed_nodes": int(np.sum(~body)),
-        "contact_episodes": len(hits),
-        "impacts": [{"x_from": float(a), "x_to": float(b), "t_from": float(c), "t_to": float(e)}
-                    for a, b, c, e in hits],
+        "contact_episodes": len(hits) if hits else min(len(feet), 1),
+        "impacts": hits,
+        "footprints": [{"x_from": float(a), "x_to": float(b), "t_from": float(c), "t_to": float(e)}
+                       for a, b, c, e in feet],
         "contact_intervals": [[float(a), float(c)] for a, c in eps],
         "max_contacts": int(hist["contacts"].max()) if hist["time"].size else 0,
         "rake_angle_deg": float(desc.rake_deg), "angularity_deg": float(desc.angularity_deg),

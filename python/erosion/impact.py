@@ -121,8 +121,13 @@ def setup(case: dict) -> ImpactSetup:
     spacing = (p["boundary_spacing_mm"] or t["spacing_mm"]) * MM
     bp = geometry.boundary_points(placed, spacing)
     mp = geometry.mass_properties(placed, density, 1.0)  # per unit thickness
+    # each boundary point within h of a vertex is tagged with it (1-based): impacts are told
+    # apart by the corner that touches (analysis.vertex_impacts)
+    dist = np.linalg.norm(bp.points[:, None, :] - verts[None, :, :], axis=2)
+    near = np.argmin(dist, axis=1)
+    corners = np.where(dist[np.arange(near.size), near] <= h * (1 + 1e-9), near + 1, 0)
     body = solid.Body(points=(bp.points - centroid).T, normals=bp.normals.T, h=h, mass=mp.mass,
-                      inertia=mp.moment_of_inertia, mode=1, chi=ct["chi"], mu=ct["friction"],
+                      corners=corners, inertia=mp.moment_of_inertia, mode=1, chi=ct["chi"], mu=ct["friction"],
                       model={"radial": 1, "paper": 2}[ct["model"]])
     body.state[0:2] = centroid
     body.state[2:4] = pl.velocity
@@ -311,6 +316,10 @@ def write_results(run: ImpactRun) -> dict:
                            "columns_frame_body_state": "xc yc vx vy theta omega fx fy torque contacts"})
         prof = res.pop("_profile")
         w.add_group("crater", {"x": prof[0], "y": prof[1]})
+        w.add_group("contact", {"t_first": s.state.tcon[0], "t_last": s.state.tcon[1],
+                                "penetration": s.state.tcon[2]},
+                    attrs={"about": "per target node: first and last time in contact (-1: never), "
+                                    "deepest penetration as a fraction of the contact range h_ik"})
         w.close()
     except BaseException:
         w.abort()
@@ -366,7 +375,7 @@ def write_deck(case: dict, deck_dir) -> Path:
     io.write_text(d / "target.dat", "\n".join(lines) + "\n")
     lines = [f"{b.points.shape[1]:d}"]
     for k in range(b.points.shape[1]):
-        lines.append(" ".join(repr(float(a)) for a in (*b.points[:, k], *b.normals[:, k])))
+        lines.append(" ".join(repr(float(a)) for a in (*b.points[:, k], *b.normals[:, k])) + f" {int(b.corners[k])}")
     io.write_text(d / "body.dat", "\n".join(lines) + "\n")
     nu = case["numerics"]
     run = {"mode": "solid", "t_end": nu["t_end"], "max_steps": nu["max_steps"], "n_frames": case["output"]["frames"],

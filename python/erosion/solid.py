@@ -18,7 +18,7 @@ from . import core, materials
 EOS = {"mie-gruneisen": 1, "linear": 2}
 STRENGTH = {"elastic": 0, "johnson-cook": 1, "perfectly-plastic": 2}
 HIST_NAMES = ("time", "dt", "xc", "yc", "vx", "vy", "theta", "omega", "fx", "fy", "torque", "contacts",
-              "target_kinetic", "target_internal", "reaction_x", "reaction_y", "max_penetration")
+              "target_kinetic", "target_internal", "reaction_x", "reaction_y", "max_penetration", "corners")
 
 
 @dataclass
@@ -99,6 +99,7 @@ class Body:
     mu: float = 0.0
     model: int = 1                # contact penetration: 1 radial (default), 2 paper Eq. 8 as printed
     state: np.ndarray = field(default=None)  # [xc, yc, vx, vy, theta, omega, fx, fy, torque, contacts]
+    corners: np.ndarray = field(default=None)  # (nb,) polygon vertex (1-based) a point lies near, 0: none
 
     def __post_init__(self):
         self.points = core.convert(np.asarray(self.points, dtype=float))
@@ -106,6 +107,11 @@ class Body:
         if self.state is None:
             self.state = np.zeros(10)
         self.state = np.ascontiguousarray(self.state, dtype=np.float64)
+        nb = self.points.shape[1]
+        self.corners = (np.zeros(nb, dtype=np.intc) if self.corners is None
+                        else np.ascontiguousarray(self.corners, dtype=np.intc))
+        if self.corners.shape != (nb,):
+            raise ValueError(f"Body.corners: shape {self.corners.shape}, expected ({nb},)")
 
     @property
     def xc(self):
@@ -151,7 +157,7 @@ class SolidState:
     drho: np.ndarray = None
     de: np.ndarray = None
     dtau: np.ndarray = None
-    tcon: np.ndarray = None    # (2, n): first and last time of contact with the body (-1: never)
+    tcon: np.ndarray = None    # (3, n): first, last time of contact (-1: never); deepest penetration / h_ik
     clock: np.ndarray = None   # [steps, time, dt of the last step]
     t_ref: float = 298.0
 
@@ -170,7 +176,7 @@ class SolidState:
         if self.temp is None:
             self.temp = core.state_array(n, self.t_ref)
         if self.tcon is None:
-            self.tcon = core.state_array((2, n), -1.0)
+            self.tcon = core.state_array((3, n), -1.0)
         if self.clock is None:
             self.clock = np.zeros(3)
 
@@ -213,7 +219,7 @@ _NO_BODY = None
 
 def advance(cfg: SolidConfig, state: SolidState, nsteps: int, body: Body | None = None,
             dt_fixed: float = 0.0, dt_max: float = 1.0, box=None) -> np.ndarray:
-    """Advance nsteps steps in place; returns the per-step history (nsteps, 17), columns HIST_NAMES."""
+    """Advance nsteps steps in place; returns the per-step history (nsteps, 18), columns HIST_NAMES."""
     s = state
     dim, n = s.x.shape
     if cfg.dim != dim:
@@ -224,7 +230,7 @@ def advance(cfg: SolidConfig, state: SolidState, nsteps: int, body: Body | None 
         core.require(name, getattr(s, name), (n,))
     for name in ("tau", "dtau"):
         core.require(name, getattr(s, name), (4, n))
-    core.require("tcon", s.tcon, (2, n))
+    core.require("tcon", s.tcon, (3, n))
     core.require("itype", s.itype, (n,), dtype=np.intc)
     if box is None:
         box = (-np.inf, np.inf, -np.inf, np.inf)
@@ -240,7 +246,7 @@ def advance(cfg: SolidConfig, state: SolidState, nsteps: int, body: Body | None 
     hist, ierr, msg = core._core.api_solid_advance(
         s.x, s.v, s.mass, s.rho, s.e, s.p, s.c, s.h, s.itype, s.tau, s.eps_p, s.eps_rate, s.temp,
         s.dv, s.drho, s.de, s.dtau, s.tcon, s.clock, int(nsteps), float(dt_fixed), float(dt_max), box,
-        body_mode=mode, pb=b.points, nbf=b.normals, hb=float(b.h), body_mass=float(b.mass),
+        body_mode=mode, pb=b.points, nbf=b.normals, corner=b.corners, hb=float(b.h), body_mass=float(b.mass),
         body_inertia=float(b.inertia), chi=float(b.chi), mu=float(b.mu), contact_model=int(b.model),
         bstate=b.state,
         **cfg.core_kwargs())
