@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import pickle
 import signal
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -253,7 +254,9 @@ class ImpactRun:
         if not self.frames:
             self._store()
         next_frame = (len(self.frames)) * frame_dt
-        old = {sig: signal.signal(sig, self._handler) for sig in (signal.SIGINT, signal.SIGTERM)}
+        # signals reach only the main thread (a Dask worker runs tasks in threads: no handlers there)
+        main = threading.current_thread() is threading.main_thread()
+        old = {sig: signal.signal(sig, self._handler) for sig in (signal.SIGINT, signal.SIGTERM)} if main else {}
         prog = Progress(1, label=s.case["name"], quiet=self.quiet, left_is_bound=True)
         t0 = time.perf_counter() - self.wall
         last_ckpt = time.perf_counter()

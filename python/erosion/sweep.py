@@ -1,0 +1,511 @@
+"""Parameter studies: one impact per combination of the swept values.
+
+    python -m erosion.sweep --particle A,B,C --orientation -180:180:30 --out runs/study
+
+runs the paper's study (3 particles x 12 orientations at 100 m/s and 30 deg,
+the built-in case ``study``). Any case key can be swept with
+``--vary TABLE.KEY=VALUES``; VALUES is START:STOP:STEP (STOP left out, like
+Python's range), a comma list, or one value. Cases run in parallel processes
+(``--workers`` x ``--threads`` <= the cores), or on a Dask distributed cluster
+(``--scheduler ADDRESS``, or ``--scheduler local`` for a local one). Every
+case writes its own folder under OUT/cases; a case whose summary.json is there
+(for the same resolved case) is skipped, so a killed study resumes where it
+stopped. A failed case is reported in the table and does not stop the others.
+The table (OUT/sweep.csv, OUT/sweep.h5) has a row per case; the figures are
+drawn from the case folders.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import hashlib
+import io as _io
+import json
+import math
+import os
+import sys
+import time
+import traceback
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import case as casemod
+from . import io
+
+PARTICLES = {"A": ("particle_A", "quartz"), "B": ("particle_B", "sic"), "C": ("particle_C", "alumina")}
+ALIASES = {"orientation": "impact.orientation_deg", "angle": "impact.angle_deg", "speed": "impact.speed",
+           "particle": "particle"}
+
+#: the table's columns: (name, unit, where it comes from)
+COLUMNS = [
+    ("case_id", "", "index of the case in the study"),
+    ("label", "", "folder name under cases/"),
+    ("status", "", "done | failed"),
+    ("particle", "", "shape of the particle"),
+    ("material", "", "particle material"),
+    ("orientation_deg", "deg", "initial orientation theta_i"),
+    ("angle_deg", "deg", "impact angle alpha_i"),
+    ("speed", "m/s", "impact speed V_i"),
+    ("spacing_mm", "mm", "target node spacing"),
+    ("rake_angle_deg", "deg", "rake angle at first contact"),
+    ("angularity_deg", "deg", "interior angle of the impacting vertex"),
+    ("offset_angle_deg", "deg", "offset angle gamma"),
+    ("impacting_vertex", "", "vertex that strikes first (0-based, CCW)"),
+    ("rebound_speed", "m/s", "centroid speed at the end"),
+    ("rebound_angle_deg", "deg", "rebound angle from the direction of travel"),
+    ("rebound_omega", "rad/s", "angular velocity at the end, > 0 backward"),
+    ("energy_loss", "", "1 - E_rebound / E_impact (translation + rotation)"),
+    ("crater_depth", "m", "deepest point of the crater"),
+    ("crater_length", "m", "length of the crater"),
+    ("crater_area", "m^2", "crater area per unit thickness"),
+    ("lip_front", "m", "lip height ahead of the crater"),
+    ("lip_back", "m", "lip height behind the crater"),
+    ("removed_mass", "kg", "mass no longer connected to the target (chips)"),
+    ("contact_episodes", "", "number of impacts (by striking corner)"),
+    ("craters", "", "separate dips of the final profile"),
+    ("mechanism", "", "cutting-I | cutting-II | ploughing | prying-off (docs/mechanisms.md)"),
+    ("n_particles", "", "target nodes"),
+    ("n_steps", "", "time steps"),
+    ("wall_time_s", "s", "wall time of the case"),
+    ("threads", "", "OpenMP threads of the case"),
+    ("error", "", "the failure, for a failed case"),
+]
+
+
+class SweepError(ValueError):
+    """A bad sweep argument (reported without a traceback)."""
+
+
+# ---------------------------------------------------------------- values
+def parse_values(key: str, spec: str) -> list:
+    """START:STOP:STEP (STOP excluded), a comma list, or one value."""
+    spec = str(spec).strip()
+    if key == "particle":
+        return [p.strip() for p in spec.split(",") if p.strip()]
+    if ":" in spec:
+        parts = spec.split(":")
+        if len(parts) != 3:
+            raise SweepError(f"{key} = {spec!r}: a range is START:STOP:STEP")
+        try:
+            a, b, s = (float(p) for p in parts)
+        except ValueError:
+            raise SweepError(f"{key} = {spec!r}: START, STOP and STEP must be numbers") from None
+        if not (math.isfinite(a) and math.isfinite(b) and math.isfinite(s)) or s == 0 or (b - a) / s <= 0:
+            raise SweepError(f"{key} = {spec!r}: STEP must be non-zero and lead from START towards STOP")
+        n = int(math.ceil((b - a) / s - 1e-9))
+        return [_clean(a + k * s) for k in range(n)]
+    out = []
+    for p in spec.split(","):
+        p = p.strip()
+        if not p:
+            continue
+        try:
+            out.append(_clean(float(p)))
+        except ValueError:
+            out.append(p)
+    if not out:
+        raise SweepError(f"{key}: no values in {spec!r}")
+    return out
+
+
+def _clean(v: float):
+    r = round(v, 9)
+    return int(r) if r == int(r) and abs(r) < 1e15 else r
+
+
+def _particle_sets(value: str) -> dict:
+    if value.upper() in PARTICLES:
+        shape, material = PARTICLES[value.upper()]
+        return {"particle.shape": shape, "particle.material": material}
+    return {"particle.shape": value}
+
+
+def _label_value(v) -> str:
+    s = str(v)
+    return s.replace("-", "m").replace(".", "p").replace("/", "_")
+
+
+@dataclass
+class StudyCase:
+    case_id: int
+    label: str
+    values: dict           # swept key -> value
+    case: dict             # the resolved case
+    digest: str = ""
+
+    def __post_init__(self):
+        self.digest = hashlib.sha256(json.dumps(self.case, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def build_cases(base: dict, vary: dict, sets: dict | None = None) -> list:
+    """The cartesian product of the swept values (the first key varies slowest)."""
+    import itertools
+
+    keys = list(vary)
+    combos = list(itertools.product(*(vary[k] for k in keys))) if keys else [()]
+    out = []
+    for i, combo in enumerate(combos):
+        c = json.loads(json.dumps(base))
+        for k, v in (sets or {}).items():
+            c = casemod.apply_set(c, k, v)
+        parts = []
+        for k, v in zip(keys, combo):
+            if k == "particle":
+                for kk, vv in _particle_sets(str(v)).items():
+                    try:
+                        c = casemod.apply_set(c, kk, vv)
+                    except casemod.CaseError as exc:
+                        raise SweepError(f"--particle {v}: {exc} (or A, B, C)") from None
+                parts.append(str(v))
+            else:
+                try:
+                    c = casemod.apply_set(c, k, v)
+                except casemod.CaseError as exc:
+                    raise SweepError(f"{k} = {v!r}: {exc}") from None
+                parts.append(f"{k.split('.')[-1].replace('_deg', '')}{_label_value(v)}")
+        c["name"] = f"{base['name']}_{i:03d}"
+        label = f"{i:03d}_" + "_".join(parts) if parts else f"{i:03d}"
+        out.append(StudyCase(i, label, dict(zip(keys, combo)), c))
+    return out
+
+
+# ---------------------------------------------------------------- one case (runs in a worker)
+def run_one(case: dict, folder: str, threads: int, digest: str) -> dict:
+    """Run one impact into folder; never raises: a failure comes back as a row."""
+    t0 = time.perf_counter()
+    try:
+        from . import core, impact
+
+        core.set_threads(int(threads))
+        d = Path(folder)
+        d.mkdir(parents=True, exist_ok=True)
+        io.write_json(d / "case.json", {"digest": digest, "case": case})
+        c = json.loads(json.dumps(case))
+        c["output"]["gif"] = None  # the study draws its own figures
+        resume = (d / "checkpoint.pkl").exists()
+        summary = impact.run_impact(c, d, quiet=True, resume=resume)
+        summary["status"] = "done"
+        return summary
+    except BaseException as exc:  # noqa: BLE001 - a case's failure is data
+        if isinstance(exc, KeyboardInterrupt):
+            raise
+        msg = f"{type(exc).__name__}: {exc}"
+        try:
+            io.write_text(Path(folder) / "error.txt", msg + "\n\n" + traceback.format_exc())
+        except Exception:
+            pass
+        return {"status": "failed", "error": msg, "wall_time_s": time.perf_counter() - t0}
+
+
+def finished(sc: StudyCase, folder: Path) -> dict | None:
+    """The summary of a case already done for the same resolved case, else None."""
+    try:
+        meta = json.loads((folder / "case.json").read_text())
+        if meta.get("digest") != sc.digest:
+            return None
+        s = json.loads((folder / "summary.json").read_text())
+    except (OSError, ValueError):
+        return None
+    s["status"] = "done"
+    return s
+
+
+def row(sc: StudyCase, s: dict) -> dict:
+    c = sc.case
+    r = {"case_id": sc.case_id, "label": sc.label, "status": s.get("status", "failed"),
+         "particle": c["particle"]["shape"], "material": c["particle"]["material"],
+         "orientation_deg": c["impact"]["orientation_deg"], "angle_deg": c["impact"]["angle_deg"],
+         "speed": c["impact"]["speed"], "spacing_mm": c["target"]["spacing_mm"], "error": s.get("error", "")}
+    for name, _, _ in COLUMNS:
+        if name not in r:
+            r[name] = s.get(name, float("nan") if name != "mechanism" else "")
+    for k in sc.values:
+        if k not in ("particle", *ALIASES.values()) and k.replace(".", "_") not in r:
+            r[k.replace(".", "_")] = sc.values[k]
+    return r
+
+
+# ---------------------------------------------------------------- the table
+def write_table(out: Path, rows: list) -> None:
+    cols = [c for c, _, _ in COLUMNS] + sorted({k for r in rows for k in r} - {c for c, _, _ in COLUMNS})
+    rows = sorted(rows, key=lambda r: r["case_id"])
+    buf = _io.StringIO()
+    w = csv.writer(buf)
+    w.writerow(cols)
+    for r in rows:
+        w.writerow([_fmt(r.get(c, "")) for c in cols])
+    io.write_text(out / "sweep.csv", buf.getvalue())
+    import h5py
+
+    units = {c: u for c, u, _ in COLUMNS}
+    about = {c: a for c, _, a in COLUMNS}
+    with io.atomic_path(out / "sweep.h5") as tmp:
+        with h5py.File(tmp, "w") as f:
+            g = f.create_group("table")
+            g.attrs["rows"] = len(rows)
+            for c in cols:
+                vals = [r.get(c, "") for r in rows]
+                if all(isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)
+                       for v in vals):
+                    data = np.array(vals, dtype=float if any(isinstance(v, float) for v in vals) else np.int64)
+                else:
+                    data = np.array([str(v) for v in vals], dtype=h5py.string_dtype())
+                ds = g.create_dataset(c, data=data)
+                ds.attrs["unit"] = units.get(c, "")
+                ds.attrs["about"] = about.get(c, "swept value")
+
+
+def _fmt(v):
+    if isinstance(v, float):
+        return "" if v != v else repr(v)
+    return v
+
+
+def read_table(path) -> list:
+    """Rows of a sweep.csv as dicts (numbers converted)."""
+    out = []
+    with open(path, newline="") as fh:
+        for r in csv.DictReader(fh):
+            d = {}
+            for k, v in r.items():
+                try:
+                    d[k] = int(v)
+                except ValueError:
+                    try:
+                        d[k] = float(v)
+                    except ValueError:
+                        d[k] = v
+            out.append(d)
+    return out
+
+
+# ---------------------------------------------------------------- running
+class StudyProgress:
+    """One line for the whole study: cases done, failed, elapsed and left."""
+
+    def __init__(self, total: int, quiet: bool = False, stream=None):
+        self.total, self.quiet = total, quiet
+        self.stream = stream or sys.stderr
+        self.t0 = time.perf_counter()
+        self.done = self.failed = self.skipped = 0
+
+    def update(self, label: str = "", status: str = "") -> None:
+        if self.quiet:
+            return
+        n = self.done + self.failed
+        el = time.perf_counter() - self.t0
+        ran = n - self.skipped
+        left = (el / ran) * (self.total - n) if ran > 0 else float("nan")
+        bar = "#" * int(round(24 * n / max(self.total, 1)))
+        left_s = f"{left / 60:.1f} min" if left == left else "?"
+        self.stream.write(f"sweep [{bar:<24s}] {n}/{self.total} cases ({self.failed} failed, "
+                          f"{self.skipped} kept) {el / 60:.1f} min, left ~{left_s}"
+                          + (f"  {label}: {status}" if label else "") + "\n")
+        self.stream.flush()
+
+
+def run_study(cases: list, out, workers: int | None = None, threads: int = 1, scheduler: str | None = None,
+              quiet: bool = False, figures: bool = True, stop_after: int | None = None) -> list:
+    """Run (or resume) the study; returns the table rows. stop_after: run at most
+    this many new cases, then stop (for tests of resuming)."""
+    out = Path(out)
+    (out / "cases").mkdir(parents=True, exist_ok=True)
+    io.write_json(out / "study.json", {"cases": [{"case_id": sc.case_id, "label": sc.label, "values": sc.values,
+                                                  "digest": sc.digest} for sc in cases]})
+    prog = StudyProgress(len(cases), quiet)
+    rows, todo = {}, []
+    for sc in cases:
+        s = finished(sc, out / "cases" / sc.label)
+        if s is not None:
+            rows[sc.case_id] = row(sc, s)
+            prog.done += 1
+            prog.skipped += 1
+        else:
+            todo.append(sc)
+    if not quiet and prog.skipped:
+        print(f"sweep: {prog.skipped} finished case(s) kept, {len(todo)} to run", file=sys.stderr)
+    if stop_after is not None:
+        todo = todo[:stop_after]
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    if workers is None:
+        workers = max(1, cores // max(threads, 1))
+
+    def collect(sc, s):
+        rows[sc.case_id] = row(sc, s)
+        if s.get("status") == "done":
+            prog.done += 1
+        else:
+            prog.failed += 1
+        prog.update(sc.label, s.get("status", "?") if s.get("status") == "done" else s.get("error", "failed"))
+        write_table(out, list(rows.values()))
+
+    if todo:
+        args = [(sc.case, str(out / "cases" / sc.label), threads, sc.digest) for sc in todo]
+        if scheduler:
+            _run_dask(scheduler, todo, args, collect, workers, threads)
+        elif workers == 1:
+            for sc, a in zip(todo, args):
+                collect(sc, run_one(*a))
+        else:
+            _run_pool(todo, args, collect, workers)
+    write_table(out, list(rows.values()))
+    table = [rows[k] for k in sorted(rows)]
+    if figures and any(r["status"] == "done" for r in table):
+        from . import sweep_plots
+
+        sweep_plots.study_figures(out, table)
+    return table
+
+
+def _run_pool(todo, args, collect, workers):
+    import concurrent.futures as cf
+    import multiprocessing as mp
+
+    # spawn: a forked child of a process that already ran OpenMP may hang
+    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as ex:
+        futs = {ex.submit(run_one, *a): sc for sc, a in zip(todo, args)}
+        try:
+            for f in cf.as_completed(futs):
+                sc = futs[f]
+                try:
+                    s = f.result()
+                except Exception as exc:  # the worker process died
+                    s = {"status": "failed", "error": f"worker: {type(exc).__name__}: {exc}"}
+                collect(sc, s)
+        except KeyboardInterrupt:
+            for f in futs:
+                f.cancel()
+            raise
+
+
+def _run_dask(scheduler, todo, args, collect, workers, threads):
+    try:
+        from dask.distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        raise SweepError("--scheduler needs dask[distributed]: pip install 'erosion[sweep]'") from None
+    cluster = None
+    if scheduler == "local" or scheduler.startswith("local:"):
+        n = int(scheduler.split(":", 1)[1]) if ":" in scheduler else workers
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
+        client = Client(cluster)
+    else:
+        try:
+            client = Client(scheduler, timeout=30)
+        except (OSError, TimeoutError) as exc:
+            raise SweepError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
+    try:
+        futs = {client.submit(run_one, *a, pure=False, key=f"erosion-{sc.label}-{sc.digest}"): sc
+                for sc, a in zip(todo, args)}
+        for f in as_completed(list(futs)):
+            sc = futs[f]
+            try:
+                s = f.result()
+            except Exception as exc:
+                s = {"status": "failed", "error": f"dask: {type(exc).__name__}: {exc}"}
+            collect(sc, s)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+# ---------------------------------------------------------------- command line
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="python -m erosion.sweep",
+        description="Run a parameter study of impacts (default: the paper's orientation sweep of case 'study').",
+        epilog="Ranges are START:STOP:STEP with STOP left out (-180:180:30 is 12 values); comma lists also work. "
+               "Example: python -m erosion.sweep --particle A,B,C --orientation -180:180:30 --out runs/study")
+    p.add_argument("case", nargs="?", default="study", help="base case: built-in name or .toml file (default: study)")
+    p.add_argument("--particle", default=None, help="A, B, C (the paper's stand-ins) or shape names, comma list")
+    p.add_argument("--orientation", default=None, help="initial orientation theta_i [deg] (default -180:180:30 when no other "
+                   "key but the particle is swept)")
+    p.add_argument("--angle", default=None, help="impact angle alpha_i [deg]")
+    p.add_argument("--speed", default=None, help="impact speed [m/s]")
+    p.add_argument("--vary", action="append", metavar="KEY=VALUES", help="sweep any case key (repeatable)")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a case key for every case")
+    p.add_argument("--out", default=None, help="study folder (default: runs/sweep-CASE)")
+    p.add_argument("--workers", type=int, default=None, help="parallel cases (default: cores / threads)")
+    p.add_argument("--threads", type=int, default=1, help="OpenMP threads per case (default 1)")
+    p.add_argument("--scheduler", default=None,
+                   help="Dask scheduler address (tcp://host:8786), or 'local[:N]' for a local Dask cluster")
+    p.add_argument("--list", action="store_true", help="print the cases and exit")
+    p.add_argument("--figures-only", action="store_true", help="redraw the figures from OUT and exit")
+    p.add_argument("--no-figures", action="store_true", help="skip the figures")
+    p.add_argument("--quiet", action="store_true", help="no progress output")
+    return p
+
+
+def _sets(items) -> dict:
+    out = {}
+    for s in items or []:
+        if "=" not in s:
+            raise SweepError(f"--set {s!r}: use KEY=VALUE")
+        k, v = s.split("=", 1)
+        try:
+            out[k.strip()] = json.loads(v)
+        except ValueError:
+            out[k.strip()] = v
+    return out
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        if args.threads < 1:
+            raise SweepError(f"--threads {args.threads}: must be >= 1")
+        if args.workers is not None and args.workers < 1:
+            raise SweepError(f"--workers {args.workers}: must be >= 1")
+        base = casemod.load(args.case)
+        vary = {}
+        for name in ("particle", "angle", "speed", "orientation"):
+            spec = getattr(args, name)
+            if spec is not None:
+                vary[ALIASES[name]] = parse_values(name, spec)
+        for item in args.vary or []:
+            if "=" not in item:
+                raise SweepError(f"--vary {item!r}: use TABLE.KEY=VALUES")
+            k, spec = item.split("=", 1)
+            k = ALIASES.get(k.strip(), k.strip())
+            vary[k] = parse_values(k, spec)
+        if not any(k != "particle" for k in vary):  # the paper's orientation sweep by default
+            vary["impact.orientation_deg"] = parse_values("orientation", "-180:180:30")
+        cases = build_cases(base, vary, _sets(args.set))
+        out = Path(args.out or os.path.join("runs", f"sweep-{base['name']}"))
+        if args.list:
+            for sc in cases:
+                print(f"{sc.case_id:4d}  {sc.label}")
+            return 0
+        if args.figures_only:
+            from . import sweep_plots
+
+            table = read_table(out / "sweep.csv")
+            sweep_plots.study_figures(out, table)
+            print(f"figures in {out}")
+            return 0
+        t0 = time.perf_counter()
+        table = run_study(cases, out, workers=args.workers, threads=args.threads, scheduler=args.scheduler,
+                          quiet=args.quiet, figures=not args.no_figures)
+    except (SweepError, casemod.CaseError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted: finished cases are kept; run the same command again to resume", file=sys.stderr)
+        return 130
+    nf = sum(r["status"] != "done" for r in table)
+    print(f"{len(table)} cases ({nf} failed) in {(time.perf_counter() - t0) / 60:.1f} min; "
+          f"table {out / 'sweep.csv'} and {out / 'sweep.h5'}")
+    for r in table:
+        if r["status"] == "done":
+            print(f"  {r['label']:28s} rake {r['rake_angle_deg']:7.2f}  omega {r['rebound_omega']:10.0f}  "
+                  f"loss {r['energy_loss']:.3f}  depth {r['crater_depth'] * 1e6:6.1f} um  {r['mechanism']}")
+        else:
+            print(f"  {r['label']:28s} FAILED: {r['error']}")
+    return 1 if nf else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,111 @@
+"""Parameter studies: python -m erosion.sweep (ranges, resume, failures, Dask)."""
+
+import json
+import os
+
+import numpy as np
+import pytest
+
+from erosion import case, sweep
+
+
+def tiny_base(**sets):
+    c = case.load("study")
+    for k, v in {"target.spacing_mm": 0.05, **sets}.items():
+        c = case.apply_set(c, k, v)
+    return c
+
+
+def test_ranges_and_lists():
+    assert sweep.parse_values("orientation", "-180:180:30") == list(range(-180, 180, 30))
+    assert len(sweep.parse_values("orientation", "-180:180:30")) == 12
+    assert sweep.parse_values("speed", "50,100.5") == [50, 100.5]
+    assert sweep.parse_values("angle", "0.1:0.35:0.1") == [0.1, 0.2, 0.3]
+    assert sweep.parse_values("angle", "90:0:-45") == [90, 45]
+    assert sweep.parse_values("particle", "A, B,C") == ["A", "B", "C"]
+    for bad in ("1:2", "0:10:0", "10:0:5", "a:b:c"):
+        with pytest.raises(sweep.SweepError, match="orientation"):
+            sweep.parse_values("orientation", bad)
+
+
+def test_cases_are_the_product_and_particles_map_to_shape_and_material():
+    cases = sweep.build_cases(tiny_base(), {"particle": ["A", "C"], "impact.orientation_deg": [0, 30, 60]})
+    assert len(cases) == 6
+    assert [sc.case["particle"]["shape"] for sc in cases[:3]] == ["particle_A"] * 3
+    assert cases[3].case["particle"]["material"] == "alumina"
+    assert [sc.case["impact"]["orientation_deg"] for sc in cases[:3]] == [0.0, 30.0, 60.0]
+    assert len({sc.label for sc in cases}) == 6 and len({sc.digest for sc in cases}) == 6
+    with pytest.raises(sweep.SweepError, match="particle"):
+        sweep.build_cases(tiny_base(), {"particle": ["Z"]})
+    with pytest.raises(sweep.SweepError, match="impact.speed"):
+        sweep.build_cases(tiny_base(), {"impact.speed": [-5]})
+
+
+def test_a_failed_case_does_not_stop_the_others(tmp_path):
+    # x_mm = 5 lies beyond the 2 mm target: that case fails in its worker
+    cases = sweep.build_cases(tiny_base(), {"impact.x_mm": [-0.5, 5.0]})
+    rows = sweep.run_study(cases, tmp_path, workers=1, quiet=True, figures=False)
+    assert [r["status"] for r in rows] == ["done", "failed"]
+    assert "x_mm" in rows[1]["error"]
+    assert (tmp_path / "cases" / cases[1].label / "error.txt").exists()
+    table = sweep.read_table(tmp_path / "sweep.csv")
+    assert [r["status"] for r in table] == ["done", "failed"]
+    assert table[0]["rebound_speed"] == pytest.approx(rows[0]["rebound_speed"], rel=1e-12)
+
+
+def test_resume_skips_finished_cases(tmp_path):
+    cases = sweep.build_cases(tiny_base(), {"impact.orientation_deg": [0, 45, 90]})
+    first = sweep.run_study(cases, tmp_path, workers=1, quiet=True, figures=False, stop_after=2)
+    assert len(first) == 2  # "killed" after two cases
+    stamps = {sc.label: os.stat(tmp_path / "cases" / sc.label / "summary.json").st_mtime_ns for sc in cases[:2]}
+    rows = sweep.run_study(cases, tmp_path, workers=1, quiet=True, figures=False)
+    assert [r["status"] for r in rows] == ["done"] * 3
+    for label, t in stamps.items():
+        assert os.stat(tmp_path / "cases" / label / "summary.json").st_mtime_ns == t  # not redone
+    # a changed case is not taken for a finished one
+    changed = sweep.build_cases(tiny_base(**{"impact.speed": 90.0}), {"impact.orientation_deg": [0]})
+    assert sweep.finished(changed[0], tmp_path / "cases" / changed[0].label) is None
+
+
+def test_parallel_pool_gives_the_serial_results(tmp_path):
+    cases = sweep.build_cases(tiny_base(), {"impact.orientation_deg": [0, 90]})
+    serial = sweep.run_study(cases, tmp_path / "serial", workers=1, quiet=True, figures=False)
+    pool = sweep.run_study(cases, tmp_path / "pool", workers=2, quiet=True, figures=False)
+    for a, b in zip(serial, pool):
+        for k in ("rebound_speed", "rebound_omega", "energy_loss", "crater_depth"):
+            assert a[k] == b[k]  # 1 thread per case: bitwise
+
+
+def test_a_local_dask_cluster_gives_the_same_results(tmp_path):
+    pytest.importorskip("dask.distributed")
+    cases = sweep.build_cases(tiny_base(), {"impact.orientation_deg": [0, 90]})
+    local = sweep.run_study(cases, tmp_path / "local", workers=2, quiet=True, figures=False)
+    dask = sweep.run_study(cases, tmp_path / "dask", scheduler="local:2", quiet=True, figures=False)
+    assert [r["status"] for r in dask] == ["done", "done"]
+    for a, b in zip(local, dask):
+        for k in ("rebound_speed", "rebound_omega", "energy_loss", "crater_depth", "mechanism"):
+            assert a[k] == b[k]
+
+
+def test_table_h5_has_units(tmp_path):
+    h5py = pytest.importorskip("h5py")
+    cases = sweep.build_cases(tiny_base(), {"impact.orientation_deg": [30]})
+    rows = sweep.run_study(cases, tmp_path, workers=1, quiet=True, figures=False)
+    with h5py.File(tmp_path / "sweep.h5") as f:
+        t = f["table"]
+        assert t["rebound_speed"].attrs["unit"] == "m/s"
+        assert t["rebound_speed"][0] == rows[0]["rebound_speed"]
+        assert t["mechanism"].asstr()[0] == rows[0]["mechanism"]
+        assert np.isfinite(t["rake_angle_deg"][0])
+
+
+def test_cli_errors_and_list(tmp_path, capsys):
+    assert sweep.main(["--orientation", "0:10", "--out", str(tmp_path)]) == 2
+    assert "START:STOP:STEP" in capsys.readouterr().err
+    assert sweep.main(["--vary", "impact.nope=1,2", "--out", str(tmp_path)]) == 2
+    assert "impact.nope" in capsys.readouterr().err
+    assert sweep.main(["--particle", "A,B,C", "--list"]) == 0
+    out = capsys.readouterr().out.strip().splitlines()
+    assert len(out) == 36  # the paper's study: 3 particles x 12 orientations by default
+    meta = [json.dumps(x) for x in out]
+    assert "A" in meta[0] and "C" in meta[-1]
