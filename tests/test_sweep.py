@@ -104,6 +104,8 @@ def test_cli_errors_and_list(tmp_path, capsys):
     assert "START:STOP:STEP" in capsys.readouterr().err
     assert sweep.main(["--vary", "impact.nope=1,2", "--out", str(tmp_path)]) == 2
     assert "impact.nope" in capsys.readouterr().err
+    assert sweep.main(["--particle", "A", "--orientation", "-180:180:30", "--list"]) == 0
+    assert len(capsys.readouterr().out.strip().splitlines()) == 12
     assert sweep.main(["--particle", "A,B,C", "--list"]) == 0
     out = capsys.readouterr().out.strip().splitlines()
     assert len(out) == 36  # the paper's study: 3 particles x 12 orientations by default

@@ -452,8 +452,25 @@ def _sets(items) -> dict:
     return out
 
 
+def _join_negative_values(argv: list) -> list:
+    """--orientation -180:180:30 -> --orientation=-180:180:30 (argparse takes -1... for an option)."""
+    out, i = [], 0
+    while i < len(argv):
+        tok = argv[i]
+        nxt = argv[i + 1] if i + 1 < len(argv) else ""
+        if (tok.startswith("--") and "=" not in tok and len(nxt) > 1 and nxt[0] == "-"
+                and (nxt[1].isdigit() or nxt[1] == ".")):
+            out.append(f"{tok}={nxt}")
+            i += 2
+        else:
+            out.append(tok)
+            i += 1
+    return out
+
+
 def main(argv=None) -> int:
-    args = build_parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    args = build_parser().parse_args(_join_negative_values(argv))
     try:
         if args.threads < 1:
             raise SweepError(f"--threads {args.threads}: must be >= 1")

@@ -1,0 +1,45 @@
+"""The mechanism classifier on cases built to show each mechanism (docs/mechanisms.md).
+
+Coarse (0.2 mm nodes under a 5.46 mm particle), about 10-25 s each.
+"""
+
+import pytest
+
+from erosion import analysis, case, impact
+
+BUILT = {
+    # a blunt corner, rake -45 deg: material pushed aside, no chip
+    "ploughing": {"particle.shape": "square", "impact.orientation_deg": 0.0, "impact.angle_deg": 30.0,
+                  "impact.speed": 100.0},
+    # rake -15 deg, the centroid ahead of the corner: forward rotation, a lip pushed ahead
+    "cutting-I": {"particle.shape": "square", "impact.orientation_deg": 30.0, "impact.angle_deg": 30.0,
+                  "impact.speed": 100.0},
+    # the paper's validation case (rhombus, positive rake): backward rotation, a chip machined off
+    "cutting-II": {},
+    # a steep impact of the rhombus: backward rotation levers the particle back against its travel
+    "prying-off": {"impact.orientation_deg": 40.0, "impact.angle_deg": 75.0},
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("mechanism", list(BUILT))
+def test_built_case_shows_its_mechanism(tmp_path, mechanism):
+    c = case.load("default")
+    for k, v in {"target.spacing_mm": 0.2, "output.gif": False, **BUILT[mechanism]}.items():
+        c = case.apply_set(c, k, v)
+    s = impact.setup(c)
+    r = impact.ImpactRun(s, tmp_path, quiet=True).run()
+    res = analysis.impact_summary(s, r.frames, r.history())
+    backward = res["rebound_omega"] > 0
+    if mechanism == "ploughing":
+        assert s.descriptors.rake_deg == pytest.approx(-45.0)
+        assert res["removed_mass"] == 0 and res["crater_depth"] > 0
+    elif mechanism == "cutting-I":
+        assert not backward
+        assert res["lip_front"] > res["crater_depth"] / 3
+    elif mechanism == "cutting-II":
+        assert s.descriptors.rake_deg > 0
+        assert backward and res["removed_mass"] > 0
+    else:
+        assert backward and res["rebound_angle_deg"] > 90
+    assert res["mechanism"] == mechanism
