@@ -181,3 +181,11 @@ def test_default_case_rotates_backward_with_two_impacts(tmp_path):
     assert first["vertices"] == [s.descriptors.vertex]
     assert second["vertices"] != first["vertices"]
     assert res["craters"] >= 2
+
+
+def test_target_top_is_at_zero_when_depth_is_not_a_multiple_of_the_spacing():
+    c = case.apply_set(small_case(), "target.depth_mm", 2.45)  # 24.5 spacings
+    s = impact.setup(c)
+    assert s.state.x[1].max() == pytest.approx(-0.5 * s.d, abs=1e-12)
+    xc, ys = analysis.crater_profile(s.state.x, np.ones(s.state.n, bool), s.d, -2e-3, 2e-3)
+    np.testing.assert_allclose(ys, 0.0, atol=1e-12)

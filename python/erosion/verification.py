@@ -187,9 +187,14 @@ def target_block(cfg: solid.SolidConfig, length: float, depth: float, d: float, 
                  fixed_layers: int = 3, fixed_sides: bool = True) -> solid.SolidState:
     """The target block: a lattice of spacing d under Y = 0, x in [-L/2, L/2].
 
+    L and H are rounded to whole numbers of d (the top surface stays at Y = 0).
+
     The bottom layers (and the side layers when fixed_sides) are held fixed
     (itype 0); the top is free.
     """
+    # whole numbers of nodes; the top stays at Y = 0 when L or H is not a multiple of d
+    nx, ny = max(int(round(length / d)), 1), max(int(round(depth / d)), 1)
+    length, depth = nx * d, ny * d
     x = solid.lattice(-length / 2, length / 2, -depth, 0.0, d)
     n = x.shape[1]
     fixed = x[1] < -depth + fixed_layers * d
