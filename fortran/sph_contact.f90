@@ -57,6 +57,9 @@ module sph_contact
     integer :: ncontact = 0
     real(rk) :: max_pen = 0.0_rk
     integer(int64) :: corners = 0_int64 !< bit v-1 set: vertex v (v <= 62) touched the target
+    ! scratch of contact_forces, kept between steps
+    real(rk), allocatable :: best_pen(:), best_r(:), pw(:, :), nw(:, :)
+    integer, allocatable :: best_k(:), touched(:)
   end type body_t
 
 contains
@@ -91,27 +94,31 @@ contains
     type(neighbour_list_t), intent(in) :: nl
     real(rk), intent(inout) :: fnode(2, n)
     integer, allocatable, intent(inout) :: idxbuf(:)
-    real(rk) :: pw(2, b%nb), nw(2, b%nb), r(2), nav(2), hik, rn, rr, pen, fmag, ft(2), vrel(2), vt(2), &
+    real(rk) :: r(2), nav(2), hik, rn, rr, pen, fmag, ft(2), vrel(2), vt(2), &
                 vtn, arm(2), f(2), radius, nlen, vtl
     integer :: k, q, i, cnt, m, ntouch
-    real(rk), allocatable :: best_pen(:), best_r(:)
-    integer, allocatable :: best_k(:), touched(:)
     b%force = 0.0_rk
     b%torque = 0.0_rk
     b%ncontact = 0
     b%max_pen = 0.0_rk
     b%corners = 0_int64
     if (b%mode == BODY_NONE .or. b%nb == 0) return
-    call body_points_world(b, pw, nw)
+    if (allocated(b%best_pen)) then
+      if (size(b%best_pen) /= n .or. size(b%pw, 2) /= b%nb) deallocate (b%best_pen, b%best_r, b%best_k, b%touched, &
+                                                                        b%pw, b%nw)
+    end if
+    if (.not. allocated(b%best_pen)) then
+      allocate (b%best_pen(n), b%best_r(n), b%best_k(n), b%touched(n), b%pw(2, b%nb), b%nw(2, b%nb))
+      b%best_pen = 0.0_rk
+    end if
+    call body_points_world(b, b%pw, b%nw)
     radius = 0.5_rk*(maxval(h) + b%hb)
-    allocate (best_pen(n), best_r(n), best_k(n), touched(n))
-    best_pen = 0.0_rk
     ntouch = 0
     ! One contact per SPH node (paper Eq. 5: f_nj is the force on node j): the
     ! boundary point that penetrates it most.
     do k = 1, b%nb
       do
-        call neighbours_near(nl, 2, n, x, pw(:, k), radius, idxbuf, cnt)
+        call neighbours_near(nl, 2, n, x, b%pw(:, k), radius, idxbuf, cnt)
         if (cnt <= size(idxbuf)) exit
         deallocate (idxbuf)
         allocate (idxbuf(2*cnt))
@@ -119,10 +126,10 @@ contains
       do q = 1, cnt
         i = idxbuf(q)
         hik = 0.5_rk*(h(i) + b%hb)
-        r = pw(:, k) - x(:, i)
+        r = b%pw(:, k) - x(:, i)
         rr = r(1)**2 + r(2)**2
         if (rr >= hik*hik .or. rr <= 0.0_rk) cycle
-        nav = 0.5_rk*(nw(:, k) - normal(:, i))
+        nav = 0.5_rk*(b%nw(:, k) - normal(:, i))
         nlen = sqrt(nav(1)**2 + nav(2)**2)
         if (nlen <= 1.0e-12_rk) cycle
         nav = nav/nlen
@@ -134,32 +141,32 @@ contains
         end if
         if (pen <= 0.0_rk) cycle
         ! the nearest boundary point in range is the node's contact partner
-        if (best_pen(i) > 0.0_rk .and. rr >= best_r(i)**2) cycle
-        if (best_pen(i) <= 0.0_rk) then
+        if (b%best_pen(i) > 0.0_rk .and. rr >= b%best_r(i)**2) cycle
+        if (b%best_pen(i) <= 0.0_rk) then
           ntouch = ntouch + 1
-          touched(ntouch) = i
+          b%touched(ntouch) = i
         end if
-        best_pen(i) = pen
-        best_k(i) = k
-        best_r(i) = sqrt(rr)
+        b%best_pen(i) = pen
+        b%best_k(i) = k
+        b%best_r(i) = sqrt(rr)
       end do
     end do
     do m = 1, ntouch
-      i = touched(m)
-      k = best_k(i)
-      pen = best_pen(i)
-      fmag = (1.0_rk - b%chi)*max(mass(i)*pen/dt**2, 2.0_rk*mass(i)*c(i)*pen/(dt*best_r(i)))
+      i = b%touched(m)
+      k = b%best_k(i)
+      pen = b%best_pen(i)
+      fmag = (1.0_rk - b%chi)*max(mass(i)*pen/dt**2, 2.0_rk*mass(i)*c(i)*pen/(dt*b%best_r(i)))
       if (b%model == 2) then
-        f = fmag*nw(:, k)
+        f = fmag*b%nw(:, k)
       else
-        f = fmag*(x(:, i) - pw(:, k))/best_r(i)
+        f = fmag*(x(:, i) - b%pw(:, k))/b%best_r(i)
       end if
       if (b%mu > 0.0_rk) then
         ! Coulomb friction against the slip of the node relative to the body point
-        arm = pw(:, k) - b%xc
+        arm = b%pw(:, k) - b%xc
         vrel = v(:, i) - (b%vc + b%omega*[-arm(2), arm(1)])
-        vtn = vrel(1)*nw(1, k) + vrel(2)*nw(2, k)
-        vt = vrel - vtn*nw(:, k)
+        vtn = vrel(1)*b%nw(1, k) + vrel(2)*b%nw(2, k)
+        vt = vrel - vtn*b%nw(:, k)
         vtl = sqrt(vt(1)**2 + vt(2)**2)
         if (vtl > 0.0_rk) then
           ft = -b%mu*fmag*vt/vtl
@@ -177,6 +184,9 @@ contains
       if (tcon(1, i) < 0.0_rk) tcon(1, i) = time
       tcon(2, i) = time
       tcon(3, i) = max(tcon(3, i), pen/(0.5_rk*(h(i) + b%hb)))
+    end do
+    do m = 1, ntouch
+      b%best_pen(b%touched(m)) = 0.0_rk
     end do
     b%ncontact = ntouch
   end subroutine contact_forces

@@ -111,9 +111,16 @@ contains
     real(rk), parameter :: cub(3) = [1.0_rk, 15.0_rk/(7.0_rk*pi), 3.0_rk/(2.0_rk*pi)]
     q = r/h
     if (skf == KERNEL_CUBIC) then
-      fac = cub(dim)/h**dim
+      select case (dim)
+      case (1)
+        fac = cub(1)/h
+      case (2)
+        fac = cub(2)/(h*h)
+      case default
+        fac = cub(3)/(h*h*h)
+      end select
       if (q <= 1.0_rk) then
-        w = fac*(2.0_rk/3.0_rk - q*q + 0.5_rk*q**3)
+        w = fac*(2.0_rk/3.0_rk - q*q + 0.5_rk*q*q*q)
         dwdr = fac*q*(-2.0_rk + 1.5_rk*q)/h
       else if (q <= 2.0_rk) then
         t = 2.0_rk - q

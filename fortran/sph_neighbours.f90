@@ -41,12 +41,16 @@ module sph_neighbours
 contains
 
   !> Build the half pair list of the n particles at x(dim, n) with smoothing lengths h(n).
-  subroutine neighbours_build(nl, method, dim, n, x, h, kappa, st)
+  !> skin (optional, >= 0, a length): list the pairs closer than kappa (h_i + h_j)/2 + skin,
+  !> so that the list stays complete while no particle moves more than skin/2.
+  subroutine neighbours_build(nl, method, dim, n, x, h, kappa, st, skin)
     type(neighbour_list_t), intent(inout) :: nl
     integer, intent(in) :: method, dim, n
     real(rk), intent(in) :: x(dim, n), h(n), kappa
     type(status_t), intent(inout) :: st
+    real(rk), intent(in), optional :: skin
     integer :: nt, tid, i, k, p
+    real(rk) :: sk
     if (dim < 1 .or. dim > 3) then
       call status_set(st, SPH_ERR_INPUT, 'neighbours: dim must be 1, 2 or 3')
       return
@@ -65,13 +69,15 @@ contains
     !$ nt = omp_get_num_threads()
     !$omp end single
     !$omp end parallel
+    sk = 0.0_rk
+    if (present(skin)) sk = max(skin, 0.0_rk)
     call ensure_capacity(nl, n, nt)
-    if (method == NNPS_CELLS) call bin_particles(nl, dim, n, x, maxval(h)*kappa)
+    if (method == NNPS_CELLS) call bin_particles(nl, dim, n, x, maxval(h)*kappa + sk)
 
     !$omp parallel default(shared) private(tid) num_threads(nt)
     tid = 0
     !$ tid = omp_get_thread_num()
-    call search_block(nl, method, dim, n, x, h, kappa, tid, nt)
+    call search_block(nl, method, dim, n, x, h, kappa, sk, tid, nt)
     !$omp end parallel
 
     ! Concatenate the per-thread buffers in thread order (= ascending i).
@@ -208,10 +214,10 @@ contains
   end subroutine bin_particles
 
   !> Search the neighbours of the block of i owned by thread tid.
-  subroutine search_block(nl, method, dim, n, x, h, kappa, tid, nt)
+  subroutine search_block(nl, method, dim, n, x, h, kappa, skin, tid, nt)
     type(neighbour_list_t), intent(inout) :: nl
     integer, intent(in) :: method, dim, n, tid, nt
-    real(rk), intent(in) :: x(dim, n), h(n), kappa
+    real(rk), intent(in) :: x(dim, n), h(n), kappa, skin
     integer :: ibeg, iend, i, j, m, cnt, lo(3), hi(3), a, b, e, c, kc
     real(rk) :: r2, rc
     ibeg = int(int(tid, 8)*n/nt) + 1
@@ -225,7 +231,7 @@ contains
           do m = 1, dim
             r2 = r2 + (x(m, i) - x(m, j))**2
           end do
-          rc = kappa*0.5_rk*(h(i) + h(j))
+          rc = kappa*0.5_rk*(h(i) + h(j)) + skin
           if (r2 < rc*rc) call push(nl%buf(tid + 1), j, cnt)
         end do
       else
@@ -241,7 +247,7 @@ contains
                 do m = 1, dim
                   r2 = r2 + (x(m, i) - x(m, j))**2
                 end do
-                rc = kappa*0.5_rk*(h(i) + h(j))
+                rc = kappa*0.5_rk*(h(i) + h(j)) + skin
                 if (r2 < rc*rc) call push(nl%buf(tid + 1), j, cnt)
               end do
             end do

@@ -70,7 +70,17 @@ module sph_solid
     real(rk), allocatable :: xsph(:, :)   !< (2, n) XSPH velocity correction
     real(rk) :: wdp = 1.0_rk              !< W(as_dp) for the artificial stress
     real(rk) :: reaction(2) = 0.0_rk      !< sum of m a over the fixed nodes: the boundary's reaction
+    real(rk), allocatable :: x_build(:, :), h_build(:) !< positions and h at the last list build
+    real(rk) :: skin = 0.0_rk             !< skin of the current list (a length)
+    logical :: have_list = .false.
+    integer :: builds = 0                 !< list builds so far (for the benchmarks)
   end type solid_work_t
+
+  !> Verlet skin of the neighbour list as a fraction of max(h): the list holds
+  !> the pairs within kappa h + skin and is rebuilt once a particle has moved
+  !> skin/2. Pairs beyond the kernel's support add exact zeros, so the rates
+  !> do not depend on it; 0 rebuilds the list every evaluation.
+  real(rk), public :: solid_skin_fraction = 0.1_rk
 
 contains
 
@@ -131,6 +141,29 @@ contains
                                          ws%apair(3, max(npairs + npairs/4, 16)))
   end subroutine work_setup
 
+  !> True when the pair list must be rebuilt: none yet, another n or h, or a
+  !> particle has moved more than skin/2 since the build.
+  logical function list_is_stale(ws, dim, n, x, h) result(stale)
+    type(solid_work_t), intent(in) :: ws
+    integer, intent(in) :: dim, n
+    real(rk), intent(in) :: x(dim, n), h(n)
+    real(rk) :: d2
+    integer :: i
+    logical :: hchanged
+    stale = .true.
+    if (.not. ws%have_list .or. ws%skin <= 0.0_rk) return
+    if (ws%nl%n /= n .or. size(ws%x_build, 1) /= dim) return
+    d2 = 0.0_rk
+    hchanged = .false.
+    !$omp parallel do default(shared) private(i) reduction(max:d2) reduction(.or.:hchanged) schedule(static)
+    do i = 1, n
+      d2 = max(d2, sum((x(:, i) - ws%x_build(:, i))**2))
+      hchanged = hchanged .or. h(i) /= ws%h_build(i)
+    end do
+    !$omp end parallel do
+    stale = hchanged .or. 4.0_rk*d2 >= ws%skin**2
+  end function list_is_stale
+
   !> Pressure and sound speed of one particle (bulk c from the EOS).
   pure elemental subroutine solid_eos(cfg, rho, e, p, c)
     type(solid_config_t), intent(in) :: cfg
@@ -164,8 +197,19 @@ contains
     real(rk) :: lmat(2, 2)
 
     dim = cfg%dim
-    call neighbours_build(ws%nl, NNPS_CELLS, dim, n, x, h, kernel_support(cfg%skf), st)
-    if (.not. status_ok(st)) return
+    if (list_is_stale(ws, dim, n, x, h)) then
+      ws%skin = max(solid_skin_fraction, 0.0_rk)*maxval(h)
+      call neighbours_build(ws%nl, NNPS_CELLS, dim, n, x, h, kernel_support(cfg%skf), st, ws%skin)
+      if (.not. status_ok(st)) return
+      if (allocated(ws%x_build)) then
+        if (size(ws%x_build, 2) /= n .or. size(ws%x_build, 1) /= dim) deallocate (ws%x_build, ws%h_build)
+      end if
+      if (.not. allocated(ws%x_build)) allocate (ws%x_build(dim, n), ws%h_build(n))
+      ws%x_build = x
+      ws%h_build = h
+      ws%have_list = .true.
+      ws%builds = ws%builds + 1
+    end if
     call work_setup(ws, n, ws%nl%npairs)
     call pairsum_setup(ws%ps, 8, n)
     if (cfg%art_stress) then
@@ -257,7 +301,7 @@ contains
         lmat(2, 1) = ws%lgrad(3, i)
         lmat(2, 2) = ws%lgrad(4, i)
         if (cfg%shear_modulus > 0.0_rk) then
-          call jaumann_rate(tau(1, i), tau(2, i), tau(3, i), tau(4, i), lmat, cfg%shear_modulus, &
+          call jaumann_rate(tau(1, i), tau(2, i), tau(3, i), lmat, cfg%shear_modulus, &
                             dtau(1, i), dtau(2, i), dtau(3, i), dtau(4, i))
         else
           dtau(:, i) = 0.0_rk

@@ -48,7 +48,8 @@ contains
     real(rk), allocatable :: v_min(:, :), rho_min(:), e_min(:), tau_min(:, :), fnode(:, :), vbar(:, :)
     integer, allocatable :: idxbuf(:)
     real(rk) :: dt, dtbar, half, sy, deps, vb_min(2), om_min, vmag, dtc, dta, amag
-    integer :: s, i, dim, ibad
+    integer :: s, i, m, dim, ibad
+    real(rk) :: ekin, eint
     character(len=200) :: buf
 
     dim = cfg%dim
@@ -61,6 +62,7 @@ contains
       call status_set(st, SPH_ERR_INPUT, 'body mass and inertia must be > 0')
     if (.not. status_ok(st)) return
     allocate (v_min(dim, n), rho_min(n), e_min(n), tau_min(4, n), fnode(2, n), vbar(dim, n), idxbuf(256))
+    fnode = 0.0_rk  ! only the entries of the contact nodes are ever set, and cleared after use
 
     do s = 1, nsteps
       istep = istep + 1
@@ -120,10 +122,11 @@ contains
 
       ! Contact with the rigid body.
       if (body%mode /= BODY_NONE) then
-        fnode = 0.0_rk
         call contact_forces(body, n, x, v, mass, c, h, ws%normal, itype, dt, time, ws%nl, fnode, tcon, idxbuf)
-        do i = 1, n
+        do m = 1, body%ncontact
+          i = body%touched(m)
           if (itype(i) > 0) dv(:, i) = dv(:, i) + fnode(:, i)/mass(i)
+          fnode(:, i) = 0.0_rk
         end do
       end if
 
@@ -181,8 +184,14 @@ contains
       hist(1:2, s) = [time, dt]
       hist(3:8, s) = [body%xc, body%vc, body%theta, body%omega]
       hist(9:12, s) = [body%force, body%torque, real(body%ncontact, rk)]
-      hist(13, s) = 0.5_rk*sum(mass*sum(v**2, dim=1))
-      hist(14, s) = sum(mass*e)
+      ekin = 0.0_rk
+      eint = 0.0_rk
+      do i = 1, n
+        ekin = ekin + mass(i)*sum(v(:, i)**2)
+        eint = eint + mass(i)*e(i)
+      end do
+      hist(13, s) = 0.5_rk*ekin
+      hist(14, s) = eint
       hist(15:16, s) = ws%reaction
       hist(17, s) = body%max_pen
       hist(18, s) = real(body%corners, rk)

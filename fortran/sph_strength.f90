@@ -70,31 +70,26 @@ contains
   !>   dtau_yy = 2G (eps_yy - tr/3) - 2 w_xy tau_xy
   !>   dtau_xy = 2G eps_xy          + w_xy (tau_yy - tau_xx)
   !>   dtau_zz = 2G (0      - tr/3)
-  !> (eps_zz = 0 and W has no z row in plane strain, so tau_zz only rotates
-  !> into itself.) Evaluated below as the full 3x3 tensor expression.
-  pure subroutine jaumann_rate(tau_xx, tau_yy, tau_xy, tau_zz, dvdx, g, dtau_xx, dtau_yy, dtau_xy, &
-                               dtau_zz)
-    real(rk), intent(in) :: tau_xx, tau_yy, tau_xy, tau_zz  !< deviatoric stress (Pa)
+  !> (eps_zz = 0 and W has no z row or column in plane strain, so tau_zz
+  !> does not enter the rates.) Evaluated below in this component form.
+  pure subroutine jaumann_rate(tau_xx, tau_yy, tau_xy, dvdx, g, dtau_xx, dtau_yy, dtau_xy, dtau_zz)
+    real(rk), intent(in) :: tau_xx, tau_yy, tau_xy           !< in-plane deviatoric stress (Pa)
     real(rk), intent(in) :: dvdx(2, 2)                      !< dvdx(a,b) = d v_a / d x_b (1/s)
     real(rk), intent(in) :: g                               !< shear modulus G (Pa)
     real(rk), intent(out) :: dtau_xx, dtau_yy, dtau_xy, dtau_zz  !< d tau / dt (Pa/s)
-    real(rk) :: vel_grad(3, 3), strain_rate(3, 3), spin(3, 3), tau(3, 3), rate(3, 3)
-    real(rk) :: trace
-    integer :: k
-    vel_grad = 0.0_rk
-    vel_grad(1:2, 1:2) = dvdx
-    strain_rate = 0.5_rk*(vel_grad + transpose(vel_grad))
-    spin = 0.5_rk*(vel_grad - transpose(vel_grad))
-    tau = reshape([tau_xx, tau_xy, 0.0_rk, tau_xy, tau_yy, 0.0_rk, 0.0_rk, 0.0_rk, tau_zz], [3, 3])
-    trace = strain_rate(1, 1) + strain_rate(2, 2) + strain_rate(3, 3)
-    rate = 2.0_rk*g*strain_rate + matmul(spin, tau) - matmul(tau, spin)
-    do k = 1, 3
-      rate(k, k) = rate(k, k) - 2.0_rk*g*trace/3.0_rk
-    end do
-    dtau_xx = rate(1, 1)
-    dtau_yy = rate(2, 2)
-    dtau_xy = rate(1, 2)
-    dtau_zz = rate(3, 3)
+    real(rk) :: d11, d22, d12, w12, tr3, g2
+    ! D = (L + L^T)/2, W = (L - L^T)/2 (in plane; the zz rates vanish in plane strain);
+    ! dtau/dt = 2 G (D - tr D / 3 I) + W tau - tau W, written out for the 2D deviator
+    d11 = dvdx(1, 1)
+    d22 = dvdx(2, 2)
+    d12 = 0.5_rk*(dvdx(1, 2) + dvdx(2, 1))
+    w12 = 0.5_rk*(dvdx(1, 2) - dvdx(2, 1))
+    tr3 = (d11 + d22)/3.0_rk
+    g2 = 2.0_rk*g
+    dtau_xx = g2*(d11 - tr3) + 2.0_rk*w12*tau_xy
+    dtau_yy = g2*(d22 - tr3) - 2.0_rk*w12*tau_xy
+    dtau_xy = g2*d12 + w12*(tau_yy - tau_xx)
+    dtau_zz = -g2*tr3
   end subroutine jaumann_rate
 
   !> von Mises equivalent stress sqrt(3 J2), J2 = tau:tau/2 with the

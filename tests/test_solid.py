@@ -92,3 +92,30 @@ def test_time_step_obeys_the_cfl_and_acceleration_limits():
     h = st.h.min()
     assert np.all(hist[:, 1] <= 0.3 * h / c_l * 1.0001)
     assert np.all(hist[:, 1] > 0.2 * h / c_l)
+
+
+def test_verlet_skin_does_not_change_the_impact(tmp_path):
+    """The pair list with a skin (rebuilt after skin/2 of motion) gives the rates of
+    a list rebuilt every step, bit for bit: pairs beyond the support add zeros."""
+    from erosion import case, core, impact
+
+    c = case.load("default")
+    for k, v in {"particle.shape": "square", "particle.side_mm": 1.0, "target.length_mm": 4.0,
+                 "target.depth_mm": 1.5, "impact.x_mm": 0.0, "impact.gap_mm": 0.0}.items():
+        c = case.apply_set(c, k, v)
+    old = core.neighbour_skin()
+    runs = []
+    try:
+        for skin in (0.0, 0.1, 0.3):
+            core.neighbour_skin(skin)
+            s = impact.setup(c)
+            h = solid.advance(s.cfg, s.state, 400, body=s.body, box=s.box)
+            assert h[:, 11].max() > 0  # in contact
+            runs.append((s.state.x.copy(), s.state.v.copy(), s.state.tau.copy(), s.body.state.copy(), h))
+    finally:
+        core.neighbour_skin(old)
+    for other in runs[1:]:
+        for a, b in zip(runs[0], other):
+            np.testing.assert_array_equal(a, b)
+    with pytest.raises(core.CoreError, match="skin"):
+        core.neighbour_skin(-1.0)

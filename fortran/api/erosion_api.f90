@@ -27,6 +27,30 @@ subroutine api_set_threads(nthreads, ierr, errmsg)
   !$ call omp_set_num_threads(nthreads)
 end subroutine api_set_threads
 
+!> The Verlet skin of the solid's neighbour list, as a fraction of max(h)
+!> (0: rebuild the list at every rate evaluation). Returns the value in force.
+subroutine api_neighbour_skin(fraction, set, current, ierr, errmsg)
+  use iso_c_binding, only: c_double
+  use sph_solid, only: solid_skin_fraction
+  implicit none
+  real(c_double), intent(in) :: fraction
+  integer, intent(in) :: set
+  real(c_double), intent(out) :: current
+  integer, intent(out) :: ierr
+  character(len=512), intent(out) :: errmsg
+  ierr = 0
+  errmsg = ''
+  if (set /= 0) then
+    if (.not. (fraction >= 0.0_c_double .and. fraction <= 1.0_c_double)) then
+      ierr = 1
+      errmsg = 'neighbour skin must be in [0, 1] (a fraction of h)'
+    else
+      solid_skin_fraction = fraction
+    end if
+  end if
+  current = solid_skin_fraction
+end subroutine api_neighbour_skin
+
 !> Kernel W(r, h) and dW/dr at n distances (for tests and plots).
 subroutine api_kernel(skf, dim, n, r, h, w, dwdr, ierr, errmsg)
   use iso_c_binding, only: c_double

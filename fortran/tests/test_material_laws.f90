@@ -164,7 +164,7 @@ contains
     tau(1, 2) = 7.0e6_rk
     tau(2, 1) = 7.0e6_rk
     dvdx = reshape([0.3_rk, -1.1_rk, 0.7_rk, -0.2_rk], [2, 2])
-    call jaumann_rate(tau(1, 1), tau(2, 2), tau(1, 2), tau(3, 3), dvdx, shear_g, d_xx, d_yy, d_xy, d_zz)
+    call jaumann_rate(tau(1, 1), tau(2, 2), tau(1, 2), dvdx, shear_g, d_xx, d_yy, d_xy, d_zz)
     ! Paper Eq. 3: 2G(eps^ab - delta^ab eps^cc/3) + tau^ac gam^bc + tau^cb gam^ac,
     ! eps^ab = (v^a,b + v^b,a)/2, gam^ab = (v^a,b - v^b,a)/2.
     lfull = 0.0_rk
@@ -192,14 +192,14 @@ contains
     call check('jaumann_traceless', d_xx + d_yy + d_zz, 0.0_rk, 0.0_rk, 1.0e-3_rk)
     ! Hand value, uniaxial strain rate d = 1: dtau_xx = 4G/3, dtau_yy = dtau_zz = -2G/3.
     dvdx = reshape([1.0_rk, 0.0_rk, 0.0_rk, 0.0_rk], [2, 2])
-    call jaumann_rate(0.0_rk, 0.0_rk, 0.0_rk, 0.0_rk, dvdx, shear_g, d_xx, d_yy, d_xy, d_zz)
+    call jaumann_rate(0.0_rk, 0.0_rk, 0.0_rk, dvdx, shear_g, d_xx, d_yy, d_xy, d_zz)
     call check('jaumann_uniaxial_xx', d_xx, 4.0_rk*shear_g/3.0_rk, 1.0e-14_rk, 0.0_rk)
     call check('jaumann_uniaxial_yy', d_yy, -2.0_rk*shear_g/3.0_rk, 1.0e-14_rk, 0.0_rk)
     call check('jaumann_uniaxial_zz', d_zz, -2.0_rk*shear_g/3.0_rk, 1.0e-14_rk, 0.0_rk)
     ! Hand value, counter-clockwise spin omega = 1 on tau = diag(1e6, -1e6, 0):
     ! W tau - tau W gives dtau_xy = omega (tau_xx - tau_yy) = 2e6, dtau_xx = 0.
     dvdx = reshape([0.0_rk, 1.0_rk, -1.0_rk, 0.0_rk], [2, 2])
-    call jaumann_rate(1.0e6_rk, -1.0e6_rk, 0.0_rk, 0.0_rk, dvdx, shear_g, d_xx, d_yy, d_xy, d_zz)
+    call jaumann_rate(1.0e6_rk, -1.0e6_rk, 0.0_rk, dvdx, shear_g, d_xx, d_yy, d_xy, d_zz)
     call check('jaumann_spin_xy', d_xy, 2.0e6_rk, 1.0e-14_rk, 0.0_rk)
     call check('jaumann_spin_xx', d_xx, 0.0_rk, 0.0_rk, 1.0e-9_rk)
   end subroutine test_jaumann_pointwise
@@ -210,7 +210,7 @@ contains
     real(rk), intent(in) :: dvdx(2, 2), dt, sigma_y
     real(rk), intent(out) :: deps_p
     real(rk) :: d(4)
-    call jaumann_rate(tau(1), tau(2), tau(3), tau(4), dvdx, shear_g, d(1), d(2), d(3), d(4))
+    call jaumann_rate(tau(1), tau(2), tau(3), dvdx, shear_g, d(1), d(2), d(3), d(4))
     tau = tau + dt*d
     call radial_return(tau(1), tau(2), tau(3), tau(4), sigma_y, shear_g, deps_p)
   end subroutine point_step
@@ -341,9 +341,9 @@ contains
     dvdx = reshape([0.0_rk, omega, -omega, 0.0_rk], [2, 2])
     dt = theta/omega/real(n_steps, rk)
     do step = 1, n_steps
-      call jaumann_rate(tau(1), tau(2), tau(3), tau(4), dvdx, shear_g, d(1), d(2), d(3), d(4))
+      call jaumann_rate(tau(1), tau(2), tau(3), dvdx, shear_g, d(1), d(2), d(3), d(4))
       half = tau + 0.5_rk*dt*d
-      call jaumann_rate(half(1), half(2), half(3), half(4), dvdx, shear_g, d(1), d(2), d(3), d(4))
+      call jaumann_rate(half(1), half(2), half(3), dvdx, shear_g, d(1), d(2), d(3), d(4))
       tau = tau + dt*d
     end do
   end subroutine spin_run

@@ -108,6 +108,15 @@ def set_threads(n: int) -> None:
     check(ierr, msg)
 
 
+def neighbour_skin(fraction: float | None = None) -> float:
+    """The solid's Verlet skin as a fraction of max(h) (default 0.1); with an
+    argument, set it first (0 rebuilds the pair list at every evaluation).
+    The rates do not depend on it: pairs beyond the kernel support add zeros."""
+    cur, ierr, msg = _core.api_neighbour_skin(float(fraction or 0.0), int(fraction is not None))
+    check(ierr, msg)
+    return float(cur)
+
+
 def kernel(skf: int, dim: int, r, h: float):
     """Kernel W(r, h) and dW/dr (skf 1 cubic spline, 2 Gauss, 3 quintic)."""
     r = np.ascontiguousarray(r, dtype=np.float64)
