@@ -189,3 +189,27 @@ def test_target_top_is_at_zero_when_depth_is_not_a_multiple_of_the_spacing():
     assert s.state.x[1].max() == pytest.approx(-0.5 * s.d, abs=1e-12)
     xc, ys = analysis.crater_profile(s.state.x, np.ones(s.state.n, bool), s.d, -2e-3, 2e-3)
     np.testing.assert_allclose(ys, 0.0, atol=1e-12)
+
+
+@pytest.mark.slow
+def test_one_and_two_threads_give_the_same_impact(tmp_path):
+    """The default case at 0.2 mm on 1 and on 2 OpenMP threads: the thread
+    slices are summed in another order, so round-off differs; the crater
+    depth and the rebound velocity agree within 0.5 %."""
+    from erosion import core
+
+    c = case.apply_set(case.apply_set(case.load("default"), "target.spacing_mm", 0.2), "output.gif", False)
+    old = core.threads()
+    res = []
+    try:
+        for nt in (1, 2):
+            core.set_threads(nt)
+            s, r, h = run(c, tmp_path / f"t{nt}")
+            res.append(analysis.impact_summary(s, r.frames, h))
+    finally:
+        core.set_threads(old)
+    a, b = res
+    assert b["crater_depth"] == pytest.approx(a["crater_depth"], rel=5e-3)
+    assert b["rebound_speed"] == pytest.approx(a["rebound_speed"], rel=5e-3)
+    va, vb = np.array(a["rebound_velocity"]), np.array(b["rebound_velocity"])
+    assert np.linalg.norm(vb - va) <= 5e-3 * np.linalg.norm(va)
