@@ -7,8 +7,13 @@ one JSON line: {"bench": "impact", "spacing_mm", "n", "steps", "threads",
 
 The steps measured start at the first contact of the default rhombus (85 m/s,
 50 deg) on OFHC copper, so contact, plasticity and the rigid body are all in.
+A last line {"bench": "impact-summary", ...} gives the ratios measured in this
+run: the speed-up of the most threads over 1 per spacing, and the time per
+particle-step of each spacing over the coarsest one's (O(N): 16x the
+particles from 0.2 to 0.05 mm). --memory adds a run at 0.028 mm (about
+100,000 nodes) for the peak memory per particle.
 Usage: python benchmarks/bench_impact.py [--spacings 0.2 0.1 0.05] [--threads 1 2]
-       [--steps 200] [--repeats 3]
+       [--steps 200] [--repeats 5] [--memory]
 """
 
 from __future__ import annotations
@@ -49,8 +54,10 @@ def main(argv=None):
     ap.add_argument("--spacings", type=float, nargs="+", default=[0.2, 0.1, 0.05])
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--steps", type=int, default=200)
-    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--memory", action="store_true", help="add a run at 0.028 mm (~100k nodes), 2 repeats")
     args = ap.parse_args(argv)
+    rows = []
     for sp in args.spacings:
         for nt in args.threads:
             env = dict(os.environ, OMP_NUM_THREADS=str(nt))
@@ -59,13 +66,36 @@ def main(argv=None):
             d = json.loads(r.stdout.strip().splitlines()[-1])
             med = statistics.median(d["walls"])
             n = d["n"]
-            print(json.dumps({"bench": "impact", "spacing_mm": sp, "n": n, "steps": args.steps, "threads": nt,
-                              "neighbours_per_particle": 2 * d["pairs"] / n,
-                              "wall_s": [round(w, 5) for w in d["walls"]], "median_s": med,
-                              "particle_steps_per_s": n * args.steps / med,
-                              "ns_per_particle_step": 1e9 * med / (n * args.steps),
-                              "peak_rss_mb": d["rss_mb"], "bytes_per_particle": d["rss_mb"] * 2**20 / n}),
-                  flush=True)
+            row = {"bench": "impact", "spacing_mm": sp, "n": n, "steps": args.steps, "threads": nt,
+                   "neighbours_per_particle": 2 * d["pairs"] / n,
+                   "wall_s": [round(w, 5) for w in d["walls"]], "median_s": med,
+                   "particle_steps_per_s": n * args.steps / med,
+                   "ns_per_particle_step": 1e9 * med / (n * args.steps),
+                   "peak_rss_mb": d["rss_mb"], "bytes_per_particle": d["rss_mb"] * 2**20 / n}
+            rows.append(row)
+            print(json.dumps(row), flush=True)
+    summary = {"bench": "impact-summary", "speedup_vs_1_thread": {}, "ns_per_particle_step_vs_coarsest": {}}
+    key = {(r["spacing_mm"], r["threads"]): r for r in rows}
+    tmax = max(args.threads)
+    for sp in args.spacings:
+        if (sp, 1) in key and tmax > 1:
+            summary["speedup_vs_1_thread"][f"{sp}mm_{tmax}threads"] = (key[(sp, 1)]["median_s"]
+                                                                        / key[(sp, tmax)]["median_s"])
+    coarse = args.spacings[0]
+    for nt in args.threads:
+        for sp in args.spacings[1:]:
+            summary["ns_per_particle_step_vs_coarsest"][f"{sp}mm_vs_{coarse}mm_{nt}threads"] = (
+                key[(sp, nt)]["ns_per_particle_step"] / key[(coarse, nt)]["ns_per_particle_step"])
+    if args.memory:
+        env = dict(os.environ, OMP_NUM_THREADS=str(tmax))
+        r = subprocess.run([sys.executable, "-c", CHILD, "0.028", "50", "2"], capture_output=True, text=True,
+                           env=env, check=True)
+        d = json.loads(r.stdout.strip().splitlines()[-1])
+        med = statistics.median(d["walls"])
+        summary["memory"] = {"n": d["n"], "threads": tmax, "peak_rss_mb": d["rss_mb"],
+                             "bytes_per_particle": d["rss_mb"] * 2**20 / d["n"],
+                             "particle_steps_per_s": d["n"] * 50 / med}
+    print(json.dumps(summary), flush=True)
 
 
 if __name__ == "__main__":
