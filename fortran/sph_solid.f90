@@ -18,9 +18,9 @@
 !> Particle types: itype > 0 material that moves; itype = 0 material held
 !> fixed (the boundary layers: v = 0, but rho, e, tau evolve).
 module sph_solid
-  use sph_kinds, only: rk
+  use sph_kinds, only: rk, pi
   use sph_status, only: status_t, status_set, status_ok, SPH_ERR_INPUT
-  use sph_kernels, only: kernel_w_dwdr, kernel_factor, kernel_shape, kernel_valid, kernel_support
+  use sph_kernels, only: KERNEL_CUBIC, kernel_w_dwdr, kernel_factor, kernel_shape, kernel_valid, kernel_support
   use sph_neighbours, only: neighbour_list_t, neighbours_build, NNPS_CELLS
   use sph_pairsum, only: pairsum_t, pairsum_setup
   use sph_eos, only: eos_mie_gruneisen
@@ -68,6 +68,9 @@ module sph_solid
     real(rk), allocatable :: rart(:, :)   !< (3, n) artificial stress R
     real(rk), allocatable :: apair(:, :)  !< (3, npairs) A_ij of the momentum equation, reused by the energy
     real(rk), allocatable :: xsph(:, :)   !< (2, n) XSPH velocity correction
+    real(rk), allocatable :: rinv(:)      !< (n) 1/rho of this evaluation
+    real(rk), allocatable :: vol(:)       !< (n) m/rho of this evaluation
+    real(rk), allocatable :: s2(:, :)     !< (3, n) sigma/rho^2 (momentum form 2)
     real(rk) :: wdp = 1.0_rk              !< W(as_dp) for the artificial stress
     real(rk) :: reaction(2) = 0.0_rk      !< sum of m a over the fixed nodes: the boundary's reaction
     real(rk), allocatable :: x_build(:, :), h_build(:) !< positions and h at the last list build
@@ -130,10 +133,10 @@ contains
     type(solid_work_t), intent(inout) :: ws
     integer, intent(in) :: n, npairs
     if (allocated(ws%lgrad)) then
-      if (size(ws%lgrad, 2) /= n) deallocate (ws%lgrad, ws%normal, ws%sig, ws%rart, ws%xsph)
+      if (size(ws%lgrad, 2) /= n) deallocate (ws%lgrad, ws%normal, ws%sig, ws%rart, ws%xsph, ws%rinv, ws%s2, ws%vol)
     end if
     if (.not. allocated(ws%lgrad)) allocate (ws%lgrad(4, n), ws%normal(2, n), ws%sig(3, n), ws%rart(3, n), &
-                                              ws%xsph(2, n))
+                                              ws%xsph(2, n), ws%rinv(n), ws%s2(3, n), ws%vol(n))
     if (allocated(ws%w)) then
       if (size(ws%w) < npairs) deallocate (ws%w, ws%dwdx, ws%apair)
     end if
@@ -194,9 +197,13 @@ contains
     integer :: i, k, j, t, dim, a
     real(rk) :: dx(2), dw(2), dvv(2), li(4), gi(2), vi(2), fij(2), fi(2), ei, eij, gnorm
     real(rk) :: aij(3), mh, vr, rr, muv, piv, fn, hmean, xi(2), wq, vj, vo
-    real(rk) :: lmat(2, 2)
+    real(rk) :: lmat(2, 2), hinv, q, fac, rbar, wdp_inv
+    integer :: as_ni
+    logical :: cubic2d
+    real(rk), parameter :: CUBIC_2D = 15.0_rk/(7.0_rk*pi)
 
     dim = cfg%dim
+    cubic2d = cfg%skf == KERNEL_CUBIC .and. dim == 2
     if (list_is_stale(ws, dim, n, x, h)) then
       ws%skin = max(solid_skin_fraction, 0.0_rk)*maxval(h)
       call neighbours_build(ws%nl, NNPS_CELLS, dim, n, x, h, kernel_support(cfg%skf), st, ws%skin)
@@ -212,19 +219,30 @@ contains
     end if
     call work_setup(ws, n, ws%nl%npairs)
     call pairsum_setup(ws%ps, 8, n)
+    as_ni = 0
+    wdp_inv = 0.0_rk
     if (cfg%art_stress) then
+      if (abs(cfg%as_n - anint(cfg%as_n)) == 0.0_rk .and. cfg%as_n >= 1.0_rk .and. cfg%as_n <= 16.0_rk) &
+        as_ni = nint(cfg%as_n)
       hmean = sum(h)/n
       ws%wdp = kernel_factor(cfg%skf, dim, hmean)*kernel_shape(cfg%skf, cfg%as_dp/hmean)
+      wdp_inv = 1.0_rk/ws%wdp
     end if
 
     associate (acc => ws%ps%acc, nt => ws%ps%nt)
       ! Pass 1: kernels, velocity gradient, colour gradient.
       !$omp parallel default(shared) private(i, k, j, t, a, dx, dw, dvv, li, gi, vi, gnorm, fi, ei, fij, eij, aij) &
-      !$omp& private(fn, vr, rr, mh, muv, piv, xi, wq, vj, vo)
+      !$omp& private(fn, vr, rr, mh, muv, piv, xi, wq, vj, vo, hinv, q, fac, rbar)
       t = thread_id()
       acc(1:8, :, t) = 0.0_rk
       !$omp do schedule(static)
       do i = 1, n
+        ws%vol(i) = mass(i)/rho(i)
+      end do
+      !$omp end do
+      !$omp do schedule(static)
+      do i = 1, n
+        vo = ws%vol(i)
         li = 0.0_rk
         gi = 0.0_rk
         xi = 0.0_rk
@@ -236,19 +254,37 @@ contains
           dx(2) = 0.0_rk
           if (dim == 2) dx(2) = x(2, i) - x(2, j)
           rr = sqrt(dx(1)**2 + dx(2)**2)
-          call kernel_w_dwdr(cfg%skf, dim, rr, 0.5_rk*(h(i) + h(j)), ws%w(k), wq)
-          if (rr > 0.0_rk) then
-            dw = wq/rr*dx
+          if (cubic2d) then
+            ! The 2D cubic spline with one division per pair (the pair loop is bound
+            ! by the latency of its divisions): inside q <= 1, (dW/dr)/r = fac (1.5 q - 2)/h^2.
+            hinv = 2.0_rk/(h(i) + h(j))
+            q = rr*hinv
+            fac = CUBIC_2D*hinv*hinv
+            if (q <= 1.0_rk) then
+              ws%w(k) = fac*(2.0_rk/3.0_rk - q*q + 0.5_rk*q*q*q)
+              dw = (fac*hinv*hinv*(1.5_rk*q - 2.0_rk))*dx
+            else if (q <= 2.0_rk) then
+              q = 2.0_rk - q
+              ws%w(k) = fac*q*q*q*(1.0_rk/6.0_rk)  ! a constant factor, not a division
+              dw = (-0.5_rk*fac*q*q*hinv/rr)*dx
+            else
+              ws%w(k) = 0.0_rk
+              dw = 0.0_rk
+            end if
           else
-            dw = 0.0_rk
+            call kernel_w_dwdr(cfg%skf, dim, rr, 0.5_rk*(h(i) + h(j)), ws%w(k), wq)
+            if (rr > 0.0_rk) then
+              dw = wq/rr*dx
+            else
+              dw = 0.0_rk
+            end if
           end if
           ws%dwdx(:, k) = dw
           dvv(1) = v(1, j) - vi(1)
           dvv(2) = 0.0_rk
           if (dim == 2) dvv(2) = v(2, j) - vi(2)
           ! L_ab += V_j (v_j - v_i)_a dW_b ; for j: V_i (v_j - v_i)_a dW_b as well
-          vj = mass(j)/rho(j)
-          vo = mass(i)/rho(i)
+          vj = ws%vol(j)
           li(1) = li(1) + vj*dvv(1)*dw(1)
           li(2) = li(2) + vj*dvv(1)*dw(2)
           li(3) = li(3) + vj*dvv(2)*dw(1)
@@ -309,6 +345,8 @@ contains
         ws%sig(1, i) = -p(i) + tau(1, i)
         ws%sig(2, i) = -p(i) + tau(2, i)
         ws%sig(3, i) = tau(3, i)
+        ws%rinv(i) = 1.0_rk/rho(i)
+        ws%s2(:, i) = ws%sig(:, i)*ws%rinv(i)**2
         if (cfg%art_stress) then
           call artificial_stress(ws%sig(:, i), rho(i), cfg%as_eps, ws%rart(:, i))
         else
@@ -334,12 +372,17 @@ contains
           dvv = 0.0_rk
           dvv(1:dim) = v(:, j) - vi(1:dim)
           if (cfg%form == 1) then
-            aij = (ws%sig(:, i) + ws%sig(:, j))/(rho(i)*rho(j))
+            aij = (ws%sig(:, i) + ws%sig(:, j))*(ws%rinv(i)*ws%rinv(j))
           else
-            aij = ws%sig(:, i)/rho(i)**2 + ws%sig(:, j)/rho(j)**2
+            aij = ws%s2(:, i) + ws%s2(:, j)
           end if
           if (cfg%art_stress) then
-            fn = (ws%w(k)/ws%wdp)**cfg%as_n
+            fn = ws%w(k)*wdp_inv
+            if (as_ni > 0) then
+              fn = fn**as_ni  ! a whole exponent (GMS: n = 4) by multiplications, not pow()
+            else
+              fn = fn**cfg%as_n
+            end if
             aij = aij + fn*(ws%rart(:, i) + ws%rart(:, j))
           end if
           ! Monaghan viscosity (Liu & Liu eq. 4.66) for approaching pairs.
@@ -347,8 +390,11 @@ contains
           if (vr < 0.0_rk) then
             rr = dot_product(dx, dx)
             mh = 0.5_rk*(h(i) + h(j))
-            muv = mh*vr/(rr + (cfg%etq*mh)**2)
-            piv = (cfg%beta*muv - cfg%alpha*0.5_rk*(c(i) + c(j)))*muv/(0.5_rk*(rho(i) + rho(j)))
+            ! mu = h vr/(r^2 + (eta h)^2), Pi = (beta mu - alpha cbar) mu/rhobar, with one division
+            rbar = 0.5_rk*(rho(i) + rho(j))
+            hinv = 1.0_rk/((rr + (cfg%etq*mh)**2)*rbar)
+            muv = mh*vr*rbar*hinv
+            piv = (cfg%beta*muv - cfg%alpha*0.5_rk*(c(i) + c(j)))*mh*vr*hinv
             aij(1) = aij(1) - piv
             aij(2) = aij(2) - piv
           end if
