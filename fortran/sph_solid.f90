@@ -378,8 +378,11 @@ contains
           end if
           if (cfg%art_stress) then
             fn = ws%w(k)*wdp_inv
-            if (as_ni > 0) then
-              fn = fn**as_ni  ! a whole exponent (GMS: n = 4) by multiplications, not pow()
+            if (as_ni == 4) then
+              fn = fn*fn
+              fn = fn*fn  ! GMS's n = 4 by two multiplications
+            else if (as_ni > 0) then
+              fn = fn**as_ni  ! a whole exponent by multiplications, not pow()
             else
               fn = fn**cfg%as_n
             end if
