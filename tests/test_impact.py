@@ -213,3 +213,22 @@ def test_one_and_two_threads_give_the_same_impact(tmp_path):
     assert b["rebound_speed"] == pytest.approx(a["rebound_speed"], rel=5e-3)
     va, vb = np.array(a["rebound_velocity"]), np.array(b["rebound_velocity"])
     assert np.linalg.norm(vb - va) <= 5e-3 * np.linalg.norm(va)
+
+
+@pytest.mark.parametrize("fraction", [0.3, 0.9])
+def test_resume_stops_where_the_uninterrupted_run_stops(tmp_path, fraction):
+    """A run that ends by the free-flight stop check, interrupted during and after
+    the contact: the resumed run stops at the same step with the same state."""
+    c = case.apply_set(case.apply_set(case.load("study"), "target.spacing_mm", 0.05), "output.gif", False)
+    full = impact.ImpactRun(impact.setup(c), tmp_path / "a", quiet=True).run()
+    assert "free flight" in full.stop_reason
+    cut = impact.ImpactRun(impact.setup(c), tmp_path / "b", quiet=True)
+    cut.interrupt_after_steps = int(fraction * full.s.state.step)
+    with pytest.raises(impact.Interrupted):
+        cut.run()
+    resumed = impact.ImpactRun(impact.setup(c), tmp_path / "b", quiet=True).run(resume=True)
+    assert resumed.s.state.step == full.s.state.step
+    assert resumed.stop_reason == full.stop_reason
+    for name in ("x", "v", "tau", "eps_p"):
+        np.testing.assert_array_equal(getattr(resumed.s.state, name), getattr(full.s.state, name), err_msg=name)
+    np.testing.assert_array_equal(resumed.s.body.state, full.s.body.state)

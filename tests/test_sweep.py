@@ -111,3 +111,39 @@ def test_cli_errors_and_list(tmp_path, capsys):
     assert len(out) == 36  # the paper's study: 3 particles x 12 orientations by default
     meta = [json.dumps(x) for x in out]
     assert "A" in meta[0] and "C" in meta[-1]
+
+
+def test_sigterm_stops_the_study_and_the_next_run_resumes(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "study"
+    cmd = [sys.executable, "-m", "erosion.sweep", "--orientation", "0,30,60,90", "--set", "target.spacing_mm=0.04",
+           "--workers", "1", "--no-figures", "--out", str(out)]
+    env = dict(os.environ, OMP_NUM_THREADS="1")
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    t0 = time.time()
+    while not list(out.glob("cases/*/summary.json")) and time.time() - t0 < 120:
+        time.sleep(0.05)
+    p.send_signal(signal.SIGTERM)
+    _, err = p.communicate(timeout=120)
+    done = len(list(out.glob("cases/*/summary.json")))
+    assert p.returncode == 130, err
+    assert "interrupted" in err and 1 <= done < 4
+    assert not (out / ".sweep.lock").exists()
+    r = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert f"{done} finished case(s) kept" in r.stderr
+    assert len(sweep.read_table(out / "sweep.csv")) == 4
+
+
+def test_a_second_sweep_in_the_same_folder_is_refused(tmp_path):
+    (tmp_path / "cases").mkdir()
+    (tmp_path / ".sweep.lock").write_text(str(os.getpid()))  # a live process holds it
+    cases = sweep.build_cases(tiny_base(), {"impact.orientation_deg": [0]})
+    with pytest.raises(sweep.SweepError, match="another sweep"):
+        sweep.run_study(cases, tmp_path, workers=1, quiet=True, figures=False)
+    (tmp_path / ".sweep.lock").write_text("999999999")  # stale: its process is gone
+    assert sweep.run_study(cases, tmp_path, workers=1, quiet=True, figures=False)[0]["status"] == "done"

@@ -161,6 +161,7 @@ class ImpactRun:
         self.stop_reason = ""
         self._signal = None
         self.interrupt_after_steps = None  # testing: act as if SIGTERM arrived after this step
+        self._main = None  # the target's connected body, cached by the stop check (checkpointed)
 
     # -- checkpoints
     @property
@@ -170,7 +171,7 @@ class ImpactRun:
     def save_checkpoint(self) -> None:
         st = self.s.state
         data = {"version": __version__, "case": self.s.case, "arrays": st.arrays(), "body": self.s.body.state.copy(),
-                "hist": self.hist, "frames": self.frames, "wall": self.wall}
+                "hist": self.hist, "frames": self.frames, "wall": self.wall, "main": self._main}
         with io.atomic_path(self.checkpoint_path) as tmp:
             with open(tmp, "wb") as fh:
                 pickle.dump(data, fh, protocol=pickle.HIGHEST_PROTOCOL)
@@ -185,6 +186,7 @@ class ImpactRun:
             getattr(self.s.state, k)[...] = a
         self.s.body.state[...] = data["body"]
         self.hist, self.frames, self.wall = data["hist"], data["frames"], data["wall"]
+        self._main = data.get("main")
 
     def _handler(self, signum, frame):
         self._signal = signum
@@ -210,8 +212,10 @@ class ImpactRun:
         Detached chips are ignored.
         """
         s, st = self.s, self.s.state
-        self._checks = getattr(self, "_checks", 0) + 1
-        if self._checks % 5:
+        # the cadence follows the step count (not calls), so that a resumed run checks
+        # at the same steps as an uninterrupted one
+        check = st.step // 50
+        if check % 5:
             return False
         h = self.history()
         if h["contacts"].size == 0 or not np.any(h["contacts"] > 0):
@@ -225,7 +229,7 @@ class ImpactRun:
             return False
         # The connected body is found once after the contact ends and refreshed now and
         # then: chips only drift away, so membership hardly changes in flight.
-        if getattr(self, "_main", None) is None or self._checks % 100 == 0:
+        if self._main is None or check % 500 == 0:
             self._main = analysis.main_body(st.x, st.itype, s.d)
         surf = float(st.x[1][self._main].max()) + s.h + 0.5 * s.d
         rel = s.polygon.vertices  # body frame

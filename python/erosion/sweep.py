@@ -190,8 +190,12 @@ def run_one(case: dict, folder: str, threads: int, digest: str) -> dict:
         summary["status"] = "done"
         return summary
     except BaseException as exc:  # noqa: BLE001 - a case's failure is data
+        from .impact import Interrupted
+
         if isinstance(exc, KeyboardInterrupt):
             raise
+        if isinstance(exc, Interrupted):  # Ctrl-C / SIGTERM: its checkpoint is written; stop the study
+            raise KeyboardInterrupt(str(exc)) from None
         msg = f"{type(exc).__name__}: {exc}"
         try:
             io.write_text(Path(folder) / "error.txt", msg + "\n\n" + traceback.format_exc())
@@ -313,6 +317,11 @@ def run_study(cases: list, out, workers: int | None = None, threads: int = 1, sc
     this many new cases, then stop (for tests of resuming)."""
     out = Path(out)
     (out / "cases").mkdir(parents=True, exist_ok=True)
+    with _StudyLock(out):
+        return _run_study(cases, out, workers, threads, scheduler, quiet, figures, stop_after)
+
+
+def _run_study(cases, out, workers, threads, scheduler, quiet, figures, stop_after):
     io.write_json(out / "study.json", {"cases": [{"case_id": sc.case_id, "label": sc.label, "values": sc.values,
                                                   "digest": sc.digest} for sc in cases]})
     prog = StudyProgress(len(cases), quiet)
@@ -365,20 +374,64 @@ def _run_pool(todo, args, collect, workers):
     import multiprocessing as mp
 
     # spawn: a forked child of a process that already ran OpenMP may hang
-    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as ex:
-        futs = {ex.submit(run_one, *a): sc for sc, a in zip(todo, args)}
+    ex = cf.ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"))
+    futs = {ex.submit(run_one, *a): sc for sc, a in zip(todo, args)}
+    try:
+        for f in cf.as_completed(futs):
+            sc = futs[f]
+            try:
+                s = f.result()
+            except Exception as exc:  # the worker process died
+                s = {"status": "failed", "error": f"worker: {type(exc).__name__}: {exc}"}
+            collect(sc, s)
+    except KeyboardInterrupt:
+        # Ctrl-C / SIGTERM: drop the queued cases; the running ones get SIGTERM, write
+        # their checkpoint and stop (the next run resumes them from it)
+        for f in futs:
+            f.cancel()
+        for p in list(getattr(ex, "_processes", {}).values()):
+            if p.is_alive():
+                p.terminate()
+        ex.shutdown(wait=True, cancel_futures=True)
+        raise
+    ex.shutdown(wait=True)
+
+
+class _StudyLock:
+    """OUT/.sweep.lock: one study process per folder at a time."""
+
+    def __init__(self, out: Path):
+        self.path = out / ".sweep.lock"
+
+    def __enter__(self):
         try:
-            for f in cf.as_completed(futs):
-                sc = futs[f]
-                try:
-                    s = f.result()
-                except Exception as exc:  # the worker process died
-                    s = {"status": "failed", "error": f"worker: {type(exc).__name__}: {exc}"}
-                collect(sc, s)
-        except KeyboardInterrupt:
-            for f in futs:
-                f.cancel()
-            raise
+            fd = os.open(self.path, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+        except FileExistsError:
+            try:
+                pid = int(self.path.read_text().strip() or 0)
+            except (OSError, ValueError):
+                pid = 0
+            if pid and _alive(pid):
+                raise SweepError(f"{self.path.parent}: another sweep (pid {pid}) is running in this folder") from None
+            self.path.unlink(missing_ok=True)  # left by a process that is gone
+            fd = os.open(self.path, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+        with os.fdopen(fd, "w") as fh:
+            fh.write(str(os.getpid()))
+        return self
+
+    def __exit__(self, *exc):
+        self.path.unlink(missing_ok=True)
+        return False
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
 
 
 def _run_dask(scheduler, todo, args, collect, workers, threads):
@@ -439,6 +492,12 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def threading_main() -> bool:
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
+
+
 def _sets(items) -> dict:
     out = {}
     for s in items or []:
@@ -468,8 +527,16 @@ def _join_negative_values(argv: list) -> list:
     return out
 
 
+def _sigterm(signum, frame):
+    raise KeyboardInterrupt
+
+
 def main(argv=None) -> int:
+    import signal
+
     argv = sys.argv[1:] if argv is None else list(argv)
+    if threading_main():
+        signal.signal(signal.SIGTERM, _sigterm)  # SIGTERM stops a study as Ctrl-C does
     args = build_parser().parse_args(_join_negative_values(argv))
     try:
         if args.threads < 1:
