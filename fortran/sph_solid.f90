@@ -22,10 +22,8 @@ module sph_solid
   use sph_status, only: status_t, status_set, status_ok, SPH_ERR_INPUT
   use sph_kernels, only: KERNEL_CUBIC, kernel_w_dwdr, kernel_factor, kernel_shape, kernel_valid, kernel_support
   use sph_neighbours, only: neighbour_list_t, neighbours_build, NNPS_CELLS
-  use sph_pairsum, only: pairsum_t, pairsum_setup
   use sph_eos, only: eos_mie_gruneisen
   use sph_strength, only: jaumann_rate, johnson_cook_flow_stress
-  !$ use omp_lib, only: omp_get_thread_num
   implicit none
   private
   public :: solid_config_t, solid_work_t, solid_check, solid_rates, solid_energy_rate, solid_yield_stress, &
@@ -60,7 +58,6 @@ module sph_solid
   !> Scratch of the solid rates, kept between steps of one advance call.
   type :: solid_work_t
     type(neighbour_list_t) :: nl
-    type(pairsum_t) :: ps
     real(rk), allocatable :: w(:), dwdx(:, :)
     real(rk), allocatable :: lgrad(:, :)  !< (4, n): L11, L12, L21, L22 (L_ab = dv_a/dx_b)
     real(rk), allocatable :: normal(:, :) !< (2, n) outward surface normal, 0 inside
@@ -77,7 +74,16 @@ module sph_solid
     real(rk) :: skin = 0.0_rk             !< skin of the current list (a length)
     logical :: have_list = .false.
     integer :: builds = 0                 !< list builds so far (for the benchmarks)
+    ! Pair sums to j go to the accumulator of i's block: a fixed number of blocks of
+    ! consecutive i, each with its own window of j (blo .. bjmax) in one pool, added in
+    ! block order. The blocks do not depend on the thread count, so neither do the sums.
+    integer :: nblk = 0
+    integer, allocatable :: blo(:), bhi(:), bjmax(:), boff(:), bfirst(:)
+    real(rk), allocatable :: pool(:, :)   !< (8, sum of the windows)
   end type solid_work_t
+
+  !> Blocks of the pair sums (results are the same for any thread count up to this)
+  integer, parameter :: SOLID_BLOCKS = 16
 
   !> Verlet skin of the neighbour list as a fraction of max(h): the list holds
   !> the pairs within kappa h + skin and is rebuilt once a particle has moved
@@ -86,11 +92,6 @@ module sph_solid
   real(rk), public :: solid_skin_fraction = 0.1_rk
 
 contains
-
-  integer function thread_id()
-    thread_id = 1
-    !$ thread_id = omp_get_thread_num() + 1
-  end function thread_id
 
   !> Check a configuration; the message names the bad key and what is allowed.
   subroutine solid_check(cfg, st)
@@ -144,6 +145,48 @@ contains
                                          ws%apair(3, max(npairs + npairs/4, 16)))
   end subroutine work_setup
 
+  !> The blocks of i and their windows of j, from the current pair list.
+  subroutine blocks_setup(ws, n)
+    type(solid_work_t), intent(inout) :: ws
+    integer, intent(in) :: n
+    integer :: b, i, k, total, nb
+    nb = max(1, min(SOLID_BLOCKS, n))
+    if (allocated(ws%blo)) then
+      if (size(ws%blo) /= nb) deallocate (ws%blo, ws%bhi, ws%bjmax, ws%boff, ws%bfirst)
+    end if
+    if (.not. allocated(ws%blo)) allocate (ws%blo(nb), ws%bhi(nb), ws%bjmax(nb), ws%boff(nb + 1), ws%bfirst(nb))
+    ws%nblk = nb
+    do b = 1, nb
+      ws%blo(b) = int(int(b - 1, 8)*n/nb) + 1
+      ws%bhi(b) = int(int(b, 8)*n/nb)
+      ws%bjmax(b) = ws%bhi(b)
+      do i = ws%blo(b), ws%bhi(b)
+        do k = ws%nl%start(i), ws%nl%start(i + 1) - 1
+          ws%bjmax(b) = max(ws%bjmax(b), ws%nl%nbr(k))
+        end do
+      end do
+    end do
+    ws%boff(1) = 0
+    do b = 1, nb
+      ws%boff(b + 1) = ws%boff(b) + (ws%bjmax(b) - ws%blo(b) + 1)
+    end do
+    ! the first block whose window reaches into block b
+    do b = 1, nb
+      ws%bfirst(b) = b
+      do i = 1, b - 1
+        if (ws%bjmax(i) >= ws%blo(b)) then
+          ws%bfirst(b) = i
+          exit
+        end if
+      end do
+    end do
+    total = ws%boff(nb + 1)
+    if (allocated(ws%pool)) then
+      if (size(ws%pool, 2) < total) deallocate (ws%pool)
+    end if
+    if (.not. allocated(ws%pool)) allocate (ws%pool(8, total + total/8 + 16))
+  end subroutine blocks_setup
+
   !> True when the pair list must be rebuilt: none yet, another n or h, or a
   !> particle has moved more than skin/2 since the build.
   logical function list_is_stale(ws, dim, n, x, h) result(stale)
@@ -194,10 +237,11 @@ contains
     real(rk), intent(inout) :: p(n), c(n)
     type(solid_work_t), intent(inout) :: ws
     type(status_t), intent(inout) :: st
-    integer :: i, k, j, t, dim, a
+    integer :: i, k, j, dim, a
     real(rk) :: dx(2), dw(2), dvv(2), li(4), gi(2), vi(2), fij(2), fi(2), ei, eij, gnorm
     real(rk) :: aij(3), mh, vr, rr, muv, piv, fn, hmean, xi(2), wq, vj, vo
-    real(rk) :: lmat(2, 2), hinv, q, fac, rbar, wdp_inv
+    real(rk) :: lmat(2, 2), hinv, q, fac, rbar, wdp_inv, s8(8)
+    integer :: b, bi, o
     integer :: as_ni
     logical :: cubic2d
     real(rk), parameter :: CUBIC_2D = 15.0_rk/(7.0_rk*pi)
@@ -216,9 +260,9 @@ contains
       ws%h_build = h
       ws%have_list = .true.
       ws%builds = ws%builds + 1
+      call blocks_setup(ws, n)
     end if
     call work_setup(ws, n, ws%nl%npairs)
-    call pairsum_setup(ws%ps, 8, n)
     as_ni = 0
     wdp_inv = 0.0_rk
     if (cfg%art_stress) then
@@ -229,100 +273,104 @@ contains
       wdp_inv = 1.0_rk/ws%wdp
     end if
 
-    associate (acc => ws%ps%acc, nt => ws%ps%nt)
+    associate (pool => ws%pool)
       ! Pass 1: kernels, velocity gradient, colour gradient.
-      !$omp parallel default(shared) private(i, k, j, t, a, dx, dw, dvv, li, gi, vi, gnorm, fi, ei, fij, eij, aij) &
-      !$omp& private(fn, vr, rr, mh, muv, piv, xi, wq, vj, vo, hinv, q, fac, rbar)
-      t = thread_id()
-      acc(1:8, :, t) = 0.0_rk
+      !$omp parallel default(shared) private(i, k, j, a, dx, dw, dvv, li, gi, vi, gnorm, fi, ei, fij, eij, aij) &
+      !$omp& private(fn, vr, rr, mh, muv, piv, xi, wq, vj, vo, hinv, q, fac, rbar, b, bi, o, s8)
       !$omp do schedule(static)
       do i = 1, n
         ws%vol(i) = mass(i)/rho(i)
       end do
       !$omp end do
       !$omp do schedule(static)
-      do i = 1, n
-        vo = ws%vol(i)
-        li = 0.0_rk
-        gi = 0.0_rk
-        xi = 0.0_rk
-        vi = 0.0_rk
-        vi(1:dim) = v(:, i)
-        do k = ws%nl%start(i), ws%nl%start(i + 1) - 1
-          j = ws%nl%nbr(k)
-          dx(1) = x(1, i) - x(1, j)
-          dx(2) = 0.0_rk
-          if (dim == 2) dx(2) = x(2, i) - x(2, j)
-          rr = sqrt(dx(1)**2 + dx(2)**2)
-          if (cubic2d) then
-            ! The 2D cubic spline with one division per pair (the pair loop is bound
-            ! by the latency of its divisions): inside q <= 1, (dW/dr)/r = fac (1.5 q - 2)/h^2.
-            hinv = 2.0_rk/(h(i) + h(j))
-            q = rr*hinv
-            fac = CUBIC_2D*hinv*hinv
-            if (q <= 1.0_rk) then
-              ws%w(k) = fac*(2.0_rk/3.0_rk - q*q + 0.5_rk*q*q*q)
-              dw = (fac*hinv*hinv*(1.5_rk*q - 2.0_rk))*dx
-            else if (q <= 2.0_rk) then
-              q = 2.0_rk - q
-              ws%w(k) = fac*q*q*q*(1.0_rk/6.0_rk)  ! a constant factor, not a division
-              dw = (-0.5_rk*fac*q*q*hinv/rr)*dx
+      do b = 1, ws%nblk
+        o = ws%boff(b) - ws%blo(b) + 1  ! pool column of particle j in block b's window: o + j
+        pool(1:8, ws%boff(b) + 1:ws%boff(b + 1)) = 0.0_rk
+        do i = ws%blo(b), ws%bhi(b)
+          vo = ws%vol(i)
+          li = 0.0_rk
+          gi = 0.0_rk
+          xi = 0.0_rk
+          vi = 0.0_rk
+          vi(1:dim) = v(:, i)
+          do k = ws%nl%start(i), ws%nl%start(i + 1) - 1
+            j = ws%nl%nbr(k)
+            dx(1) = x(1, i) - x(1, j)
+            dx(2) = 0.0_rk
+            if (dim == 2) dx(2) = x(2, i) - x(2, j)
+            rr = sqrt(dx(1)**2 + dx(2)**2)
+            if (cubic2d) then
+              ! The 2D cubic spline with one division per pair (the pair loop is bound
+              ! by the latency of its divisions): inside q <= 1, (dW/dr)/r = fac (1.5 q - 2)/h^2.
+              hinv = 2.0_rk/(h(i) + h(j))
+              q = rr*hinv
+              fac = CUBIC_2D*hinv*hinv
+              if (q <= 1.0_rk) then
+                ws%w(k) = fac*(2.0_rk/3.0_rk - q*q + 0.5_rk*q*q*q)
+                dw = (fac*hinv*hinv*(1.5_rk*q - 2.0_rk))*dx
+              else if (q <= 2.0_rk) then
+                q = 2.0_rk - q
+                ws%w(k) = fac*q*q*q*(1.0_rk/6.0_rk)  ! a constant factor, not a division
+                dw = (-0.5_rk*fac*q*q*hinv/rr)*dx
+              else
+                ws%w(k) = 0.0_rk
+                dw = 0.0_rk
+              end if
             else
-              ws%w(k) = 0.0_rk
-              dw = 0.0_rk
+              call kernel_w_dwdr(cfg%skf, dim, rr, 0.5_rk*(h(i) + h(j)), ws%w(k), wq)
+              if (rr > 0.0_rk) then
+                dw = wq/rr*dx
+              else
+                dw = 0.0_rk
+              end if
             end if
-          else
-            call kernel_w_dwdr(cfg%skf, dim, rr, 0.5_rk*(h(i) + h(j)), ws%w(k), wq)
-            if (rr > 0.0_rk) then
-              dw = wq/rr*dx
-            else
-              dw = 0.0_rk
+            ws%dwdx(:, k) = dw
+            dvv(1) = v(1, j) - vi(1)
+            dvv(2) = 0.0_rk
+            if (dim == 2) dvv(2) = v(2, j) - vi(2)
+            ! L_ab += V_j (v_j - v_i)_a dW_b ; for j: V_i (v_j - v_i)_a dW_b as well
+            vj = ws%vol(j)
+            li(1) = li(1) + vj*dvv(1)*dw(1)
+            li(2) = li(2) + vj*dvv(1)*dw(2)
+            li(3) = li(3) + vj*dvv(2)*dw(1)
+            li(4) = li(4) + vj*dvv(2)*dw(2)
+            pool(1, o + j) = pool(1, o + j) + vo*dvv(1)*dw(1)
+            pool(2, o + j) = pool(2, o + j) + vo*dvv(1)*dw(2)
+            pool(3, o + j) = pool(3, o + j) + vo*dvv(2)*dw(1)
+            pool(4, o + j) = pool(4, o + j) + vo*dvv(2)*dw(2)
+            gi = gi + vj*dw
+            pool(5:6, o + j) = pool(5:6, o + j) - vo*dw
+            if (cfg%xsph) then
+              wq = 2.0_rk*ws%w(k)/(rho(i) + rho(j))
+              xi = xi + mass(j)*wq*dvv
+              pool(7:8, o + j) = pool(7:8, o + j) - mass(i)*wq*dvv
             end if
-          end if
-          ws%dwdx(:, k) = dw
-          dvv(1) = v(1, j) - vi(1)
-          dvv(2) = 0.0_rk
-          if (dim == 2) dvv(2) = v(2, j) - vi(2)
-          ! L_ab += V_j (v_j - v_i)_a dW_b ; for j: V_i (v_j - v_i)_a dW_b as well
-          vj = ws%vol(j)
-          li(1) = li(1) + vj*dvv(1)*dw(1)
-          li(2) = li(2) + vj*dvv(1)*dw(2)
-          li(3) = li(3) + vj*dvv(2)*dw(1)
-          li(4) = li(4) + vj*dvv(2)*dw(2)
-          acc(1, j, t) = acc(1, j, t) + vo*dvv(1)*dw(1)
-          acc(2, j, t) = acc(2, j, t) + vo*dvv(1)*dw(2)
-          acc(3, j, t) = acc(3, j, t) + vo*dvv(2)*dw(1)
-          acc(4, j, t) = acc(4, j, t) + vo*dvv(2)*dw(2)
-          gi = gi + vj*dw
-          acc(5:6, j, t) = acc(5:6, j, t) - vo*dw
-          if (cfg%xsph) then
-            wq = 2.0_rk*ws%w(k)/(rho(i) + rho(j))
-            xi = xi + mass(j)*wq*dvv
-            acc(7:8, j, t) = acc(7:8, j, t) - mass(i)*wq*dvv
-          end if
+          end do
+          pool(1:4, o + i) = pool(1:4, o + i) + li
+          pool(5:6, o + i) = pool(5:6, o + i) + gi
+          pool(7:8, o + i) = pool(7:8, o + i) + xi
         end do
-        acc(1:4, i, t) = acc(1:4, i, t) + li
-        acc(5:6, i, t) = acc(5:6, i, t) + gi
-        acc(7:8, i, t) = acc(7:8, i, t) + xi
       end do
       !$omp end do
       !$omp do schedule(static)
-      do i = 1, n
-        do a = 1, 4
-          ws%lgrad(a, i) = sum(acc(a, i, 1:nt))
+      do bi = 1, ws%nblk
+        do i = ws%blo(bi), ws%bhi(bi)
+          s8 = 0.0_rk
+          do b = ws%bfirst(bi), bi
+            if (ws%bjmax(b) >= i) s8 = s8 + pool(1:8, ws%boff(b) - ws%blo(b) + 1 + i)
+          end do
+          ws%lgrad(1:4, i) = s8(1:4)
+          gi = s8(5:6)
+          ws%xsph(1:2, i) = cfg%xsph_eps*s8(7:8)
+          ! grad C points into the body at a free surface: n = -grad C / |grad C|,
+          ! and zero where |grad C| h < 0.3 (inside the body, where it vanishes).
+          gnorm = sqrt(gi(1)**2 + gi(2)**2)
+          if (gnorm*h(i) > 0.3_rk) then
+            ws%normal(:, i) = -gi/gnorm
+          else
+            ws%normal(:, i) = 0.0_rk
+          end if
         end do
-        gi(1) = sum(acc(5, i, 1:nt))
-        gi(2) = sum(acc(6, i, 1:nt))
-        ws%xsph(1, i) = cfg%xsph_eps*sum(acc(7, i, 1:nt))
-        ws%xsph(2, i) = cfg%xsph_eps*sum(acc(8, i, 1:nt))
-        ! grad C points into the body at a free surface: n = -grad C / |grad C|,
-        ! and zero where |grad C| h < 0.3 (inside the body, where it vanishes).
-        gnorm = sqrt(gi(1)**2 + gi(2)**2)
-        if (gnorm*h(i) > 0.3_rk) then
-          ws%normal(:, i) = -gi/gnorm
-        else
-          ws%normal(:, i) = 0.0_rk
-        end if
       end do
       !$omp end do
 
@@ -355,71 +403,78 @@ contains
       end do
       !$omp end do
 
-      ! Pass 2: momentum and energy (each thread clears its own slice; the
-      ! barrier above ended every read of the pass-1 slices).
-      acc(1:3, :, t) = 0.0_rk
+      ! Pass 2: momentum and energy (the barrier above ended every read of the
+      ! pass-1 sums in the pool).
       !$omp do schedule(static)
-      do i = 1, n
-        fi = 0.0_rk
-        ei = 0.0_rk
-        vi = 0.0_rk
-        vi(1:dim) = v(:, i)
-        do k = ws%nl%start(i), ws%nl%start(i + 1) - 1
-          j = ws%nl%nbr(k)
-          dw = ws%dwdx(:, k)
-          dx = 0.0_rk
-          dx(1:dim) = x(:, i) - x(:, j)
-          dvv = 0.0_rk
-          dvv(1:dim) = v(:, j) - vi(1:dim)
-          if (cfg%form == 1) then
-            aij = (ws%sig(:, i) + ws%sig(:, j))*(ws%rinv(i)*ws%rinv(j))
-          else
-            aij = ws%s2(:, i) + ws%s2(:, j)
-          end if
-          if (cfg%art_stress) then
-            fn = ws%w(k)*wdp_inv
-            if (as_ni == 4) then
-              fn = fn*fn
-              fn = fn*fn  ! GMS's n = 4 by two multiplications
-            else if (as_ni > 0) then
-              fn = fn**as_ni  ! a whole exponent by multiplications, not pow()
+      do b = 1, ws%nblk
+        o = ws%boff(b) - ws%blo(b) + 1
+        pool(1:3, ws%boff(b) + 1:ws%boff(b + 1)) = 0.0_rk
+        do i = ws%blo(b), ws%bhi(b)
+          fi = 0.0_rk
+          ei = 0.0_rk
+          vi = 0.0_rk
+          vi(1:dim) = v(:, i)
+          do k = ws%nl%start(i), ws%nl%start(i + 1) - 1
+            j = ws%nl%nbr(k)
+            dw = ws%dwdx(:, k)
+            dx = 0.0_rk
+            dx(1:dim) = x(:, i) - x(:, j)
+            dvv = 0.0_rk
+            dvv(1:dim) = v(:, j) - vi(1:dim)
+            if (cfg%form == 1) then
+              aij = (ws%sig(:, i) + ws%sig(:, j))*(ws%rinv(i)*ws%rinv(j))
             else
-              fn = fn**cfg%as_n
+              aij = ws%s2(:, i) + ws%s2(:, j)
             end if
-            aij = aij + fn*(ws%rart(:, i) + ws%rart(:, j))
-          end if
-          ! Monaghan viscosity (Liu & Liu eq. 4.66) for approaching pairs.
-          vr = -dot_product(dvv, dx)
-          if (vr < 0.0_rk) then
-            rr = dot_product(dx, dx)
-            mh = 0.5_rk*(h(i) + h(j))
-            ! mu = h vr/(r^2 + (eta h)^2), Pi = (beta mu - alpha cbar) mu/rhobar, with one division
-            rbar = 0.5_rk*(rho(i) + rho(j))
-            hinv = 1.0_rk/((rr + (cfg%etq*mh)**2)*rbar)
-            muv = mh*vr*rbar*hinv
-            piv = (cfg%beta*muv - cfg%alpha*0.5_rk*(c(i) + c(j)))*mh*vr*hinv
-            aij(1) = aij(1) - piv
-            aij(2) = aij(2) - piv
-          end if
-          ws%apair(:, k) = aij
-          fij(1) = aij(1)*dw(1) + aij(3)*dw(2)
-          fij(2) = aij(3)*dw(1) + aij(2)*dw(2)
-          eij = 0.5_rk*(fij(1)*dvv(1) + fij(2)*dvv(2))
-          fi = fi + mass(j)*fij
-          ei = ei + mass(j)*eij
-          acc(1:2, j, t) = acc(1:2, j, t) - mass(i)*fij
-          acc(3, j, t) = acc(3, j, t) + mass(i)*eij
+            if (cfg%art_stress) then
+              fn = ws%w(k)*wdp_inv
+              if (as_ni == 4) then
+                fn = fn*fn
+                fn = fn*fn  ! GMS's n = 4 by two multiplications
+              else if (as_ni > 0) then
+                fn = fn**as_ni  ! a whole exponent by multiplications, not pow()
+              else
+                fn = fn**cfg%as_n
+              end if
+              aij = aij + fn*(ws%rart(:, i) + ws%rart(:, j))
+            end if
+            ! Monaghan viscosity (Liu & Liu eq. 4.66) for approaching pairs.
+            vr = -dot_product(dvv, dx)
+            if (vr < 0.0_rk) then
+              rr = dot_product(dx, dx)
+              mh = 0.5_rk*(h(i) + h(j))
+              ! mu = h vr/(r^2 + (eta h)^2), Pi = (beta mu - alpha cbar) mu/rhobar, with one division
+              rbar = 0.5_rk*(rho(i) + rho(j))
+              hinv = 1.0_rk/((rr + (cfg%etq*mh)**2)*rbar)
+              muv = mh*vr*rbar*hinv
+              piv = (cfg%beta*muv - cfg%alpha*0.5_rk*(c(i) + c(j)))*mh*vr*hinv
+              aij(1) = aij(1) - piv
+              aij(2) = aij(2) - piv
+            end if
+            ws%apair(:, k) = aij
+            fij(1) = aij(1)*dw(1) + aij(3)*dw(2)
+            fij(2) = aij(3)*dw(1) + aij(2)*dw(2)
+            eij = 0.5_rk*(fij(1)*dvv(1) + fij(2)*dvv(2))
+            fi = fi + mass(j)*fij
+            ei = ei + mass(j)*eij
+            pool(1:2, o + j) = pool(1:2, o + j) - mass(i)*fij
+            pool(3, o + j) = pool(3, o + j) + mass(i)*eij
+          end do
+          pool(1:2, o + i) = pool(1:2, o + i) + fi
+          pool(3, o + i) = pool(3, o + i) + ei
         end do
-        acc(1:2, i, t) = acc(1:2, i, t) + fi
-        acc(3, i, t) = acc(3, i, t) + ei
       end do
       !$omp end do
       !$omp do schedule(static)
-      do i = 1, n
-        do a = 1, dim
-          dv(a, i) = sum(acc(a, i, 1:nt))
+      do bi = 1, ws%nblk
+        do i = ws%blo(bi), ws%bhi(bi)
+          s8(1:3) = 0.0_rk
+          do b = ws%bfirst(bi), bi
+            if (ws%bjmax(b) >= i) s8(1:3) = s8(1:3) + pool(1:3, ws%boff(b) - ws%blo(b) + 1 + i)
+          end do
+          dv(:, i) = s8(1:dim)
+          de(i) = s8(3)
         end do
-        de(i) = sum(acc(3, i, 1:nt))
       end do
       !$omp end do
       !$omp end parallel
@@ -445,34 +500,42 @@ contains
     real(rk), intent(in) :: mass(n), vbar(cfg%dim, n)
     real(rk), intent(out) :: de(n)
     type(solid_work_t), intent(inout) :: ws
-    integer :: i, k, j, t, dim
-    real(rk) :: dw(2), dvv(2), aij(3), eij, ei, fij(2)
+    integer :: i, k, j, dim, b, bi, o
+    real(rk) :: dw(2), dvv(2), aij(3), eij, ei, fij(2), s1
     dim = cfg%dim
-    associate (acc => ws%ps%acc, nt => ws%ps%nt)
-      !$omp parallel default(shared) private(i, k, j, t, dw, dvv, aij, eij, ei, fij)
-      t = thread_id()
-      acc(1, :, t) = 0.0_rk
+    associate (pool => ws%pool)
+      !$omp parallel default(shared) private(i, k, j, dw, dvv, aij, eij, ei, fij, b, bi, o, s1)
       !$omp do schedule(static)
-      do i = 1, n
-        ei = 0.0_rk
-        do k = ws%nl%start(i), ws%nl%start(i + 1) - 1
-          j = ws%nl%nbr(k)
-          dw = ws%dwdx(:, k)
-          aij = ws%apair(:, k)
-          dvv = 0.0_rk
-          dvv(1:dim) = vbar(:, j) - vbar(:, i)
-          fij(1) = aij(1)*dw(1) + aij(3)*dw(2)
-          fij(2) = aij(3)*dw(1) + aij(2)*dw(2)
-          eij = 0.5_rk*(fij(1)*dvv(1) + fij(2)*dvv(2))
-          ei = ei + mass(j)*eij
-          acc(1, j, t) = acc(1, j, t) + mass(i)*eij
-        end do
-        acc(1, i, t) = acc(1, i, t) + ei
+      do b = 1, ws%nblk
+          o = ws%boff(b) - ws%blo(b) + 1
+          pool(1, ws%boff(b) + 1:ws%boff(b + 1)) = 0.0_rk
+          do i = ws%blo(b), ws%bhi(b)
+            ei = 0.0_rk
+            do k = ws%nl%start(i), ws%nl%start(i + 1) - 1
+              j = ws%nl%nbr(k)
+              dw = ws%dwdx(:, k)
+              aij = ws%apair(:, k)
+              dvv = 0.0_rk
+              dvv(1:dim) = vbar(:, j) - vbar(:, i)
+              fij(1) = aij(1)*dw(1) + aij(3)*dw(2)
+              fij(2) = aij(3)*dw(1) + aij(2)*dw(2)
+              eij = 0.5_rk*(fij(1)*dvv(1) + fij(2)*dvv(2))
+              ei = ei + mass(j)*eij
+              pool(1, o + j) = pool(1, o + j) + mass(i)*eij
+            end do
+            pool(1, o + i) = pool(1, o + i) + ei
+          end do
       end do
       !$omp end do
       !$omp do schedule(static)
-      do i = 1, n
-        de(i) = sum(acc(1, i, 1:nt))
+      do bi = 1, ws%nblk
+          do i = ws%blo(bi), ws%bhi(bi)
+            s1 = 0.0_rk
+            do b = ws%bfirst(bi), bi
+              if (ws%bjmax(b) >= i) s1 = s1 + pool(1, ws%boff(b) - ws%blo(b) + 1 + i)
+            end do
+            de(i) = s1
+          end do
       end do
       !$omp end do
       !$omp end parallel

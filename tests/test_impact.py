@@ -193,9 +193,8 @@ def test_target_top_is_at_zero_when_depth_is_not_a_multiple_of_the_spacing():
 
 @pytest.mark.slow
 def test_one_and_two_threads_give_the_same_impact(tmp_path):
-    """The default case at 0.2 mm on 1 and on 2 OpenMP threads: the thread
-    slices are summed in another order, so round-off differs; the crater
-    depth and the rebound velocity agree within 0.5 %."""
+    """The default case at 0.2 mm on 1 and on 2 OpenMP threads: the pair sums go
+    to fixed blocks added in block order, so the whole run is the same bit for bit."""
     from erosion import core
 
     c = case.apply_set(case.apply_set(case.load("default"), "target.spacing_mm", 0.2), "output.gif", False)
@@ -205,17 +204,36 @@ def test_one_and_two_threads_give_the_same_impact(tmp_path):
         for nt in (1, 2):
             core.set_threads(nt)
             s, r, h = run(c, tmp_path / f"t{nt}")
-            res.append(analysis.impact_summary(s, r.frames, h))
+            res.append((analysis.impact_summary(s, r.frames, h), s.state.x.copy(), s.body.state.copy()))
     finally:
         core.set_threads(old)
-    a, b = res
-    assert b["crater_depth"] == pytest.approx(a["crater_depth"], rel=5e-3)
-    assert b["rebound_speed"] == pytest.approx(a["rebound_speed"], rel=5e-3)
-    va, vb = np.array(a["rebound_velocity"]), np.array(b["rebound_velocity"])
-    assert np.linalg.norm(vb - va) <= 5e-3 * np.linalg.norm(va)
+    (a, xa, ba), (b, xb, bb) = res
+    np.testing.assert_array_equal(xa, xb)
+    np.testing.assert_array_equal(ba, bb)
+    assert b["crater_depth"] == a["crater_depth"]
+    assert b["rebound_velocity"] == a["rebound_velocity"]
 
 
-@pytest.mark.parametrize("fraction", [0.3, 0.9])
+def test_the_rates_do_not_depend_on_the_thread_count():
+    """600 steps of the default set-up (0.1 mm, in contact), 1 and 2 threads: bitwise equal."""
+    from erosion import core
+
+    c = case.load("default")
+    old = core.threads()
+    out = []
+    try:
+        for nt in (1, 2):
+            core.set_threads(nt)
+            s = impact.setup(c)
+            h = solid.advance(s.cfg, s.state, 600, body=s.body, box=s.box)
+            assert h[-1, 11] > 0
+            out.append((s.state.x.copy(), s.state.v.copy(), s.state.tau.copy(), s.state.e.copy(), s.body.state.copy()))
+    finally:
+        core.set_threads(old)
+    for a, b in zip(*out):
+        np.testing.assert_array_equal(a, b)
+
+
 def test_resume_stops_where_the_uninterrupted_run_stops(tmp_path, fraction):
     """A run that ends by the free-flight stop check, interrupted during and after
     the contact: the resumed run stops at the same step with the same state."""
