@@ -240,7 +240,7 @@ contains
     integer :: i, k, j, dim, a
     real(rk) :: dx(2), dw(2), dvv(2), li(4), gi(2), vi(2), fij(2), fi(2), ei, eij, gnorm
     real(rk) :: aij(3), mh, vr, rr, muv, piv, fn, hmean, xi(2), wq, vj, vo
-    real(rk) :: lmat(2, 2), hinv, q, fac, rbar, wdp_inv, s8(8)
+    real(rk) :: lmat(2, 2), hinv, q, fac, rbar, wdp_inv, s8(8), hi, hinv_i
     integer :: b, bi, o
     integer :: as_ni
     logical :: cubic2d
@@ -276,7 +276,7 @@ contains
     associate (pool => ws%pool)
       ! Pass 1: kernels, velocity gradient, colour gradient.
       !$omp parallel default(shared) private(i, k, j, a, dx, dw, dvv, li, gi, vi, gnorm, fi, ei, fij, eij, aij) &
-      !$omp& private(fn, vr, rr, mh, muv, piv, xi, wq, vj, vo, hinv, q, fac, rbar, b, bi, o, s8)
+      !$omp& private(fn, vr, rr, mh, muv, piv, xi, wq, vj, vo, hinv, q, fac, rbar, b, bi, o, s8, hi, hinv_i)
       !$omp do schedule(static)
       do i = 1, n
         ws%vol(i) = mass(i)/rho(i)
@@ -288,6 +288,8 @@ contains
         pool(1:8, ws%boff(b) + 1:ws%boff(b + 1)) = 0.0_rk
         do i = ws%blo(b), ws%bhi(b)
           vo = ws%vol(i)
+          hi = h(i)
+          hinv_i = 1.0_rk/hi
           li = 0.0_rk
           gi = 0.0_rk
           xi = 0.0_rk
@@ -302,7 +304,11 @@ contains
             if (cubic2d) then
               ! The 2D cubic spline with one division per pair (the pair loop is bound
               ! by the latency of its divisions): inside q <= 1, (dW/dr)/r = fac (1.5 q - 2)/h^2.
-              hinv = 2.0_rk/(h(i) + h(j))
+              if (h(j) == hi) then
+              hinv = hinv_i  ! 2/(h + h) is 1/h exactly: no division for equal h
+            else
+              hinv = 2.0_rk/(hi + h(j))
+            end if
               q = rr*hinv
               fac = CUBIC_2D*hinv*hinv
               if (q <= 1.0_rk) then
