@@ -234,6 +234,7 @@ def test_the_rates_do_not_depend_on_the_thread_count():
         np.testing.assert_array_equal(a, b)
 
 
+@pytest.mark.parametrize("fraction", [0.3, 0.9])
 def test_resume_stops_where_the_uninterrupted_run_stops(tmp_path, fraction):
     """A run that ends by the free-flight stop check, interrupted during and after
     the contact: the resumed run stops at the same step with the same state."""
