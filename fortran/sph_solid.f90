@@ -187,6 +187,19 @@ contains
     if (.not. allocated(ws%pool)) allocate (ws%pool(8, total + total/8 + 16))
   end subroutine blocks_setup
 
+  !> The pair sums of particle i (in block bi): its entries in the windows that
+  !> hold it, added in block order (the same order for any thread count).
+  pure subroutine window_sum(ws, bi, i, nc, s)
+    type(solid_work_t), intent(in) :: ws
+    integer, intent(in) :: bi, i, nc
+    real(rk), intent(out) :: s(nc)
+    integer :: b
+    s = 0.0_rk
+    do b = ws%bfirst(bi), bi
+      if (ws%bjmax(b) >= i) s = s + ws%pool(1:nc, ws%boff(b) - ws%blo(b) + 1 + i)
+    end do
+  end subroutine window_sum
+
   !> True when the pair list must be rebuilt: none yet, another n or h, or a
   !> particle has moved more than skin/2 since the build.
   logical function list_is_stale(ws, dim, n, x, h) result(stale)
@@ -361,10 +374,7 @@ contains
       !$omp do schedule(static)
       do bi = 1, ws%nblk
         do i = ws%blo(bi), ws%bhi(bi)
-          s8 = 0.0_rk
-          do b = ws%bfirst(bi), bi
-            if (ws%bjmax(b) >= i) s8 = s8 + pool(1:8, ws%boff(b) - ws%blo(b) + 1 + i)
-          end do
+          call window_sum(ws, bi, i, 8, s8)
           ws%lgrad(1:4, i) = s8(1:4)
           gi = s8(5:6)
           ws%xsph(1:2, i) = cfg%xsph_eps*s8(7:8)
@@ -474,10 +484,7 @@ contains
       !$omp do schedule(static)
       do bi = 1, ws%nblk
         do i = ws%blo(bi), ws%bhi(bi)
-          s8(1:3) = 0.0_rk
-          do b = ws%bfirst(bi), bi
-            if (ws%bjmax(b) >= i) s8(1:3) = s8(1:3) + pool(1:3, ws%boff(b) - ws%blo(b) + 1 + i)
-          end do
+          call window_sum(ws, bi, i, 3, s8(1:3))
           dv(:, i) = s8(1:dim)
           de(i) = s8(3)
         end do
@@ -507,41 +514,38 @@ contains
     real(rk), intent(out) :: de(n)
     type(solid_work_t), intent(inout) :: ws
     integer :: i, k, j, dim, b, bi, o
-    real(rk) :: dw(2), dvv(2), aij(3), eij, ei, fij(2), s1
+    real(rk) :: dw(2), dvv(2), aij(3), eij, ei, fij(2), s1(1)
     dim = cfg%dim
     associate (pool => ws%pool)
       !$omp parallel default(shared) private(i, k, j, dw, dvv, aij, eij, ei, fij, b, bi, o, s1)
       !$omp do schedule(static)
       do b = 1, ws%nblk
-          o = ws%boff(b) - ws%blo(b) + 1
-          pool(1, ws%boff(b) + 1:ws%boff(b + 1)) = 0.0_rk
-          do i = ws%blo(b), ws%bhi(b)
-            ei = 0.0_rk
-            do k = ws%nl%start(i), ws%nl%start(i + 1) - 1
-              j = ws%nl%nbr(k)
-              dw = ws%dwdx(:, k)
-              aij = ws%apair(:, k)
-              dvv = 0.0_rk
-              dvv(1:dim) = vbar(:, j) - vbar(:, i)
-              fij(1) = aij(1)*dw(1) + aij(3)*dw(2)
-              fij(2) = aij(3)*dw(1) + aij(2)*dw(2)
-              eij = 0.5_rk*(fij(1)*dvv(1) + fij(2)*dvv(2))
-              ei = ei + mass(j)*eij
-              pool(1, o + j) = pool(1, o + j) + mass(i)*eij
-            end do
-            pool(1, o + i) = pool(1, o + i) + ei
+        o = ws%boff(b) - ws%blo(b) + 1
+        pool(1, ws%boff(b) + 1:ws%boff(b + 1)) = 0.0_rk
+        do i = ws%blo(b), ws%bhi(b)
+          ei = 0.0_rk
+          do k = ws%nl%start(i), ws%nl%start(i + 1) - 1
+            j = ws%nl%nbr(k)
+            dw = ws%dwdx(:, k)
+            aij = ws%apair(:, k)
+            dvv = 0.0_rk
+            dvv(1:dim) = vbar(:, j) - vbar(:, i)
+            fij(1) = aij(1)*dw(1) + aij(3)*dw(2)
+            fij(2) = aij(3)*dw(1) + aij(2)*dw(2)
+            eij = 0.5_rk*(fij(1)*dvv(1) + fij(2)*dvv(2))
+            ei = ei + mass(j)*eij
+            pool(1, o + j) = pool(1, o + j) + mass(i)*eij
           end do
+          pool(1, o + i) = pool(1, o + i) + ei
+        end do
       end do
       !$omp end do
       !$omp do schedule(static)
       do bi = 1, ws%nblk
-          do i = ws%blo(bi), ws%bhi(bi)
-            s1 = 0.0_rk
-            do b = ws%bfirst(bi), bi
-              if (ws%bjmax(b) >= i) s1 = s1 + pool(1, ws%boff(b) - ws%blo(b) + 1 + i)
-            end do
-            de(i) = s1
-          end do
+        do i = ws%blo(bi), ws%bhi(bi)
+          call window_sum(ws, bi, i, 1, s1)
+          de(i) = s1(1)
+        end do
       end do
       !$omp end do
       !$omp end parallel

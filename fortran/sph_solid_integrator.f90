@@ -28,7 +28,8 @@ contains
   !> step). If dt_fixed > 0 it is used instead of the CFL step. hist(:, s) of
   !> step s: time, dt, body xc, yc, vx, vy, theta, omega, fx, fy, torque,
   !> contact count, target kinetic energy, target internal energy, force on
-  !> the fixed layers (x, y), largest contact penetration.
+  !> the fixed layers (x, y), largest contact penetration, and the bit mask of
+  !> the polygon vertices in contact (bit v: vertex v + 1).
   subroutine solid_advance(cfg, n, x, v, mass, rho, e, p, c, h, itype, tau, eps_p, eps_rate, temp, &
                            dv, drho, de, dtau, tcon, body, istep, time, dt_prev, nsteps, dt_fixed, dt_max, &
                            box, hist, st)

@@ -251,3 +251,19 @@ def test_resume_stops_where_the_uninterrupted_run_stops(tmp_path, fraction):
     for name in ("x", "v", "tau", "eps_p"):
         np.testing.assert_array_equal(getattr(resumed.s.state, name), getattr(full.s.state, name), err_msg=name)
     np.testing.assert_array_equal(resumed.s.body.state, full.s.body.state)
+
+
+def test_per_node_contact_record_matches_the_history(tmp_path):
+    """tcon: first/last contact time and deepest penetration per node agree with the
+    per-step history (contact times, largest penetration of each step)."""
+    c = small_case(**{"numerics.t_end": 2.0e-5})
+    s, r, h = run(c, tmp_path)
+    tc = s.state.tcon
+    touched = tc[0] >= 0
+    assert touched.any() and np.all(tc[:, ~touched] == -1.0)
+    on = h["contacts"] > 0
+    assert tc[0][touched].min() == pytest.approx(h["time"][on].min() - h["dt"][on][0], rel=1e-9)
+    assert tc[1][touched].max() == pytest.approx(h["time"][on].max() - h["dt"][on][-1], rel=1e-9)
+    assert np.all(tc[1][touched] >= tc[0][touched])
+    hik = 0.5 * (s.state.h + s.body.h)
+    assert np.max(tc[2][touched] * hik[touched]) == pytest.approx(h["max_penetration"].max(), rel=1e-12)

@@ -34,6 +34,7 @@ import numpy as np
 
 from . import case as casemod
 from . import io
+from .run import _parse_sets  # the --set KEY=VALUE of python -m erosion.run
 
 PARTICLES = {"A": ("particle_A", "quartz"), "B": ("particle_B", "sic"), "C": ("particle_C", "alumina")}
 ALIASES = {"orientation": "impact.orientation_deg", "angle": "impact.angle_deg", "speed": "impact.speed",
@@ -492,25 +493,6 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def threading_main() -> bool:
-    import threading
-
-    return threading.current_thread() is threading.main_thread()
-
-
-def _sets(items) -> dict:
-    out = {}
-    for s in items or []:
-        if "=" not in s:
-            raise SweepError(f"--set {s!r}: use KEY=VALUE")
-        k, v = s.split("=", 1)
-        try:
-            out[k.strip()] = json.loads(v)
-        except ValueError:
-            out[k.strip()] = v
-    return out
-
-
 def _join_negative_values(argv: list) -> list:
     """--orientation -180:180:30 -> --orientation=-180:180:30 (argparse takes -1... for an option)."""
     out, i = [], 0
@@ -535,7 +517,9 @@ def main(argv=None) -> int:
     import signal
 
     argv = sys.argv[1:] if argv is None else list(argv)
-    if threading_main():
+    import threading
+
+    if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGTERM, _sigterm)  # SIGTERM stops a study as Ctrl-C does
     args = build_parser().parse_args(_join_negative_values(argv))
     try:
@@ -557,7 +541,7 @@ def main(argv=None) -> int:
             vary[k] = parse_values(k, spec)
         if not any(k != "particle" for k in vary):  # the paper's orientation sweep by default
             vary["impact.orientation_deg"] = parse_values("orientation", "-180:180:30")
-        cases = build_cases(base, vary, _sets(args.set))
+        cases = build_cases(base, vary, _parse_sets(args.set))
         out = Path(args.out or os.path.join("runs", f"sweep-{base['name']}"))
         if args.list:
             for sc in cases:

@@ -400,6 +400,31 @@ def _panel_grid(nrows: int, ncols: int, aspect: float, title: str, max_width: fl
     return fig, axs, cax, pw
 
 
+def _panels(axs, grid, lay, data, usable, nrows):
+    """The panels of a case grid: empty cells off, titles set, failed or unreadable
+    cases blanked; yields (ax, row, case data) of the others, with the shared axes
+    style and the outer labels already set."""
+    for i, (glab, rs) in enumerate(grid):
+        for j, r in enumerate(rs):
+            ax = axs[i, j]
+            if r is None:
+                ax.set_axis_off()
+                continue
+            cd = data.get(r["case_id"])
+            ax.set_title(_panel_title(r, lay, cd), fontsize=7.5)
+            if r.get("status") != "done" or r["case_id"] not in usable:
+                _blank(ax, _short_error(r) if r.get("status") != "done" else "no results")
+                continue
+            ax.set_aspect("equal")
+            ax.tick_params(labelsize=6, length=2)
+            if j == 0:
+                ax.set_ylabel(("" if len(lay.groups) == 1 else _group_label(r, lay.gkeys, "\n") + "\n") + "y (mm)",
+                              fontsize=7)
+            if i == nrows - 1 or grid[i + 1][1][j] is None:
+                ax.set_xlabel("x (mm)", fontsize=7)
+            yield ax, r, cd
+
+
 def _marker_size(w_in, d, width_m) -> float:
     """Scatter size (points^2) for nodes of spacing d in an axis of w_in inches showing width_m metres."""
     pts = d / max(width_m, 1e-12) * w_in * 72.0
@@ -440,38 +465,22 @@ def morphology(out: Path, lay: Layout, data: dict):
                                     _sup(lay, "Final surface morphology: nodes coloured by plastic strain; cyan: "
                                          "crater below the initial surface (dashed)"))
     pending = []
-    for i, (glab, rs) in enumerate(grid):
-        for j, r in enumerate(rs):
-            ax = axs[i, j]
-            if r is None:
-                ax.set_axis_off()
-                continue
-            cd = data.get(r["case_id"])
-            ax.set_title(_panel_title(r, lay, cd), fontsize=7.5)
-            if r.get("status") != "done" or not isinstance(cd, CaseData):
-                _blank(ax, _short_error(r) if r.get("status") != "done" else f"no results.h5\n{type(cd).__name__}")
-                continue
-            a, b = wins[r["case_id"]]
-            m = (cd.x[:, 0] >= a - cd.d) & (cd.x[:, 0] <= b + cd.d) & (cd.x[:, 1] >= lo - cd.d) & \
-                (cd.x[:, 1] <= hi + cd.d)
-            pending.append((ax, cd, m))
-            ax.set_xlim(a * MM, b * MM)
-            ax.set_ylim(lo * MM, hi * MM)
-            ax.set_aspect("equal")
-            ax.tick_params(labelsize=6, length=2)
-            ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(4))
-            ax.axhline(cd.y_surface * MM, color="0.5", ls="--", lw=0.6, zorder=3)
-            if cd.crater_y.size:
-                cx, cy = cd.crater_x * MM, cd.crater_y * MM
-                ys = cd.y_surface * MM
-                ax.fill_between(cx, cy, ys, where=cy < ys - cd.d / 4 * MM, color="tab:cyan", alpha=0.45, lw=0,
-                                interpolate=True, step="mid", zorder=2)
-                ax.step(cx, cy, where="mid", color="tab:cyan", lw=0.9, zorder=3)
-            if j == 0:
-                ax.set_ylabel(("" if len(lay.groups) == 1 else _group_label(r, lay.gkeys, "\n") + "\n") + "y (mm)",
-                              fontsize=7)
-            if i == nrows - 1 or grid[i + 1][1][j] is None:
-                ax.set_xlabel("x (mm)", fontsize=7)
+    usable = {k for k, cd in data.items() if isinstance(cd, CaseData)}
+    for ax, r, cd in _panels(axs, grid, lay, data, usable, nrows):
+        a, b = wins[r["case_id"]]
+        m = (cd.x[:, 0] >= a - cd.d) & (cd.x[:, 0] <= b + cd.d) & (cd.x[:, 1] >= lo - cd.d) & \
+            (cd.x[:, 1] <= hi + cd.d)
+        pending.append((ax, cd, m))
+        ax.set_xlim(a * MM, b * MM)
+        ax.set_ylim(lo * MM, hi * MM)
+        ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(4))
+        ax.axhline(cd.y_surface * MM, color="0.5", ls="--", lw=0.6, zorder=3)
+        if cd.crater_y.size:
+            cx, cy = cd.crater_x * MM, cd.crater_y * MM
+            ys = cd.y_surface * MM
+            ax.fill_between(cx, cy, ys, where=cy < ys - cd.d / 4 * MM, color="tab:cyan", alpha=0.45, lw=0,
+                            interpolate=True, step="mid", zorder=2)
+            ax.step(cx, cy, where="mid", color="tab:cyan", lw=0.9, zorder=3)
     norm = matplotlib.colors.Normalize(0.0, vmax)
     fig.colorbar(matplotlib.cm.ScalarMappable(norm=norm, cmap=STRAIN_CMAP), cax=cax, label="equivalent plastic strain")
     for ax, cd, m in pending:
@@ -634,35 +643,18 @@ def trajectories(out: Path, lay: Layout, data: dict, n_outlines: int = 8):
     cmap = plt.get_cmap("viridis")
     # square-root time scale: the short runs still get more than the first shades
     norm = matplotlib.colors.PowerNorm(0.5, 0.0, tmax * US)
-    for i, (glab, rs) in enumerate(grid):
-        for j, r in enumerate(rs):
-            ax = axs[i, j]
-            if r is None:
-                ax.set_axis_off()
-                continue
-            cd = data.get(r["case_id"])
-            ax.set_title(_panel_title(r, lay, cd), fontsize=7.5)
-            if r.get("status") != "done" or r["case_id"] not in good:
-                _blank(ax, _short_error(r) if r.get("status") != "done" else "no results")
-                continue
-            ax.set_xlim(x0 * MM, x1 * MM)
-            ax.set_ylim(y0 * MM, y1 * MM)
-            ax.set_aspect("equal")
-            ax.tick_params(labelsize=6, length=2)
-            ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(5))
-            if cd.crater_y.size:
-                ax.fill_between(cd.crater_x * MM, cd.crater_y * MM, y0 * MM, color="0.85", lw=0, step="mid")
-                ax.step(cd.crater_x * MM, cd.crater_y * MM, where="mid", color="k", lw=0.8)
-            ax.plot(cd.xc * MM, cd.yc * MM, "-", color="0.6", lw=0.6)
-            for k in picks[r["case_id"]]:
-                v = cd.outline(k)
-                v = np.vstack([v, v[:1]])
-                ax.plot(v[:, 0] * MM, v[:, 1] * MM, "-", color=cmap(norm(cd.time[k] * US)), lw=0.9)
-            if j == 0:
-                ax.set_ylabel(("" if len(lay.groups) == 1 else _group_label(r, lay.gkeys, "\n") + "\n") + "y (mm)",
-                              fontsize=7)
-            if i == nrows - 1 or grid[i + 1][1][j] is None:
-                ax.set_xlabel("x (mm)", fontsize=7)
+    for ax, r, cd in _panels(axs, grid, lay, data, good, nrows):
+        ax.set_xlim(x0 * MM, x1 * MM)
+        ax.set_ylim(y0 * MM, y1 * MM)
+        ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(5))
+        if cd.crater_y.size:
+            ax.fill_between(cd.crater_x * MM, cd.crater_y * MM, y0 * MM, color="0.85", lw=0, step="mid")
+            ax.step(cd.crater_x * MM, cd.crater_y * MM, where="mid", color="k", lw=0.8)
+        ax.plot(cd.xc * MM, cd.yc * MM, "-", color="0.6", lw=0.6)
+        for k in picks[r["case_id"]]:
+            v = cd.outline(k)
+            v = np.vstack([v, v[:1]])
+            ax.plot(v[:, 0] * MM, v[:, 1] * MM, "-", color=cmap(norm(cd.time[k] * US)), lw=0.9)
     fig.colorbar(matplotlib.cm.ScalarMappable(norm=norm, cmap=cmap), cax=cax, label="t (\u00b5s)")
     _save(fig, out / "sweep_trajectories.png")
 
