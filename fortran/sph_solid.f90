@@ -23,7 +23,7 @@ module sph_solid
   use sph_kernels, only: KERNEL_CUBIC, kernel_w_dwdr, kernel_factor, kernel_shape, kernel_valid, kernel_support
   use sph_neighbours, only: neighbour_list_t, neighbours_build, NNPS_CELLS
   use sph_eos, only: eos_mie_gruneisen
-  use sph_strength, only: jaumann_rate, johnson_cook_flow_stress
+  use sph_strength, only: jaumann_rate, johnson_cook_flow_stress, artificial_stress
   implicit none
   private
   public :: solid_config_t, solid_work_t, solid_check, solid_rates, solid_energy_rate, solid_yield_stress, &
@@ -58,12 +58,12 @@ module sph_solid
   !> Scratch of the solid rates, kept between steps of one advance call.
   type :: solid_work_t
     type(neighbour_list_t) :: nl
-    real(rk), allocatable :: w(:), dwdx(:, :)
+    real(rk), allocatable :: kw(:, :)     !< (2, npairs): (dW/dr)/r and W of each pair (grad_i W = kw(1) (x_i - x_j))
     real(rk), allocatable :: lgrad(:, :)  !< (4, n): L11, L12, L21, L22 (L_ab = dv_a/dx_b)
     real(rk), allocatable :: normal(:, :) !< (2, n) outward surface normal, 0 inside
     real(rk), allocatable :: sig(:, :)    !< (3, n) in-plane sigma: xx, yy, xy
     real(rk), allocatable :: rart(:, :)   !< (3, n) artificial stress R
-    real(rk), allocatable :: apair(:, :)  !< (3, npairs) A_ij of the momentum equation, reused by the energy
+    real(rk), allocatable :: fpair(:, :)  !< (2, npairs) A_ij . grad_i W of the momentum equation, reused by the energy
     real(rk), allocatable :: xsph(:, :)   !< (2, n) XSPH velocity correction
     real(rk), allocatable :: rinv(:)      !< (n) 1/rho of this evaluation
     real(rk), allocatable :: vol(:)       !< (n) m/rho of this evaluation
@@ -79,7 +79,8 @@ module sph_solid
     ! block order. The blocks do not depend on the thread count, so neither do the sums.
     integer :: nblk = 0
     integer, allocatable :: blo(:), bhi(:), bjmax(:), boff(:), bfirst(:)
-    real(rk), allocatable :: pool(:, :)   !< (8, sum of the windows)
+    real(rk), allocatable :: pool(:)      !< the windows of nc components: block b's at nc*boff(b)
+    real(rk), allocatable :: x2(:, :), v2(:, :) !< (2, n) x and v with y = 0, for the pair loops in 1D
   end type solid_work_t
 
   !> Blocks of the pair sums (results are the same for any thread count up to this)
@@ -138,11 +139,10 @@ contains
     end if
     if (.not. allocated(ws%lgrad)) allocate (ws%lgrad(4, n), ws%normal(2, n), ws%sig(3, n), ws%rart(3, n), &
                                               ws%xsph(2, n), ws%rinv(n), ws%s2(3, n), ws%vol(n))
-    if (allocated(ws%w)) then
-      if (size(ws%w) < npairs) deallocate (ws%w, ws%dwdx, ws%apair)
+    if (allocated(ws%kw)) then
+      if (size(ws%kw, 2) < npairs) deallocate (ws%kw, ws%fpair)
     end if
-    if (.not. allocated(ws%w)) allocate (ws%w(max(npairs + npairs/4, 16)), ws%dwdx(2, max(npairs + npairs/4, 16)), &
-                                         ws%apair(3, max(npairs + npairs/4, 16)))
+    if (.not. allocated(ws%kw)) allocate (ws%kw(2, max(npairs + npairs/4, 16)), ws%fpair(2, max(npairs + npairs/4, 16)))
   end subroutine work_setup
 
   !> The blocks of i and their windows of j, from the current pair list.
@@ -182,21 +182,26 @@ contains
     end do
     total = ws%boff(nb + 1)
     if (allocated(ws%pool)) then
-      if (size(ws%pool, 2) < total) deallocate (ws%pool)
+      if (size(ws%pool) < 8*total) deallocate (ws%pool)
     end if
-    if (.not. allocated(ws%pool)) allocate (ws%pool(8, total + total/8 + 16))
+    if (.not. allocated(ws%pool)) allocate (ws%pool(8*(total + total/8 + 16)))
   end subroutine blocks_setup
 
-  !> The pair sums of particle i (in block bi): its entries in the windows that
-  !> hold it, added in block order (the same order for any thread count).
+  !> The pair sums of particle i (in block bi): its entries in the windows of
+  !> nc components that hold it (block b's window is pool(nc*boff(b) + 1:),
+  !> nc values per particle from blo(b) to bjmax(b)), added in block order
+  !> (the same order for any thread count).
   pure subroutine window_sum(ws, bi, i, nc, s)
     type(solid_work_t), intent(in) :: ws
     integer, intent(in) :: bi, i, nc
     real(rk), intent(out) :: s(nc)
-    integer :: b
+    integer :: b, o
     s = 0.0_rk
     do b = ws%bfirst(bi), bi
-      if (ws%bjmax(b) >= i) s = s + ws%pool(1:nc, ws%boff(b) - ws%blo(b) + 1 + i)
+      if (ws%bjmax(b) >= i) then
+        o = nc*(ws%boff(b) + i - ws%blo(b))
+        s = s + ws%pool(o + 1:o + nc)
+      end if
     end do
   end subroutine window_sum
 
@@ -238,29 +243,24 @@ contains
 
   !> One evaluation of the solid right-hand sides.
   !> In: x, v (predicted), rho, e, tau (4, n: xx, yy, xy, zz), h, mass, itype.
-  !> Out: dv (dim, n) internal acceleration, drho, de, dtau (4, n), p, c (the
+  !> Out: dv (dim, n) internal acceleration, drho, dtau (4, n), p, c (the
   !> longitudinal wave speed sqrt(c_bulk^2 + 4G/(3 rho)), used by the CFL and
-  !> the viscosity), and ws%normal for the contact.
-  subroutine solid_rates(cfg, n, x, v, mass, rho, e, tau, h, itype, dv, drho, de, dtau, p, c, ws, st)
+  !> the viscosity), and ws%normal for the contact. The energy rate is
+  !> solid_energy_rate's, once the time-centred velocity is known; it reuses
+  !> the pair forces A_ij . grad_i W kept here (ws%fpair).
+  subroutine solid_rates(cfg, n, x, v, mass, rho, e, tau, h, itype, dv, drho, dtau, p, c, ws, st)
     type(solid_config_t), intent(in) :: cfg
     integer, intent(in) :: n
     real(rk), intent(in) :: x(cfg%dim, n), v(cfg%dim, n), mass(n), rho(n), e(n), tau(4, n), h(n)
     integer, intent(in) :: itype(n)
-    real(rk), intent(out) :: dv(cfg%dim, n), drho(n), de(n), dtau(4, n)
+    real(rk), intent(out) :: dv(cfg%dim, n), drho(n), dtau(4, n)
     real(rk), intent(inout) :: p(n), c(n)
     type(solid_work_t), intent(inout) :: ws
     type(status_t), intent(inout) :: st
-    integer :: i, k, j, dim, a
-    real(rk) :: dx(2), dw(2), dvv(2), li(4), gi(2), vi(2), fij(2), fi(2), ei, eij, gnorm
-    real(rk) :: aij(3), mh, vr, rr, muv, piv, fn, hmean, xi(2), wq, vj, vo
-    real(rk) :: lmat(2, 2), hinv, q, fac, rbar, wdp_inv, s8(8), hi, hinv_i
-    integer :: b, bi, o
-    integer :: as_ni
-    logical :: cubic2d
-    real(rk), parameter :: CUBIC_2D = 15.0_rk/(7.0_rk*pi)
+    integer :: i, dim, as_ni
+    real(rk) :: hmean, wdp_inv
 
     dim = cfg%dim
-    cubic2d = cfg%skf == KERNEL_CUBIC .and. dim == 2
     if (list_is_stale(ws, dim, n, x, h)) then
       ws%skin = max(solid_skin_fraction, 0.0_rk)*maxval(h)
       call neighbours_build(ws%nl, NNPS_CELLS, dim, n, x, h, kernel_support(cfg%skf), st, ws%skin)
@@ -285,222 +285,278 @@ contains
       ws%wdp = kernel_factor(cfg%skf, dim, hmean)*kernel_shape(cfg%skf, cfg%as_dp/hmean)
       wdp_inv = 1.0_rk/ws%wdp
     end if
-
-    associate (pool => ws%pool)
-      ! Pass 1: kernels, velocity gradient, colour gradient.
-      !$omp parallel default(shared) private(i, k, j, a, dx, dw, dvv, li, gi, vi, gnorm, fi, ei, fij, eij, aij) &
-      !$omp& private(fn, vr, rr, mh, muv, piv, xi, wq, vj, vo, hinv, q, fac, rbar, b, bi, o, s8, hi, hinv_i)
-      !$omp do schedule(static)
-      do i = 1, n
-        ws%vol(i) = mass(i)/rho(i)
-      end do
-      !$omp end do
-      !$omp do schedule(static)
-      do b = 1, ws%nblk
-        o = ws%boff(b) - ws%blo(b) + 1  ! pool column of particle j in block b's window: o + j
-        pool(1:8, ws%boff(b) + 1:ws%boff(b + 1)) = 0.0_rk
-        do i = ws%blo(b), ws%bhi(b)
-          vo = ws%vol(i)
-          hi = h(i)
-          hinv_i = 1.0_rk/hi
-          li = 0.0_rk
-          gi = 0.0_rk
-          xi = 0.0_rk
-          vi = 0.0_rk
-          vi(1:dim) = v(:, i)
-          do k = ws%nl%start(i), ws%nl%start(i + 1) - 1
-            j = ws%nl%nbr(k)
-            dx(1) = x(1, i) - x(1, j)
-            dx(2) = 0.0_rk
-            if (dim == 2) dx(2) = x(2, i) - x(2, j)
-            rr = sqrt(dx(1)**2 + dx(2)**2)
-            if (cubic2d) then
-              ! The 2D cubic spline with one division per pair (the pair loop is bound
-              ! by the latency of its divisions): inside q <= 1, (dW/dr)/r = fac (1.5 q - 2)/h^2.
-              if (h(j) == hi) then
-              hinv = hinv_i  ! 2/(h + h) is 1/h exactly: no division for equal h
-            else
-              hinv = 2.0_rk/(hi + h(j))
-            end if
-              q = rr*hinv
-              fac = CUBIC_2D*hinv*hinv
-              if (q <= 1.0_rk) then
-                ws%w(k) = fac*(2.0_rk/3.0_rk - q*q + 0.5_rk*q*q*q)
-                dw = (fac*hinv*hinv*(1.5_rk*q - 2.0_rk))*dx
-              else if (q <= 2.0_rk) then
-                q = 2.0_rk - q
-                ws%w(k) = fac*q*q*q*(1.0_rk/6.0_rk)  ! a constant factor, not a division
-                dw = (-0.5_rk*fac*q*q*hinv/rr)*dx
-              else
-                ws%w(k) = 0.0_rk
-                dw = 0.0_rk
-              end if
-            else
-              call kernel_w_dwdr(cfg%skf, dim, rr, 0.5_rk*(h(i) + h(j)), ws%w(k), wq)
-              if (rr > 0.0_rk) then
-                dw = wq/rr*dx
-              else
-                dw = 0.0_rk
-              end if
-            end if
-            ws%dwdx(:, k) = dw
-            dvv(1) = v(1, j) - vi(1)
-            dvv(2) = 0.0_rk
-            if (dim == 2) dvv(2) = v(2, j) - vi(2)
-            ! L_ab += V_j (v_j - v_i)_a dW_b ; for j: V_i (v_j - v_i)_a dW_b as well
-            vj = ws%vol(j)
-            li(1) = li(1) + vj*dvv(1)*dw(1)
-            li(2) = li(2) + vj*dvv(1)*dw(2)
-            li(3) = li(3) + vj*dvv(2)*dw(1)
-            li(4) = li(4) + vj*dvv(2)*dw(2)
-            pool(1, o + j) = pool(1, o + j) + vo*dvv(1)*dw(1)
-            pool(2, o + j) = pool(2, o + j) + vo*dvv(1)*dw(2)
-            pool(3, o + j) = pool(3, o + j) + vo*dvv(2)*dw(1)
-            pool(4, o + j) = pool(4, o + j) + vo*dvv(2)*dw(2)
-            gi = gi + vj*dw
-            pool(5:6, o + j) = pool(5:6, o + j) - vo*dw
-            if (cfg%xsph) then
-              wq = 2.0_rk*ws%w(k)/(rho(i) + rho(j))
-              xi = xi + mass(j)*wq*dvv
-              pool(7:8, o + j) = pool(7:8, o + j) - mass(i)*wq*dvv
-            end if
-          end do
-          pool(1:4, o + i) = pool(1:4, o + i) + li
-          pool(5:6, o + i) = pool(5:6, o + i) + gi
-          pool(7:8, o + i) = pool(7:8, o + i) + xi
-        end do
-      end do
-      !$omp end do
-      !$omp do schedule(static)
-      do bi = 1, ws%nblk
-        do i = ws%blo(bi), ws%bhi(bi)
-          call window_sum(ws, bi, i, 8, s8)
-          ws%lgrad(1:4, i) = s8(1:4)
-          gi = s8(5:6)
-          ws%xsph(1:2, i) = cfg%xsph_eps*s8(7:8)
-          ! grad C points into the body at a free surface: n = -grad C / |grad C|,
-          ! and zero where |grad C| h < 0.3 (inside the body, where it vanishes).
-          gnorm = sqrt(gi(1)**2 + gi(2)**2)
-          if (gnorm*h(i) > 0.3_rk) then
-            ws%normal(:, i) = -gi/gnorm
-          else
-            ws%normal(:, i) = 0.0_rk
-          end if
-        end do
-      end do
-      !$omp end do
-
-      ! Per particle: density rate, EOS, stress rate, stress, artificial stress.
-      !$omp do schedule(static) private(lmat)
-      do i = 1, n
-        drho(i) = -rho(i)*(ws%lgrad(1, i) + ws%lgrad(4, i))
-        call solid_eos(cfg, rho(i), e(i), p(i), c(i))
-        c(i) = sqrt(c(i)**2 + 4.0_rk*cfg%shear_modulus/(3.0_rk*rho(i)))
-        lmat(1, 1) = ws%lgrad(1, i)
-        lmat(1, 2) = ws%lgrad(2, i)
-        lmat(2, 1) = ws%lgrad(3, i)
-        lmat(2, 2) = ws%lgrad(4, i)
-        if (cfg%shear_modulus > 0.0_rk) then
-          call jaumann_rate(tau(1, i), tau(2, i), tau(3, i), lmat, cfg%shear_modulus, &
-                            dtau(1, i), dtau(2, i), dtau(3, i), dtau(4, i))
-        else
-          dtau(:, i) = 0.0_rk
-        end if
-        ws%sig(1, i) = -p(i) + tau(1, i)
-        ws%sig(2, i) = -p(i) + tau(2, i)
-        ws%sig(3, i) = tau(3, i)
-        ws%rinv(i) = 1.0_rk/rho(i)
-        ws%s2(:, i) = ws%sig(:, i)*ws%rinv(i)**2
-        if (cfg%art_stress) then
-          call artificial_stress(ws%sig(:, i), rho(i), cfg%as_eps, ws%rart(:, i))
-        else
-          ws%rart(:, i) = 0.0_rk
-        end if
-      end do
-      !$omp end do
-
-      ! Pass 2: momentum and energy (the barrier above ended every read of the
-      ! pass-1 sums in the pool).
-      !$omp do schedule(static)
-      do b = 1, ws%nblk
-        o = ws%boff(b) - ws%blo(b) + 1
-        pool(1:3, ws%boff(b) + 1:ws%boff(b + 1)) = 0.0_rk
-        do i = ws%blo(b), ws%bhi(b)
-          fi = 0.0_rk
-          ei = 0.0_rk
-          vi = 0.0_rk
-          vi(1:dim) = v(:, i)
-          do k = ws%nl%start(i), ws%nl%start(i + 1) - 1
-            j = ws%nl%nbr(k)
-            dw = ws%dwdx(:, k)
-            dx = 0.0_rk
-            dx(1:dim) = x(:, i) - x(:, j)
-            dvv = 0.0_rk
-            dvv(1:dim) = v(:, j) - vi(1:dim)
-            if (cfg%form == 1) then
-              aij = (ws%sig(:, i) + ws%sig(:, j))*(ws%rinv(i)*ws%rinv(j))
-            else
-              aij = ws%s2(:, i) + ws%s2(:, j)
-            end if
-            if (cfg%art_stress) then
-              fn = ws%w(k)*wdp_inv
-              if (as_ni == 4) then
-                fn = fn*fn
-                fn = fn*fn  ! GMS's n = 4 by two multiplications
-              else if (as_ni > 0) then
-                fn = fn**as_ni  ! a whole exponent by multiplications, not pow()
-              else
-                fn = fn**cfg%as_n
-              end if
-              aij = aij + fn*(ws%rart(:, i) + ws%rart(:, j))
-            end if
-            ! Monaghan viscosity (Liu & Liu eq. 4.66) for approaching pairs.
-            vr = -dot_product(dvv, dx)
-            if (vr < 0.0_rk) then
-              rr = dot_product(dx, dx)
-              mh = 0.5_rk*(h(i) + h(j))
-              ! mu = h vr/(r^2 + (eta h)^2), Pi = (beta mu - alpha cbar) mu/rhobar, with one division
-              rbar = 0.5_rk*(rho(i) + rho(j))
-              hinv = 1.0_rk/((rr + (cfg%etq*mh)**2)*rbar)
-              muv = mh*vr*rbar*hinv
-              piv = (cfg%beta*muv - cfg%alpha*0.5_rk*(c(i) + c(j)))*mh*vr*hinv
-              aij(1) = aij(1) - piv
-              aij(2) = aij(2) - piv
-            end if
-            ws%apair(:, k) = aij
-            fij(1) = aij(1)*dw(1) + aij(3)*dw(2)
-            fij(2) = aij(3)*dw(1) + aij(2)*dw(2)
-            eij = 0.5_rk*(fij(1)*dvv(1) + fij(2)*dvv(2))
-            fi = fi + mass(j)*fij
-            ei = ei + mass(j)*eij
-            pool(1:2, o + j) = pool(1:2, o + j) - mass(i)*fij
-            pool(3, o + j) = pool(3, o + j) + mass(i)*eij
-          end do
-          pool(1:2, o + i) = pool(1:2, o + i) + fi
-          pool(3, o + i) = pool(3, o + i) + ei
-        end do
-      end do
-      !$omp end do
-      !$omp do schedule(static)
-      do bi = 1, ws%nblk
-        do i = ws%blo(bi), ws%bhi(bi)
-          call window_sum(ws, bi, i, 3, s8(1:3))
-          dv(:, i) = s8(1:dim)
-          de(i) = s8(3)
-        end do
-      end do
-      !$omp end do
-      !$omp end parallel
-      ! The force of the target on its fixed layers, then hold them.
-      ws%reaction = 0.0_rk
-      do i = 1, n
-        if (itype(i) <= 0) then
-          ws%reaction(1:dim) = ws%reaction(1:dim) + mass(i)*dv(:, i)
-          dv(:, i) = 0.0_rk
-        end if
-      end do
-    end associate
+    ! The pair loops work on 2-row positions and velocities (y = 0 in 1D).
+    if (dim == 2) then
+      call rates_pairs(cfg, n, x, v, mass, rho, e, tau, h, dv, drho, dtau, p, c, ws, as_ni, wdp_inv)
+    else
+      call two_rows(n, x, ws%x2)
+      call two_rows(n, v, ws%v2)
+      call rates_pairs(cfg, n, ws%x2, ws%v2, mass, rho, e, tau, h, dv, drho, dtau, p, c, ws, as_ni, wdp_inv)
+    end if
+    ! The force of the target on its fixed layers, then hold them.
+    ws%reaction = 0.0_rk
+    do i = 1, n
+      if (itype(i) <= 0) then
+        ws%reaction(1:dim) = ws%reaction(1:dim) + mass(i)*dv(:, i)
+        dv(:, i) = 0.0_rk
+      end if
+    end do
   end subroutine solid_rates
+
+  !> a(1, :) into b(2, :) with b(2, :) = 0 (the 1D state for the 2-row pair loops).
+  subroutine two_rows(n, a, b)
+    integer, intent(in) :: n
+    real(rk), intent(in) :: a(n)
+    real(rk), intent(inout), allocatable :: b(:, :)
+    if (allocated(b)) then
+      if (size(b, 2) /= n) deallocate (b)
+    end if
+    if (.not. allocated(b)) allocate (b(2, n))
+    b(1, :) = a
+    b(2, :) = 0.0_rk
+  end subroutine two_rows
+
+  !> The two pair passes and the per-particle work between them.
+  subroutine rates_pairs(cfg, n, x, v, mass, rho, e, tau, h, dv, drho, dtau, p, c, ws, as_ni, wdp_inv)
+    type(solid_config_t), intent(in) :: cfg
+    integer, intent(in) :: n, as_ni
+    real(rk), intent(in) :: x(2, n), v(2, n), mass(n), rho(n), e(n), tau(4, n), h(n), wdp_inv
+    real(rk), intent(out) :: dv(cfg%dim, n), drho(n), dtau(4, n)
+    real(rk), intent(inout) :: p(n), c(n)
+    type(solid_work_t), intent(inout) :: ws
+    integer :: i, b, bi, dim
+    real(rk) :: s8(8), gi(2), gnorm, lmat(2, 2)
+    logical :: cubic2d
+
+    dim = cfg%dim
+    cubic2d = cfg%skf == KERNEL_CUBIC .and. dim == 2
+    !$omp parallel default(shared) private(i, b, bi, s8, gi, gnorm, lmat)
+    !$omp do schedule(static)
+    do i = 1, n
+      ws%vol(i) = mass(i)/rho(i)
+    end do
+    !$omp end do
+    ! Pass 1: kernels, velocity gradient, colour gradient, XSPH.
+    !$omp do schedule(static)
+    do b = 1, ws%nblk
+      call pass1_block(ws%blo(b), ws%bhi(b), ws%bjmax(b), n, cfg%skf, dim, cubic2d, cfg%xsph, x, v, h, ws%vol, &
+                       rho, mass, ws%nl%start, ws%nl%nbr, ws%kw, ws%pool(8*ws%boff(b) + 1:8*ws%boff(b + 1)))
+    end do
+    !$omp end do
+    !$omp do schedule(static)
+    do bi = 1, ws%nblk
+      do i = ws%blo(bi), ws%bhi(bi)
+        call window_sum(ws, bi, i, 8, s8)
+        ws%lgrad(1:4, i) = s8(1:4)
+        gi = s8(5:6)
+        ws%xsph(1:2, i) = cfg%xsph_eps*s8(7:8)
+        ! grad C points into the body at a free surface: n = -grad C / |grad C|,
+        ! and zero where |grad C| h < 0.3 (inside the body, where it vanishes).
+        gnorm = sqrt(gi(1)**2 + gi(2)**2)
+        if (gnorm*h(i) > 0.3_rk) then
+          ws%normal(:, i) = -gi/gnorm
+        else
+          ws%normal(:, i) = 0.0_rk
+        end if
+      end do
+    end do
+    !$omp end do
+
+    ! Per particle: density rate, EOS, stress rate, stress, artificial stress.
+    !$omp do schedule(static)
+    do i = 1, n
+      drho(i) = -rho(i)*(ws%lgrad(1, i) + ws%lgrad(4, i))
+      call solid_eos(cfg, rho(i), e(i), p(i), c(i))
+      c(i) = sqrt(c(i)**2 + 4.0_rk*cfg%shear_modulus/(3.0_rk*rho(i)))
+      lmat(1, 1) = ws%lgrad(1, i)
+      lmat(1, 2) = ws%lgrad(2, i)
+      lmat(2, 1) = ws%lgrad(3, i)
+      lmat(2, 2) = ws%lgrad(4, i)
+      if (cfg%shear_modulus > 0.0_rk) then
+        call jaumann_rate(tau(1, i), tau(2, i), tau(3, i), lmat, cfg%shear_modulus, &
+                          dtau(1, i), dtau(2, i), dtau(3, i), dtau(4, i))
+      else
+        dtau(:, i) = 0.0_rk
+      end if
+      ws%sig(1, i) = -p(i) + tau(1, i)
+      ws%sig(2, i) = -p(i) + tau(2, i)
+      ws%sig(3, i) = tau(3, i)
+      ws%rinv(i) = 1.0_rk/rho(i)
+      ws%s2(:, i) = ws%sig(:, i)*ws%rinv(i)**2
+      if (cfg%art_stress) then
+        call artificial_stress(ws%sig(:, i), rho(i), cfg%as_eps, ws%rart(:, i))
+      else
+        ws%rart(:, i) = 0.0_rk
+      end if
+    end do
+    !$omp end do
+
+    ! Pass 2: momentum (the barrier above ended every read of the pass-1 sums in the pool).
+    !$omp do schedule(static)
+    do b = 1, ws%nblk
+      call pass2_block(ws%blo(b), ws%bhi(b), ws%bjmax(b), n, cfg, as_ni, wdp_inv, x, v, h, rho, mass, c, &
+                       ws%sig, ws%rinv, ws%s2, ws%rart, ws%nl%start, ws%nl%nbr, ws%kw, ws%fpair, &
+                       ws%pool(2*ws%boff(b) + 1:2*ws%boff(b + 1)))
+    end do
+    !$omp end do
+    !$omp do schedule(static)
+    do bi = 1, ws%nblk
+      do i = ws%blo(bi), ws%bhi(bi)
+        call window_sum(ws, bi, i, 2, s8(1:2))
+        dv(:, i) = s8(1:dim)
+      end do
+    end do
+    !$omp end do
+    !$omp end parallel
+  end subroutine rates_pairs
+
+  !> Pass 1 over the particles ilo..ihi of one block: W and grad_i W of each
+  !> pair (kept for pass 2 and the energy), and the pair sums of the velocity
+  !> gradient (1:4), the colour gradient (5:6) and the XSPH velocity (7:8),
+  !> those of i and of j both into the block's window win(:, ilo:jhi).
+  subroutine pass1_block(ilo, ihi, jhi, n, skf, dim, cubic2d, xsph, x, v, h, vol, rho, mass, start, nbr, kw, win)
+    integer, intent(in) :: ilo, ihi, jhi, n, skf, dim
+    logical, intent(in) :: cubic2d, xsph
+    real(rk), intent(in) :: x(2, n), v(2, n), h(n), vol(n), rho(n), mass(n)
+    integer, intent(in) :: start(n + 1), nbr(*)
+    real(rk), intent(inout) :: kw(2, *)
+    real(rk), intent(out) :: win(8, ilo:jhi)
+    integer :: i, j, k
+    real(rk) :: dx(2), dw(2), dvv(2), li(4), gi(2), xi(2), vi(2), rr, hi, hinv_i, hinv, q, t, fac, vo, vj, wk, wq, g
+    real(rk) :: rsinv
+    real(rk), parameter :: CUBIC_2D = 15.0_rk/(7.0_rk*pi)
+
+    win = 0.0_rk
+    do i = ilo, ihi
+      vo = vol(i)
+      hi = h(i)
+      hinv_i = 1.0_rk/hi
+      li = 0.0_rk
+      gi = 0.0_rk
+      xi = 0.0_rk
+      vi = v(:, i)
+      do k = start(i), start(i + 1) - 1
+        j = nbr(k)
+        dx(1) = x(1, i) - x(1, j)
+        dx(2) = x(2, i) - x(2, j)
+        rr = sqrt(dx(1)**2 + dx(2)**2)
+        if (cubic2d) then
+          ! The 2D cubic spline with one division per pair (the pair loop is bound
+          ! by the latency of its divisions): inside q <= 1, (dW/dr)/r = fac (1.5 q - 2)/h^2.
+          if (h(j) == hi) then
+            hinv = hinv_i  ! 2/(h + h) is 1/h exactly: no division for equal h
+          else
+            hinv = 2.0_rk/(hi + h(j))
+          end if
+          q = rr*hinv
+          fac = CUBIC_2D*hinv*hinv
+          ! Both pieces, then a selection (no branch to mispredict; 1/r is not used for q <= 1,
+          ! where it may be infinite).
+          t = 2.0_rk - q
+          g = -0.5_rk*fac*t*t*hinv/rr
+          if (xsph) rsinv = 1.0_rk/(rho(i) + rho(j))
+          wk = merge(fac*(2.0_rk/3.0_rk - q*q + 0.5_rk*q*q*q), &
+                     merge(fac*t*t*t*(1.0_rk/6.0_rk), 0.0_rk, q <= 2.0_rk), q <= 1.0_rk)
+          g = merge(fac*hinv*hinv*(1.5_rk*q - 2.0_rk), merge(g, 0.0_rk, q <= 2.0_rk), q <= 1.0_rk)
+        else
+          call kernel_w_dwdr(skf, dim, rr, 0.5_rk*(hi + h(j)), wk, wq)
+          if (rr > 0.0_rk) then
+            g = wq/rr
+          else
+            g = 0.0_rk
+          end if
+          if (xsph) rsinv = 1.0_rk/(rho(i) + rho(j))
+        end if
+        dw = g*dx
+        kw(1, k) = g
+        kw(2, k) = wk
+        dvv = v(:, j) - vi
+        ! L_ab += V_j (v_j - v_i)_a dW_b ; for j: V_i (v_j - v_i)_a dW_b as well
+        vj = vol(j)
+        li(1) = li(1) + vj*dvv(1)*dw(1)
+        li(2) = li(2) + vj*dvv(1)*dw(2)
+        li(3) = li(3) + vj*dvv(2)*dw(1)
+        li(4) = li(4) + vj*dvv(2)*dw(2)
+        win(1, j) = win(1, j) + vo*dvv(1)*dw(1)
+        win(2, j) = win(2, j) + vo*dvv(1)*dw(2)
+        win(3, j) = win(3, j) + vo*dvv(2)*dw(1)
+        win(4, j) = win(4, j) + vo*dvv(2)*dw(2)
+        gi = gi + vj*dw
+        win(5:6, j) = win(5:6, j) - vo*dw
+        if (xsph) then
+          wq = 2.0_rk*wk*rsinv
+          xi = xi + mass(j)*wq*dvv
+          win(7:8, j) = win(7:8, j) - mass(i)*wq*dvv
+        end if
+      end do
+      win(1:4, i) = win(1:4, i) + li
+      win(5:6, i) = win(5:6, i) + gi
+      win(7:8, i) = win(7:8, i) + xi
+    end do
+  end subroutine pass1_block
+
+  !> Pass 2 over the particles ilo..ihi of one block: A_ij of each pair (kept
+  !> for the energy) and the momentum sums into the block's window win(:, ilo:jhi).
+  subroutine pass2_block(ilo, ihi, jhi, n, cfg, as_ni, wdp_inv, x, v, h, rho, mass, c, sig, rinv, s2, rart, &
+                         start, nbr, kw, fpair, win)
+    integer, intent(in) :: ilo, ihi, jhi, n, as_ni
+    type(solid_config_t), intent(in) :: cfg
+    real(rk), intent(in) :: wdp_inv, x(2, n), v(2, n), h(n), rho(n), mass(n), c(n)
+    real(rk), intent(in) :: sig(3, n), rinv(n), s2(3, n), rart(3, n)
+    integer, intent(in) :: start(n + 1), nbr(*)
+    real(rk), intent(in) :: kw(2, *)
+    real(rk), intent(inout) :: fpair(2, *)
+    real(rk), intent(out) :: win(2, ilo:jhi)
+    integer :: i, j, k
+    real(rk) :: dx(2), dw(2), dvv(2), vi(2), fi(2), fij(2), aij(3), fn, vr, rr, mh, rbar, hinv, muv, piv
+
+    win = 0.0_rk
+    do i = ilo, ihi
+      fi = 0.0_rk
+      vi = v(:, i)
+      do k = start(i), start(i + 1) - 1
+        j = nbr(k)
+        dx = x(:, i) - x(:, j)
+        dw = kw(1, k)*dx
+        dvv = v(:, j) - vi
+        if (cfg%form == 1) then
+          aij = (sig(:, i) + sig(:, j))*(rinv(i)*rinv(j))
+        else
+          aij = s2(:, i) + s2(:, j)
+        end if
+        if (cfg%art_stress) then
+          fn = kw(2, k)*wdp_inv
+          if (as_ni == 4) then
+            fn = fn*fn
+            fn = fn*fn  ! GMS's n = 4 by two multiplications
+          else if (as_ni > 0) then
+            fn = fn**as_ni  ! a whole exponent by multiplications, not pow()
+          else
+            fn = fn**cfg%as_n
+          end if
+          aij = aij + fn*(rart(:, i) + rart(:, j))
+        end if
+        ! Monaghan viscosity (Liu & Liu eq. 4.66) for approaching pairs (vr < 0):
+        ! mu = h vr/(r^2 + (eta h)^2), Pi = (beta mu - alpha cbar) mu/rhobar, with one
+        ! division, computed for every pair and selected (no branch to mispredict).
+        vr = -(dvv(1)*dx(1) + dvv(2)*dx(2))
+        rr = dx(1)*dx(1) + dx(2)*dx(2)
+        mh = 0.5_rk*(h(i) + h(j))
+        rbar = 0.5_rk*(rho(i) + rho(j))
+        hinv = 1.0_rk/((rr + (cfg%etq*mh)**2)*rbar)
+        muv = mh*vr*rbar*hinv
+        piv = merge((cfg%beta*muv - cfg%alpha*0.5_rk*(c(i) + c(j)))*mh*vr*hinv, 0.0_rk, vr < 0.0_rk)
+        aij(1) = aij(1) - piv
+        aij(2) = aij(2) - piv
+        fij(1) = aij(1)*dw(1) + aij(3)*dw(2)
+        fij(2) = aij(3)*dw(1) + aij(2)*dw(2)
+        fpair(:, k) = fij
+        fi = fi + mass(j)*fij
+        win(:, j) = win(:, j) - mass(i)*fij
+      end do
+      win(:, i) = win(:, i) + fi
+    end do
+  end subroutine pass2_block
 
   !> The energy equation with the time-centred velocity vbar = (v_{n-1/2} + v_{n+1/2})/2
   !> and the A_ij of this step's momentum equation:
@@ -513,62 +569,61 @@ contains
     real(rk), intent(in) :: mass(n), vbar(cfg%dim, n)
     real(rk), intent(out) :: de(n)
     type(solid_work_t), intent(inout) :: ws
-    integer :: i, k, j, dim, b, bi, o
-    real(rk) :: dw(2), dvv(2), aij(3), eij, ei, fij(2), s1(1)
-    dim = cfg%dim
-    associate (pool => ws%pool)
-      !$omp parallel default(shared) private(i, k, j, dw, dvv, aij, eij, ei, fij, b, bi, o, s1)
-      !$omp do schedule(static)
-      do b = 1, ws%nblk
-        o = ws%boff(b) - ws%blo(b) + 1
-        pool(1, ws%boff(b) + 1:ws%boff(b + 1)) = 0.0_rk
-        do i = ws%blo(b), ws%bhi(b)
-          ei = 0.0_rk
-          do k = ws%nl%start(i), ws%nl%start(i + 1) - 1
-            j = ws%nl%nbr(k)
-            dw = ws%dwdx(:, k)
-            aij = ws%apair(:, k)
-            dvv = 0.0_rk
-            dvv(1:dim) = vbar(:, j) - vbar(:, i)
-            fij(1) = aij(1)*dw(1) + aij(3)*dw(2)
-            fij(2) = aij(3)*dw(1) + aij(2)*dw(2)
-            eij = 0.5_rk*(fij(1)*dvv(1) + fij(2)*dvv(2))
-            ei = ei + mass(j)*eij
-            pool(1, o + j) = pool(1, o + j) + mass(i)*eij
-          end do
-          pool(1, o + i) = pool(1, o + i) + ei
-        end do
-      end do
-      !$omp end do
-      !$omp do schedule(static)
-      do bi = 1, ws%nblk
-        do i = ws%blo(bi), ws%bhi(bi)
-          call window_sum(ws, bi, i, 1, s1)
-          de(i) = s1(1)
-        end do
-      end do
-      !$omp end do
-      !$omp end parallel
-    end associate
+    if (cfg%dim == 2) then
+      call energy_pairs(n, mass, vbar, de, ws)
+    else
+      call two_rows(n, vbar, ws%v2)
+      call energy_pairs(n, mass, ws%v2, de, ws)
+    end if
   end subroutine solid_energy_rate
 
-  !> Gray, Monaghan & Swift (2001) artificial stress of one particle:
-  !> principal stresses s' > 0 (tension) give R' = -eps s'/rho^2, rotated back.
-  pure subroutine artificial_stress(sig, rho, eps, r)
-    real(rk), intent(in) :: sig(3), rho, eps
-    real(rk), intent(out) :: r(3)
-    real(rk) :: th, cs, sn, s1, s2, r1, r2
-    th = 0.5_rk*atan2(2.0_rk*sig(3), sig(1) - sig(2))
-    cs = cos(th)
-    sn = sin(th)
-    s1 = cs*cs*sig(1) + 2.0_rk*cs*sn*sig(3) + sn*sn*sig(2)
-    s2 = sn*sn*sig(1) - 2.0_rk*cs*sn*sig(3) + cs*cs*sig(2)
-    r1 = 0.0_rk
-    r2 = 0.0_rk
-    if (s1 > 0.0_rk) r1 = -eps*s1/rho**2
-    if (s2 > 0.0_rk) r2 = -eps*s2/rho**2
-    r(1) = cs*cs*r1 + sn*sn*r2
-    r(2) = sn*sn*r1 + cs*cs*r2
-    r(3) = cs*sn*(r1 - r2)
-  end subroutine artificial_stress
+  subroutine energy_pairs(n, mass, vbar, de, ws)
+    integer, intent(in) :: n
+    real(rk), intent(in) :: mass(n), vbar(2, n)
+    real(rk), intent(out) :: de(n)
+    type(solid_work_t), intent(inout) :: ws
+    integer :: i, b, bi
+    real(rk) :: s1(1)
+    !$omp parallel default(shared) private(i, b, bi, s1)
+    !$omp do schedule(static)
+    do b = 1, ws%nblk
+      call energy_block(ws%blo(b), ws%bhi(b), ws%bjmax(b), n, mass, vbar, ws%nl%start, ws%nl%nbr, ws%fpair, &
+                        ws%pool(ws%boff(b) + 1:ws%boff(b + 1)))
+    end do
+    !$omp end do
+    !$omp do schedule(static)
+    do bi = 1, ws%nblk
+      do i = ws%blo(bi), ws%bhi(bi)
+        call window_sum(ws, bi, i, 1, s1)
+        de(i) = s1(1)
+      end do
+    end do
+    !$omp end do
+    !$omp end parallel
+  end subroutine energy_pairs
+
+  !> The energy sums of the particles ilo..ihi of one block into its window.
+  subroutine energy_block(ilo, ihi, jhi, n, mass, vbar, start, nbr, fpair, win)
+    integer, intent(in) :: ilo, ihi, jhi, n
+    real(rk), intent(in) :: mass(n), vbar(2, n)
+    integer, intent(in) :: start(n + 1), nbr(*)
+    real(rk), intent(in) :: fpair(2, *)
+    real(rk), intent(out) :: win(ilo:jhi)
+    integer :: i, j, k
+    real(rk) :: dvv(2), vi(2), eij, ei
+    win = 0.0_rk
+    do i = ilo, ihi
+      ei = 0.0_rk
+      vi = vbar(:, i)
+      do k = start(i), start(i + 1) - 1
+        j = nbr(k)
+        dvv = vbar(:, j) - vi
+        eij = 0.5_rk*(fpair(1, k)*dvv(1) + fpair(2, k)*dvv(2))
+        ei = ei + mass(j)*eij
+        win(j) = win(j) + mass(i)*eij
+      end do
+      win(i) = win(i) + ei
+    end do
+  end subroutine energy_block
+
 end module sph_solid

@@ -94,7 +94,7 @@ contains
         body%omega = body%omega + half*body%torque/body%inertia
       end if
 
-      call solid_rates(cfg, n, x, v, mass, rho, e, tau, h, itype, dv, drho, de, dtau, p, c, ws, st)
+      call solid_rates(cfg, n, x, v, mass, rho, e, tau, h, itype, dv, drho, dtau, p, c, ws, st)
       if (.not. status_ok(st)) return
 
       ! Time step.

@@ -1,6 +1,7 @@
 !> Strength of the target metal: Johnson-Cook flow stress (paper Eq. 4),
 !> the plane-strain Jaumann rate of the deviatoric stress (paper Eq. 3),
-!> von Mises radial return, and the Taylor-Quinney plastic heating.
+!> von Mises radial return, the Taylor-Quinney plastic heating, and the
+!> Gray-Monaghan-Swift artificial stress of a plane stress state.
 !>
 !> Plane strain in the XY plane: the deviator carries tau_zz, which is not
 !> zero (tau_zz = -(tau_xx + tau_yy) for a traceless deviator); it enters J2
@@ -10,7 +11,7 @@ module sph_strength
   implicit none
   private
   public :: johnson_cook_flow_stress, jaumann_rate, radial_return, von_mises
-  public :: plastic_heating
+  public :: plastic_heating, artificial_stress
 
 contains
 
@@ -136,5 +137,33 @@ contains
     real(rk) :: dtemp                !< temperature increment (K)
     dtemp = beta_tq*sigma_y*deps_p/(rho*cv)
   end function plastic_heating
+
+  !> Gray, Monaghan & Swift (2001) artificial stress of one particle from its
+  !> in-plane stress sig = (xx, yy, xy): each principal stress s_k > 0
+  !> (tension) gives R_k = -eps s_k/rho^2 (0 otherwise), and
+  !> R = R_1 n_1 n_1 + R_2 n_2 n_2 on the principal axes n_k. Without angles:
+  !> s_1,2 = m +- r with m = (xx + yy)/2, r = sqrt(d^2 + xy^2), d = (xx - yy)/2,
+  !> and n_1 n_1 = (I + M/r)/2, n_2 n_2 = (I - M/r)/2 with M = [[d, xy], [xy, -d]],
+  !> so R = (R_1 + R_2)/2 I + (R_1 - R_2)/(2 r) M (R = R_1 I when r = 0).
+  pure subroutine artificial_stress(sig, rho, eps, r)
+    real(rk), intent(in) :: sig(3), rho, eps
+    real(rk), intent(out) :: r(3)
+    real(rk) :: m, d, rad, s1, s2, r1, r2, f, k
+    m = 0.5_rk*(sig(1) + sig(2))
+    d = 0.5_rk*(sig(1) - sig(2))
+    rad = sqrt(d*d + sig(3)*sig(3))
+    s1 = m + rad
+    s2 = m - rad
+    k = -eps/(rho*rho)
+    r1 = 0.0_rk
+    r2 = 0.0_rk
+    if (s1 > 0.0_rk) r1 = k*s1
+    if (s2 > 0.0_rk) r2 = k*s2
+    f = 0.0_rk
+    if (rad > 0.0_rk) f = 0.5_rk*(r1 - r2)/rad
+    r(1) = 0.5_rk*(r1 + r2) + f*d
+    r(2) = 0.5_rk*(r1 + r2) - f*d
+    r(3) = f*sig(3)
+  end subroutine artificial_stress
 
 end module sph_strength

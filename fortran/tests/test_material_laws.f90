@@ -10,7 +10,7 @@ program test_material_laws
   use sph_eos, only: eos_ideal_gas, eos_ideal_gas_book, eos_art_water_book, &
                      eos_weakly_compressible, eos_mie_gruneisen, mg_c2_floor_fraction
   use sph_strength, only: johnson_cook_flow_stress, jaumann_rate, radial_return, von_mises, &
-                          plastic_heating
+                          plastic_heating, artificial_stress
   implicit none
 
   ! OFHC copper (PHYSICS.md section 3)
@@ -34,6 +34,7 @@ program test_material_laws
   call test_simple_shear()
   call test_rigid_spin()
   call test_radial_return_melt()
+  call test_artificial_stress()
 
   write (*, '(i0,a,i0,a)') n_pass, ' passed, ', n_fail, ' failed'
   if (n_fail > 0) error stop 1
@@ -404,5 +405,47 @@ contains
     call check('return_elastic_deps_p', deps_p, 0.0_rk, 0.0_rk, 0.0_rk)
     call check('return_elastic_xy', t_xy, 2.0e6_rk, 0.0_rk, 0.0_rk)
   end subroutine test_radial_return_melt
+
+  !> The artificial stress against its definition on the principal axes found by
+  !> an angle (Gray, Monaghan & Swift 2001, eqs. 14-16), and two hand values.
+  subroutine test_artificial_stress()
+    real(rk), parameter :: eps = 0.3_rk, rho = 8960.0_rk
+    real(rk) :: states(3, 6), r(3), rr(3), th, cs, sn, s1, s2, r1, r2, scale
+    character(len=32) :: name
+    integer :: k, a
+    states(:, 1) = [3.0e6_rk, 1.0e6_rk, 1.0e6_rk]    ! both principal stresses in tension
+    states(:, 2) = [2.0e6_rk, -4.0e6_rk, 3.0e6_rk]   ! one in tension
+    states(:, 3) = [-5.0e6_rk, -2.0e6_rk, 0.5e6_rk]  ! both in compression: R = 0
+    states(:, 4) = [3.0e6_rk, 3.0e6_rk, 0.0_rk]      ! isotropic: no principal axes
+    states(:, 5) = [0.0_rk, 0.0_rk, 5.0e6_rk]        ! pure shear
+    states(:, 6) = [-1.0e6_rk, 4.0e6_rk, -2.0e6_rk]  ! tension along a rotated axis
+    do k = 1, size(states, 2)
+      call artificial_stress(states(:, k), rho, eps, r)
+      th = 0.5_rk*atan2(2.0_rk*states(3, k), states(1, k) - states(2, k))
+      cs = cos(th)
+      sn = sin(th)
+      s1 = cs*cs*states(1, k) + 2.0_rk*cs*sn*states(3, k) + sn*sn*states(2, k)
+      s2 = sn*sn*states(1, k) - 2.0_rk*cs*sn*states(3, k) + cs*cs*states(2, k)
+      r1 = 0.0_rk
+      r2 = 0.0_rk
+      if (s1 > 0.0_rk) r1 = -eps*s1/rho**2
+      if (s2 > 0.0_rk) r2 = -eps*s2/rho**2
+      rr = [cs*cs*r1 + sn*sn*r2, sn*sn*r1 + cs*cs*r2, cs*sn*(r1 - r2)]
+      scale = eps*maxval(abs(states(:, k)))/rho**2
+      do a = 1, 3
+        write (name, '(a,i0,a,i0)') 'art_stress_state', k, '_', a
+        call check(trim(name), r(a), rr(a), 0.0_rk, 1.0e-14_rk*scale)
+      end do
+    end do
+    call artificial_stress(states(:, 3), rho, eps, r)
+    call check('art_stress_compression_zero', sum(abs(r)), 0.0_rk, 0.0_rk, 0.0_rk)
+    call artificial_stress(states(:, 5), rho, eps, r)
+    ! s = +-5 MPa on the diagonals: R = -eps 5e6/rho^2 n n, n = (1, 1)/sqrt 2
+    call check('art_stress_shear_xx', r(1), -0.5_rk*eps*5.0e6_rk/rho**2, 1.0e-14_rk, 0.0_rk)
+    call check('art_stress_shear_xy', r(3), -0.5_rk*eps*5.0e6_rk/rho**2, 1.0e-14_rk, 0.0_rk)
+    call artificial_stress(states(:, 4), rho, eps, r)
+    call check('art_stress_isotropic_xx', r(1), -eps*3.0e6_rk/rho**2, 1.0e-15_rk, 0.0_rk)
+    call check('art_stress_isotropic_xy', r(3), 0.0_rk, 0.0_rk, 0.0_rk)
+  end subroutine test_artificial_stress
 
 end program test_material_laws
