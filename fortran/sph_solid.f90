@@ -60,7 +60,8 @@ module sph_solid
     type(neighbour_list_t) :: nl
     real(rk), allocatable :: kw(:, :)     !< (2, npairs): (dW/dr)/r and W of each pair (grad_i W = kw(1) (x_i - x_j))
     real(rk), allocatable :: lgrad(:, :)  !< (4, n): L11, L12, L21, L22 (L_ab = dv_a/dx_b)
-    real(rk), allocatable :: normal(:, :) !< (2, n) outward surface normal, 0 inside
+    real(rk), allocatable :: normal(:, :) !< (2, n) outward surface normal, 0 inside (and 0 without want_normal)
+    logical :: want_normal = .true.       !< compute the normals (only the contact uses them)
     real(rk), allocatable :: sig(:, :)    !< (3, n) in-plane sigma: xx, yy, xy
     real(rk), allocatable :: rart(:, :)   !< (3, n) artificial stress R
     real(rk), allocatable :: fpair(:, :)  !< (2, npairs) A_ij . grad_i W of the momentum equation, reused by the energy
@@ -339,7 +340,8 @@ contains
     ! Pass 1: kernels, velocity gradient, colour gradient, XSPH.
     !$omp do schedule(static)
     do b = 1, ws%nblk
-      call pass1_block(ws%blo(b), ws%bhi(b), ws%bjmax(b), n, cfg%skf, dim, cubic2d, cfg%xsph, x, v, h, ws%vol, &
+      call pass1_block(ws%blo(b), ws%bhi(b), ws%bjmax(b), n, cfg%skf, dim, cubic2d, cfg%xsph, ws%want_normal, &
+                       x, v, h, ws%vol, &
                        rho, mass, ws%nl%start, ws%nl%nbr, ws%kw, ws%pool(8*ws%boff(b) + 1:8*ws%boff(b + 1)))
     end do
     !$omp end do
@@ -412,11 +414,12 @@ contains
 
   !> Pass 1 over the particles ilo..ihi of one block: W and grad_i W of each
   !> pair (kept for pass 2 and the energy), and the pair sums of the velocity
-  !> gradient (1:4), the colour gradient (5:6) and the XSPH velocity (7:8),
+  !> gradient (1:4), the colour gradient (5:6, if colour) and the XSPH velocity (7:8),
   !> those of i and of j both into the block's window win(:, ilo:jhi).
-  subroutine pass1_block(ilo, ihi, jhi, n, skf, dim, cubic2d, xsph, x, v, h, vol, rho, mass, start, nbr, kw, win)
+  subroutine pass1_block(ilo, ihi, jhi, n, skf, dim, cubic2d, xsph, colour, x, v, h, vol, rho, mass, start, nbr, &
+                         kw, win)
     integer, intent(in) :: ilo, ihi, jhi, n, skf, dim
-    logical, intent(in) :: cubic2d, xsph
+    logical, intent(in) :: cubic2d, xsph, colour
     real(rk), intent(in) :: x(2, n), v(2, n), h(n), vol(n), rho(n), mass(n)
     integer, intent(in) :: start(n + 1), nbr(*)
     real(rk), intent(inout) :: kw(2, *)
@@ -481,8 +484,10 @@ contains
         win(2, j) = win(2, j) + vo*dvv(1)*dw(2)
         win(3, j) = win(3, j) + vo*dvv(2)*dw(1)
         win(4, j) = win(4, j) + vo*dvv(2)*dw(2)
-        gi = gi + vj*dw
-        win(5:6, j) = win(5:6, j) - vo*dw
+        if (colour) then
+          gi = gi + vj*dw
+          win(5:6, j) = win(5:6, j) - vo*dw
+        end if
         if (xsph) then
           wq = 2.0_rk*wk*rsinv
           xi = xi + mass(j)*wq*dvv

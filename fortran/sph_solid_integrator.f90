@@ -21,6 +21,7 @@ module sph_solid_integrator
   public :: solid_advance, NHIST
 
   integer, parameter :: NHIST = 18 !< rows of the per-step history
+  integer, parameter :: STATE_BLOCKS = 16 !< fixed blocks of the per-step sums (thread-count independent)
 
 contains
 
@@ -46,10 +47,10 @@ contains
     real(rk), intent(out) :: hist(NHIST, nsteps)
     type(status_t), intent(inout) :: st
     type(solid_work_t) :: ws
-    real(rk), allocatable :: v_min(:, :), rho_min(:), e_min(:), tau_min(:, :), fnode(:, :), vbar(:, :)
-    integer, allocatable :: idxbuf(:)
-    real(rk) :: dt, dtbar, half, sy, deps, vb_min(2), om_min, vmag, dtc, dta, amag
-    integer :: s, i, m, dim, ibad
+    real(rk), allocatable :: vp(:, :), rhop(:), ep(:), taup(:, :), fnode(:, :), vbar(:, :), bsum(:, :)
+    integer, allocatable :: idxbuf(:), bbad(:, :)
+    real(rk) :: dt, dtbar, half, sy, deps, vb_min(2), om_min, vmag, dtc, dta, amag, vnew(2)
+    integer :: s, i, m, dim, ibad, b, nb
     real(rk) :: ekin, eint
     character(len=200) :: buf
 
@@ -62,28 +63,39 @@ contains
     if (body%mode == BODY_FREE .and. .not. (body%mass > 0.0_rk .and. body%inertia > 0.0_rk)) &
       call status_set(st, SPH_ERR_INPUT, 'body mass and inertia must be > 0')
     if (.not. status_ok(st)) return
-    allocate (v_min(dim, n), rho_min(n), e_min(n), tau_min(4, n), fnode(2, n), vbar(dim, n), idxbuf(256))
+    allocate (vp(dim, n), rhop(n), ep(n), taup(4, n), fnode(2, n), vbar(dim, n), idxbuf(256))
+    ! The sums of the history and the state check go by fixed blocks of particles, added
+    ! in block order: the same for any thread count.
+    nb = max(1, min(STATE_BLOCKS, n))
+    allocate (bsum(2, nb), bbad(2, nb))
     fnode = 0.0_rk  ! only the entries of the contact nodes are ever set, and cleared after use
+    ws%want_normal = body%mode /= BODY_NONE  ! the target's surface normals serve only the contact
 
     do s = 1, nsteps
       istep = istep + 1
       half = 0.5_rk*dt_prev
-      ! Predictor to t_n (nothing to do before the first step: the rates are at t_0).
+      ! Predictor to t_n, into vp, rhop, ep, taup (v, rho, e, tau stay at t_{n-1/2});
+      ! nothing to predict before the first step: the rates are at t_0.
       !$omp parallel do default(shared) private(i, sy, deps) schedule(static)
       do i = 1, n
-        v_min(:, i) = v(:, i)
-        rho_min(i) = rho(i)
-        e_min(i) = e(i)
-        tau_min(:, i) = tau(:, i)
         if (dt_prev > 0.0_rk) then
-          if (itype(i) > 0) v(:, i) = v(:, i) + half*dv(:, i)
-          rho(i) = rho(i) + half*drho(i)
-          e(i) = e(i) + half*de(i)
-          tau(:, i) = tau(:, i) + half*dtau(:, i)
+          if (itype(i) > 0) then
+            vp(:, i) = v(:, i) + half*dv(:, i)
+          else
+            vp(:, i) = v(:, i)
+          end if
+          rhop(i) = rho(i) + half*drho(i)
+          ep(i) = e(i) + half*de(i)
+          taup(:, i) = tau(:, i) + half*dtau(:, i)
           if (cfg%strength /= STRENGTH_ELASTIC) then
             sy = solid_yield_stress(cfg, eps_p(i), eps_rate(i), temp(i))
-            call radial_return(tau(1, i), tau(2, i), tau(3, i), tau(4, i), sy, cfg%shear_modulus, deps)
+            call radial_return(taup(1, i), taup(2, i), taup(3, i), taup(4, i), sy, cfg%shear_modulus, deps)
           end if
+        else
+          vp(:, i) = v(:, i)
+          rhop(i) = rho(i)
+          ep(i) = e(i)
+          taup(:, i) = tau(:, i)
         end if
       end do
       !$omp end parallel do
@@ -94,7 +106,7 @@ contains
         body%omega = body%omega + half*body%torque/body%inertia
       end if
 
-      call solid_rates(cfg, n, x, v, mass, rho, e, tau, h, itype, dv, drho, dtau, p, c, ws, st)
+      call solid_rates(cfg, n, x, vp, mass, rhop, ep, taup, h, itype, dv, drho, dtau, p, c, ws, st)
       if (.not. status_ok(st)) return
 
       ! Time step.
@@ -106,7 +118,7 @@ contains
         !$omp parallel do default(shared) private(i, vmag, amag) reduction(min:dtc, dta) schedule(static)
         do i = 1, n
           if (itype(i) <= 0) cycle
-          vmag = sqrt(sum(v(:, i)**2))
+          vmag = sqrt(sum(vp(:, i)**2))
           dtc = min(dtc, h(i)/(c(i) + vmag))
           amag = sqrt(sum(dv(:, i)**2))
           if (amag > 0.0_rk) dta = min(dta, sqrt(h(i)/amag))
@@ -123,7 +135,7 @@ contains
 
       ! Contact with the rigid body.
       if (body%mode /= BODY_NONE) then
-        call contact_forces(body, n, x, v, mass, c, h, ws%normal, itype, dt, time, ws%nl, fnode, tcon, idxbuf)
+        call contact_forces(body, n, x, vp, mass, c, h, ws%normal, itype, dt, time, ws%nl, fnode, tcon, idxbuf)
         do m = 1, body%ncontact
           i = body%touched(m)
           if (itype(i) > 0) dv(:, i) = dv(:, i) + fnode(:, i)/mass(i)
@@ -132,38 +144,53 @@ contains
       end if
 
       ! Velocities to t_{n+1/2}; the energy rate with the time-centred velocity.
-      !$omp parallel do default(shared) private(i) schedule(static)
+      !$omp parallel do default(shared) private(i, vnew) schedule(static)
       do i = 1, n
         if (itype(i) > 0) then
-          v(:, i) = v_min(:, i) + dtbar*dv(:, i)
+          vnew(1:dim) = v(:, i) + dtbar*dv(:, i)
         else
-          v(:, i) = 0.0_rk
+          vnew(1:dim) = 0.0_rk
         end if
-        vbar(:, i) = 0.5_rk*(v(:, i) + v_min(:, i))
+        vbar(:, i) = 0.5_rk*(vnew(1:dim) + v(:, i))
+        v(:, i) = vnew(1:dim)
       end do
       !$omp end parallel do
       call solid_energy_rate(cfg, n, mass, vbar, de, ws)
 
-      ! Corrector and plasticity.
-      !$omp parallel do default(shared) private(i, sy, deps) schedule(static)
-      do i = 1, n
-        rho(i) = rho_min(i) + dtbar*drho(i)
-        e(i) = e_min(i) + dtbar*de(i)
-        tau(:, i) = tau_min(:, i) + dtbar*dtau(:, i)
-        if (cfg%strength /= STRENGTH_ELASTIC) then
-          sy = solid_yield_stress(cfg, eps_p(i), eps_rate(i), temp(i))
-          call radial_return(tau(1, i), tau(2, i), tau(3, i), tau(4, i), sy, cfg%shear_modulus, deps)
-          eps_p(i) = eps_p(i) + deps
-          eps_rate(i) = deps/dtbar
-          temp(i) = temp(i) + plastic_heating(sy, deps, rho(i), cfg%cv, cfg%beta_tq)
-        end if
-        if (itype(i) > 0) then
-          if (cfg%xsph) then
-            x(:, i) = x(:, i) + dt*(v(:, i) + ws%xsph(1:dim, i))
-          else
-            x(:, i) = x(:, i) + dt*v(:, i)
+      ! Corrector and plasticity; the energies of the history and the state check.
+      !$omp parallel do default(shared) private(b, i, sy, deps, ekin, eint) schedule(static)
+      do b = 1, nb
+        ekin = 0.0_rk
+        eint = 0.0_rk
+        bbad(:, b) = 0
+        do i = int(int(b - 1, 8)*n/nb) + 1, int(int(b, 8)*n/nb)
+          rho(i) = rho(i) + dtbar*drho(i)
+          e(i) = e(i) + dtbar*de(i)
+          tau(:, i) = tau(:, i) + dtbar*dtau(:, i)
+          if (cfg%strength /= STRENGTH_ELASTIC) then
+            sy = solid_yield_stress(cfg, eps_p(i), eps_rate(i), temp(i))
+            call radial_return(tau(1, i), tau(2, i), tau(3, i), tau(4, i), sy, cfg%shear_modulus, deps)
+            eps_p(i) = eps_p(i) + deps
+            eps_rate(i) = deps/dtbar
+            temp(i) = temp(i) + plastic_heating(sy, deps, rho(i), cfg%cv, cfg%beta_tq)
           end if
-        end if
+          if (itype(i) > 0) then
+            if (cfg%xsph) then
+              x(:, i) = x(:, i) + dt*(v(:, i) + ws%xsph(1:dim, i))
+            else
+              x(:, i) = x(:, i) + dt*v(:, i)
+            end if
+          end if
+          ekin = ekin + mass(i)*sum(v(:, i)**2)
+          eint = eint + mass(i)*e(i)
+          if (bbad(1, b) == 0) then
+            if (.not. particle_finite(dim, x(:, i), v(:, i), rho(i), e(i), tau(:, i))) bbad(1, b) = i
+          end if
+          if (bbad(2, b) == 0 .and. itype(i) > 0) then
+            if (.not. particle_in_box(dim, x(:, i), box)) bbad(2, b) = i
+          end if
+        end do
+        bsum(:, b) = [ekin, eint]
       end do
       !$omp end parallel do
 
@@ -187,9 +214,9 @@ contains
       hist(9:12, s) = [body%force, body%torque, real(body%ncontact, rk)]
       ekin = 0.0_rk
       eint = 0.0_rk
-      do i = 1, n
-        ekin = ekin + mass(i)*sum(v(:, i)**2)
-        eint = eint + mass(i)*e(i)
+      do b = 1, nb
+        ekin = ekin + bsum(1, b)
+        eint = eint + bsum(2, b)
       end do
       hist(13, s) = 0.5_rk*ekin
       hist(14, s) = eint
@@ -197,7 +224,22 @@ contains
       hist(17, s) = body%max_pen
       hist(18, s) = real(body%corners, rk)
 
-      ibad = check_state(n, dim, x, v, rho, e, tau, itype, box)
+      ! the first non-finite particle (i > 0), else the first outside the box (-i)
+      ibad = 0
+      do b = 1, nb
+        if (bbad(1, b) > 0) then
+          ibad = bbad(1, b)
+          exit
+        end if
+      end do
+      if (ibad == 0) then
+        do b = 1, nb
+          if (bbad(2, b) > 0) then
+            ibad = -bbad(2, b)
+            exit
+          end if
+        end do
+      end if
       if (ibad > 0) then
         write (buf, '(a,i0,a,i0,a,es10.3,a)') 'non-finite state at step ', istep, ', particle ', ibad, &
           ' (t = ', time, ' s)'
@@ -217,33 +259,20 @@ contains
     end do
   end subroutine solid_advance
 
-  !> 0 if all is well; i > 0 for the first non-finite particle; -i for the
-  !> first particle outside box = (xmin, xmax, ymin, ymax).
-  pure integer function check_state(n, dim, x, v, rho, e, tau, itype, box) result(ibad)
-    integer, intent(in) :: n, dim, itype(n)
-    real(rk), intent(in) :: x(dim, n), v(dim, n), rho(n), e(n), tau(4, n), box(4)
-    integer :: i
+  !> True if every value of one particle is finite.
+  pure logical function particle_finite(dim, x, v, rho, e, tau) result(ok)
+    integer, intent(in) :: dim
+    real(rk), intent(in) :: x(dim), v(dim), rho, e, tau(4)
     real(rk), parameter :: big = huge(1.0_rk)
-    ibad = 0
-    do i = 1, n
-      if (.not. (all(abs(x(:, i)) <= big) .and. all(abs(v(:, i)) <= big) .and. abs(rho(i)) <= big &
-                 .and. abs(e(i)) <= big .and. all(abs(tau(:, i)) <= big))) then
-        ibad = i
-        return
-      end if
-    end do
-    do i = 1, n
-      if (itype(i) <= 0) cycle
-      if (x(1, i) < box(1) .or. x(1, i) > box(2)) then
-        ibad = -i
-        return
-      end if
-      if (dim > 1) then
-        if (x(2, i) < box(3) .or. x(2, i) > box(4)) then
-          ibad = -i
-          return
-        end if
-      end if
-    end do
-  end function check_state
+    ok = all(abs(x) <= big) .and. all(abs(v) <= big) .and. abs(rho) <= big .and. abs(e) <= big &
+         .and. all(abs(tau) <= big)
+  end function particle_finite
+
+  !> True if x lies in box = (xmin, xmax, ymin, ymax) (y only in 2D).
+  pure logical function particle_in_box(dim, x, box) result(ok)
+    integer, intent(in) :: dim
+    real(rk), intent(in) :: x(dim), box(4)
+    ok = x(1) >= box(1) .and. x(1) <= box(2)
+    if (dim > 1) ok = ok .and. x(2) >= box(3) .and. x(2) <= box(4)
+  end function particle_in_box
 end module sph_solid_integrator

@@ -71,6 +71,21 @@ def test_runaway_particle_is_reported_with_step_and_index():
         solid.advance(cfg, st, 400, box=(-2e-3, 2e-3, -2e-3, 0.4e-3))
 
 
+def test_non_finite_particle_is_reported_with_step_and_index():
+    """A NaN in one particle's energy (which nothing else reads with the linear EOS) is found
+    at the first step, by its index, also when the particles are split over blocks."""
+    from dataclasses import replace
+
+    from erosion import core
+
+    cfg = replace(solid.SolidConfig.from_material("ofhc-copper"), eos=2)
+    st = verification.target_block(cfg, 2e-3, 1e-3, 0.1e-3)
+    k = int(np.flatnonzero(st.itype > 0)[-1]) - 3  # in the last of the blocks
+    st.e[k] = np.nan
+    with pytest.raises(core.CoreError, match=rf"non-finite state at step 1, particle {k + 1} "):
+        solid.advance(cfg, st, 10)
+
+
 def test_unknown_material_is_a_clear_error():
     with pytest.raises(KeyError, match="unknown target material 'unobtainium'"):
         solid.SolidConfig.from_material("unobtainium")
