@@ -52,7 +52,7 @@ erosion: the solid leapfrog (fortran/sph_solid_integrator.f90) does one full
 rate evaluation (``solid_rates``: two pair passes, velocity gradient then
 forces) per step, plus a cheaper energy-only pair pass
 (``solid_energy_rate``, the de/dt with the time-centred velocity, reusing the
-stored kernel gradients and pair stresses); that is counted as 1 RHS per
+pair forces A_ij . grad W stored by the force pass); that is counted as 1 RHS per
 step, N in the timed region. erosion keeps a Verlet pair list (skin 0.1 max
 h, rebuilt when stale; ``--skin 0`` rebuilds it at every evaluation).
 

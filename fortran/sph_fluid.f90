@@ -10,7 +10,8 @@ module sph_fluid
   use sph_kinds, only: rk
   use sph_status, only: status_t, status_set, status_ok, SPH_ERR_INPUT
   use sph_kernels, only: kernel_pair, kernel_factor, kernel_shape, kernel_support, kernel_valid
-  use sph_neighbours, only: neighbour_list_t, neighbours_build
+  use sph_neighbours, only: neighbour_list_t, neighbours_build, verlet_t, neighbours_update, skin_fraction, &
+                            pair_within, NNPS_CELLS
   use sph_pairsum, only: pairsum_t, pairsum_setup
   !$ use omp_lib, only: omp_get_thread_num
   implicit none
@@ -50,6 +51,7 @@ module sph_fluid
   !> Scratch kept between steps of one advance call.
   type :: fluid_work_t
     type(neighbour_list_t) :: nl
+    type(verlet_t) :: vl    !< the cell list's skin and build state (no skin for the direct search)
     type(pairsum_t) :: ps
     real(rk), allocatable :: w(:), dwdx(:, :)
     real(rk), allocatable :: indvxdt(:, :), ardvxdt(:, :), exdvxdt(:, :)
@@ -110,11 +112,19 @@ contains
     type(fluid_work_t), intent(inout) :: ws
     type(status_t), intent(inout) :: st
     integer :: i
+    logical :: rebuilt
 
     if (cfg%virtual_part .and. cfg%virt_rho > 0.0_rk) then
       where (itype < 0) rho = cfg%virt_rho
     end if
-    call neighbours_build(ws%nl, cfg%nnps, cfg%dim, n, x, h, kernel_support(cfg%skf), st)
+    if (cfg%nnps == NNPS_CELLS) then
+      ! A Verlet list: pairs beyond the support add exact zeros to every kernel-weighted
+      ! sum, and ext_force skips them, so the rates are those of a list built every step.
+      call neighbours_update(ws%nl, ws%vl, cfg%nnps, cfg%dim, n, x, h, kernel_support(cfg%skf), skin_fraction, &
+                             st, rebuilt)
+    else
+      call neighbours_build(ws%nl, cfg%nnps, cfg%dim, n, x, h, kernel_support(cfg%skf), st)  ! the book's search
+    end if
     if (.not. status_ok(st)) return
     call work_setup(ws, cfg%dim, n, ws%nl%npairs)
     call pairsum_setup(ws%ps, 8, n)
@@ -136,7 +146,7 @@ contains
     ws%ardvxdt = 0.0_rk
     ws%avdudt = 0.0_rk
     if (cfg%visc_artificial) call art_visc(cfg, n, x, v, mass, rho, c, h, ws)
-    call ext_force(cfg, n, x, itype, ws)
+    call ext_force(cfg, n, x, h, itype, ws)
     if (cfg%sle /= 0) call h_update(cfg, dt, n, mass, v, rho, itype, h, ws)
     ws%ahdudt = 0.0_rk
     if (cfg%heat_artificial) call art_heat(cfg, n, x, v, mass, rho, u, c, h, ws)
@@ -460,10 +470,10 @@ contains
 
   !> Gravity and the book's repulsive force of virtual on real particles
   !> (Liu & Liu eq. 4.93: f = D ((r0/r)^p1 - (r0/r)^p2)/r^2 for r < r0).
-  subroutine ext_force(cfg, n, x, itype, ws)
+  subroutine ext_force(cfg, n, x, h, itype, ws)
     type(fluid_config_t), intent(in) :: cfg
     integer, intent(in) :: n, itype(n)
-    real(rk), intent(in) :: x(cfg%dim, n)
+    real(rk), intent(in) :: x(cfg%dim, n), h(n)
     type(fluid_work_t), intent(inout) :: ws
     integer :: i, k, j, t, d, dim
     real(rk) :: dx(cfg%dim), rr, f, fi(cfg%dim)
@@ -485,6 +495,9 @@ contains
         do k = ws%nl%start(i), ws%nl%start(i + 1) - 1
           j = ws%nl%nbr(k)
           if ((itype(i) > 0) .eqv. (itype(j) > 0)) cycle
+          if (ws%vl%skin > 0.0_rk) then
+            if (.not. pair_within(dim, x(:, i), x(:, j), h(i), h(j), kernel_support(cfg%skf))) cycle
+          end if
           dx = x(:, i) - x(:, j)
           rr = sqrt(dot_product(dx, dx))
           if (rr < cfg%wall_r0) then

@@ -12,11 +12,12 @@
 !> Buffers grow when needed and are kept between calls.
 module sph_neighbours
   use sph_kinds, only: rk
-  use sph_status, only: status_t, status_set, SPH_ERR_INPUT, SPH_ERR_NONFINITE
+  use sph_status, only: status_t, status_set, status_ok, SPH_ERR_INPUT, SPH_ERR_NONFINITE
   !$ use omp_lib, only: omp_get_thread_num, omp_get_num_threads
   implicit none
   private
   public :: neighbour_list_t, neighbours_build, neighbours_near, NNPS_DIRECT, NNPS_CELLS
+  public :: verlet_t, neighbours_update, skin_fraction, pair_within
 
   integer, parameter :: NNPS_DIRECT = 1 !< all-pairs search
   integer, parameter :: NNPS_CELLS = 2  !< cell linked list
@@ -38,7 +39,87 @@ module sph_neighbours
     integer :: ncell(3) = 1
   end type neighbour_list_t
 
+  !> A Verlet list: the pairs within kappa h + skin, kept until a particle has
+  !> moved skin/2 since the build (or any h has changed).
+  type :: verlet_t
+    real(rk), allocatable :: x_build(:, :), h_build(:) !< positions and h at the last build
+    real(rk) :: skin = 0.0_rk    !< skin of the current list (a length)
+    logical :: have_list = .false.
+    integer :: builds = 0        !< builds so far
+  end type verlet_t
+
+  !> Verlet skin of the cell-list searches as a fraction of max(h): the list
+  !> holds the pairs within kappa h + skin. Pairs beyond the kernel's support
+  !> add exact zeros to the pair sums, so the results do not depend on it;
+  !> 0 rebuilds the list at every evaluation.
+  real(rk) :: skin_fraction = 0.1_rk
+
 contains
+
+  !> The pair list of x, h: rebuilt (with a skin of fraction max(h)) when there is
+  !> none yet, n, dim or an h has changed, or a particle has moved skin/2 since the
+  !> last build; kept otherwise. rebuilt tells which.
+  subroutine neighbours_update(nl, vl, method, dim, n, x, h, kappa, fraction, st, rebuilt)
+    type(neighbour_list_t), intent(inout) :: nl
+    type(verlet_t), intent(inout) :: vl
+    integer, intent(in) :: method, dim, n
+    real(rk), intent(in) :: x(dim, n), h(n), kappa, fraction
+    type(status_t), intent(inout) :: st
+    logical, intent(out) :: rebuilt
+    rebuilt = list_is_stale(vl, nl, dim, n, x, h)
+    if (.not. rebuilt) return
+    vl%skin = max(fraction, 0.0_rk)*maxval(h)
+    call neighbours_build(nl, method, dim, n, x, h, kappa, st, vl%skin)
+    vl%have_list = .false.
+    if (.not. status_ok(st)) return
+    if (allocated(vl%x_build)) then
+      if (size(vl%x_build, 2) /= n .or. size(vl%x_build, 1) /= dim) deallocate (vl%x_build, vl%h_build)
+    end if
+    if (.not. allocated(vl%x_build)) allocate (vl%x_build(dim, n), vl%h_build(n))
+    vl%x_build = x
+    vl%h_build = h
+    vl%have_list = .true.
+    vl%builds = vl%builds + 1
+  end subroutine neighbours_update
+
+  !> True if i and j are closer than kappa (h_i + h_j)/2: the criterion of the
+  !> search without a skin, in its arithmetic (to skip a Verlet list's extra pairs).
+  pure logical function pair_within(dim, xi, xj, hi, hj, kappa) result(yes)
+    integer, intent(in) :: dim
+    real(rk), intent(in) :: xi(dim), xj(dim), hi, hj, kappa
+    real(rk) :: r2, rc
+    integer :: m
+    r2 = 0.0_rk
+    do m = 1, dim
+      r2 = r2 + (xi(m) - xj(m))**2
+    end do
+    rc = kappa*0.5_rk*(hi + hj)
+    yes = r2 < rc*rc
+  end function pair_within
+
+  !> True when the list must be rebuilt: none yet, no skin, another n, dim or h, or a
+  !> particle has moved more than skin/2 since the build.
+  logical function list_is_stale(vl, nl, dim, n, x, h) result(stale)
+    type(verlet_t), intent(in) :: vl
+    type(neighbour_list_t), intent(in) :: nl
+    integer, intent(in) :: dim, n
+    real(rk), intent(in) :: x(dim, n), h(n)
+    real(rk) :: d2
+    integer :: i
+    logical :: hchanged
+    stale = .true.
+    if (.not. vl%have_list .or. vl%skin <= 0.0_rk) return
+    if (nl%n /= n .or. size(vl%x_build, 1) /= dim) return
+    d2 = 0.0_rk
+    hchanged = .false.
+    !$omp parallel do default(shared) private(i) reduction(max:d2) reduction(.or.:hchanged) schedule(static)
+    do i = 1, n
+      d2 = max(d2, sum((x(:, i) - vl%x_build(:, i))**2))
+      hchanged = hchanged .or. h(i) /= vl%h_build(i)
+    end do
+    !$omp end parallel do
+    stale = hchanged .or. 4.0_rk*d2 >= vl%skin**2
+  end function list_is_stale
 
   !> Build the half pair list of the n particles at x(dim, n) with smoothing lengths h(n).
   !> skin (optional, >= 0, a length): list the pairs closer than kappa (h_i + h_j)/2 + skin,
@@ -141,20 +222,20 @@ contains
       ncell = 1
       total = 1.0_rk
       do d = 1, dim
-        total = total*(floor(ext(d)/cell) + 1.0_rk)
+        total = total*(aint(ext(d)/cell) + 1.0_rk)  ! in reals: an integer floor could overflow
       end do
       if (total <= 4.0_rk*n + 64.0_rk) exit
       cell = cell*(total/(4.0_rk*n + 64.0_rk))**(1.0_rk/dim)*1.0001_rk
     end do
     do d = 1, dim
-      ncell(d) = floor(ext(d)/cell) + 1
+      ncell(d) = int(aint(ext(d)/cell)) + 1  ! at most 4 n + 64 in all
     end do
   end subroutine cell_grid
 
   pure integer function cell_coord(xd, xmin, cell, nc)
     real(rk), intent(in) :: xd, xmin, cell
     integer, intent(in) :: nc
-    cell_coord = min(max(int((xd - xmin)/cell), 0), nc - 1)
+    cell_coord = int(min(max((xd - xmin)/cell, 0.0_rk), real(nc - 1, rk)))  ! clipped before the conversion
   end function cell_coord
 
   !> The block of cells (0-based, per dimension) around the cell of a point.

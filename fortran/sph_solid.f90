@@ -21,7 +21,7 @@ module sph_solid
   use sph_kinds, only: rk, pi
   use sph_status, only: status_t, status_set, status_ok, SPH_ERR_INPUT
   use sph_kernels, only: KERNEL_CUBIC, kernel_w_dwdr, kernel_factor, kernel_shape, kernel_valid, kernel_support
-  use sph_neighbours, only: neighbour_list_t, neighbours_build, NNPS_CELLS
+  use sph_neighbours, only: neighbour_list_t, verlet_t, neighbours_update, skin_fraction, NNPS_CELLS
   use sph_eos, only: eos_mie_gruneisen
   use sph_strength, only: jaumann_rate, johnson_cook_flow_stress, artificial_stress
   implicit none
@@ -71,10 +71,7 @@ module sph_solid
     real(rk), allocatable :: s2(:, :)     !< (3, n) sigma/rho^2 (momentum form 2)
     real(rk) :: wdp = 1.0_rk              !< W(as_dp) for the artificial stress
     real(rk) :: reaction(2) = 0.0_rk      !< sum of m a over the fixed nodes: the boundary's reaction
-    real(rk), allocatable :: x_build(:, :), h_build(:) !< positions and h at the last list build
-    real(rk) :: skin = 0.0_rk             !< skin of the current list (a length)
-    logical :: have_list = .false.
-    integer :: builds = 0                 !< list builds so far (for the benchmarks)
+    type(verlet_t) :: vl                  !< the pair list's skin and build state
     ! Pair sums to j go to the accumulator of i's block: a fixed number of blocks of
     ! consecutive i, each with its own window of j (blo .. bjmax) in one pool, added in
     ! block order. The blocks do not depend on the thread count, so neither do the sums.
@@ -86,12 +83,6 @@ module sph_solid
 
   !> Blocks of the pair sums (results are the same for any thread count up to this)
   integer, parameter :: SOLID_BLOCKS = 16
-
-  !> Verlet skin of the neighbour list as a fraction of max(h): the list holds
-  !> the pairs within kappa h + skin and is rebuilt once a particle has moved
-  !> skin/2. Pairs beyond the kernel's support add exact zeros, so the rates
-  !> do not depend on it; 0 rebuilds the list every evaluation.
-  real(rk), public :: solid_skin_fraction = 0.1_rk
 
 contains
 
@@ -206,29 +197,6 @@ contains
     end do
   end subroutine window_sum
 
-  !> True when the pair list must be rebuilt: none yet, another n or h, or a
-  !> particle has moved more than skin/2 since the build.
-  logical function list_is_stale(ws, dim, n, x, h) result(stale)
-    type(solid_work_t), intent(in) :: ws
-    integer, intent(in) :: dim, n
-    real(rk), intent(in) :: x(dim, n), h(n)
-    real(rk) :: d2
-    integer :: i
-    logical :: hchanged
-    stale = .true.
-    if (.not. ws%have_list .or. ws%skin <= 0.0_rk) return
-    if (ws%nl%n /= n .or. size(ws%x_build, 1) /= dim) return
-    d2 = 0.0_rk
-    hchanged = .false.
-    !$omp parallel do default(shared) private(i) reduction(max:d2) reduction(.or.:hchanged) schedule(static)
-    do i = 1, n
-      d2 = max(d2, sum((x(:, i) - ws%x_build(:, i))**2))
-      hchanged = hchanged .or. h(i) /= ws%h_build(i)
-    end do
-    !$omp end parallel do
-    stale = hchanged .or. 4.0_rk*d2 >= ws%skin**2
-  end function list_is_stale
-
   !> Pressure and sound speed of one particle (bulk c from the EOS).
   pure elemental subroutine solid_eos(cfg, rho, e, p, c)
     type(solid_config_t), intent(in) :: cfg
@@ -260,22 +228,14 @@ contains
     type(status_t), intent(inout) :: st
     integer :: i, dim, as_ni
     real(rk) :: hmean, wdp_inv
+    logical :: rebuilt
 
     dim = cfg%dim
-    if (list_is_stale(ws, dim, n, x, h)) then
-      ws%skin = max(solid_skin_fraction, 0.0_rk)*maxval(h)
-      call neighbours_build(ws%nl, NNPS_CELLS, dim, n, x, h, kernel_support(cfg%skf), st, ws%skin)
-      if (.not. status_ok(st)) return
-      if (allocated(ws%x_build)) then
-        if (size(ws%x_build, 2) /= n .or. size(ws%x_build, 1) /= dim) deallocate (ws%x_build, ws%h_build)
-      end if
-      if (.not. allocated(ws%x_build)) allocate (ws%x_build(dim, n), ws%h_build(n))
-      ws%x_build = x
-      ws%h_build = h
-      ws%have_list = .true.
-      ws%builds = ws%builds + 1
-      call blocks_setup(ws, n)
-    end if
+    ! The Verlet pair list (sph_neighbours: skin_fraction of max h), and its blocks when rebuilt.
+    call neighbours_update(ws%nl, ws%vl, NNPS_CELLS, dim, n, x, h, kernel_support(cfg%skf), skin_fraction, st, &
+                           rebuilt)
+    if (.not. status_ok(st)) return
+    if (rebuilt) call blocks_setup(ws, n)
     call work_setup(ws, n, ws%nl%npairs)
     as_ni = 0
     wdp_inv = 0.0_rk

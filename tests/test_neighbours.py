@@ -58,3 +58,49 @@ def test_nonfinite_positions_are_refused():
     x[1, 3] = np.nan
     with pytest.raises(core.CoreNonFiniteError):
         core.neighbour_pairs(x, np.ones(10), 2.0)
+
+
+@pytest.mark.parametrize("case", ["cavity", "cavity-wide-wall", "shocktube"])
+def test_verlet_skin_does_not_change_the_fluid(case):
+    """The fluid's cell list with a skin gives the states of a list built every step,
+    bit for bit: the extra pairs add zeros to every kernel sum, and the wall force
+    (which does not use the kernel) skips them; "cavity-wide-wall" has a wall-force
+    range beyond the kernel support, where the extra pairs would otherwise count."""
+    from erosion import bookcases, fluid
+
+    def run(skin):
+        core.neighbour_skin(skin)
+        if case == "shocktube":
+            c, steps = bookcases.shock_tube(book=False), 40
+        else:
+            c, steps = bookcases.shear_cavity(book=False), 150
+            if case == "cavity-wide-wall":  # weak, so that the cavity stays a cavity
+                c.config.wall_r0 = 2.2 * float(c.state.h.max())
+                c.config.wall_d = 1e-10
+        c.config.nnps = 2
+        fluid.advance(c.config, c.state, c.dt, steps)
+        return c.state.x.copy(), c.state.v.copy(), c.state.rho.copy(), c.state.u.copy()
+
+    old = core.neighbour_skin()
+    try:
+        ref = run(0.0)
+        for skin in (0.1, 1.0):
+            for a, b in zip(ref, run(skin)):
+                np.testing.assert_array_equal(a, b)
+    finally:
+        core.neighbour_skin(old)
+
+
+def test_cells_on_an_exploded_domain():
+    """Particles 1e20 apart (a run that blew up): the cell grid stays within its cap
+    (an integer floor of extent/cell used to overflow and index out of bounds)."""
+    rng = np.random.default_rng(3)
+    x = rng.random((2, 650)) * 1e-3
+    x[0, 300:600] += 1e20  # far along x only: one dimension's cell count overflowed
+    x[0, 600:] -= 3e19
+    x = np.asfortranarray(x)
+    h = np.full(x.shape[1], 5e-5)
+    direct = core.neighbour_pairs(x, h, 2.0, method="direct")
+    cells = core.neighbour_pairs(x, h, 2.0, method="cells")
+    assert direct.shape[0] > 100
+    np.testing.assert_array_equal(direct, cells)

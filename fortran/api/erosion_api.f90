@@ -27,11 +27,12 @@ subroutine api_set_threads(nthreads, ierr, errmsg)
   !$ call omp_set_num_threads(nthreads)
 end subroutine api_set_threads
 
-!> The Verlet skin of the solid's neighbour list, as a fraction of max(h)
-!> (0: rebuild the list at every rate evaluation). Returns the value in force.
+!> The Verlet skin of the cell-list neighbour lists (the solid's, and the
+!> fluid's with nnps = 2), as a fraction of max(h) (0: rebuild the list at
+!> every rate evaluation). Returns the value in force.
 subroutine api_neighbour_skin(fraction, set, current, ierr, errmsg)
   use iso_c_binding, only: c_double
-  use sph_solid, only: solid_skin_fraction
+  use sph_neighbours, only: skin_fraction
   implicit none
   real(c_double), intent(in) :: fraction
   integer, intent(in) :: set
@@ -45,10 +46,10 @@ subroutine api_neighbour_skin(fraction, set, current, ierr, errmsg)
       ierr = 1
       errmsg = 'neighbour skin must be in [0, 1] (a fraction of h)'
     else
-      solid_skin_fraction = fraction
+      skin_fraction = fraction
     end if
   end if
-  current = solid_skin_fraction
+  current = skin_fraction
 end subroutine api_neighbour_skin
 
 !> Kernel W(r, h) and dW/dr at n distances (for tests and plots).

@@ -109,9 +109,11 @@ def set_threads(n: int) -> None:
 
 
 def neighbour_skin(fraction: float | None = None) -> float:
-    """The solid's Verlet skin as a fraction of max(h) (default 0.1); with an
-    argument, set it first (0 rebuilds the pair list at every evaluation).
-    The rates do not depend on it: pairs beyond the kernel support add zeros."""
+    """The Verlet skin of the cell-list pair lists (the solid's, and the fluid's with
+    nnps = 2) as a fraction of max(h) (default 0.1); with an argument, set it first
+    (0 rebuilds the pair list at every evaluation). The rates do not depend on it:
+    pairs beyond the kernel support add zeros. The fluid's direct search (nnps = 1,
+    the book's) is done at every step."""
     cur, ierr, msg = _core.api_neighbour_skin(float(fraction or 0.0), int(fraction is not None))
     check(ierr, msg)
     return float(cur)
