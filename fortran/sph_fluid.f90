@@ -56,6 +56,7 @@ module sph_fluid
     real(rk), allocatable :: w(:), dwdx(:, :)
     real(rk), allocatable :: indvxdt(:, :), ardvxdt(:, :), exdvxdt(:, :)
     real(rk), allocatable :: avdudt(:), ahdudt(:), eta(:), tdsdt(:), vcc(:), tau(:, :)
+    real(rk), allocatable :: mor(:), por(:), eor(:) !< per particle m/rho, p/rho^2, eta/rho^2 (not per pair)
   end type fluid_work_t
 
 contains
@@ -84,12 +85,12 @@ contains
     if (allocated(ws%indvxdt)) then
       if (size(ws%indvxdt, 1) /= dim .or. size(ws%indvxdt, 2) /= n) then
         deallocate (ws%indvxdt, ws%ardvxdt, ws%exdvxdt, ws%avdudt, ws%ahdudt, ws%eta, ws%tdsdt, &
-                    ws%vcc, ws%tau)
+                    ws%vcc, ws%tau, ws%mor, ws%por, ws%eor)
       end if
     end if
     if (.not. allocated(ws%indvxdt)) then
       allocate (ws%indvxdt(dim, n), ws%ardvxdt(dim, n), ws%exdvxdt(dim, n), ws%avdudt(n), &
-                ws%ahdudt(n), ws%eta(n), ws%tdsdt(n), ws%vcc(n), ws%tau(6, n))
+                ws%ahdudt(n), ws%eta(n), ws%tdsdt(n), ws%vcc(n), ws%tau(6, n), ws%mor(n), ws%por(n), ws%eor(n))
     end if
     if (allocated(ws%w)) then
       if (size(ws%w) < npairs .or. size(ws%dwdx, 1) /= dim) deallocate (ws%w, ws%dwdx)
@@ -197,14 +198,19 @@ contains
       acc(1:2, :, t) = 0.0_rk
       !$omp do schedule(static)
       do i = 1, n
+        ws%mor(i) = mass(i)/rho(i)
+      end do
+      !$omp end do
+      !$omp do schedule(static)
+      do i = 1, n
         si = 0.0_rk
         wi = 0.0_rk
         do k = ws%nl%start(i), ws%nl%start(i + 1) - 1
           j = ws%nl%nbr(k)
           si = si + mass(j)*ws%w(k)
-          wi = wi + mass(j)/rho(j)*ws%w(k)
+          wi = wi + ws%mor(j)*ws%w(k)
           acc(1, j, t) = acc(1, j, t) + mass(i)*ws%w(k)
-          acc(2, j, t) = acc(2, j, t) + mass(i)/rho(i)*ws%w(k)
+          acc(2, j, t) = acc(2, j, t) + ws%mor(i)*ws%w(k)
         end do
         acc(1, i, t) = acc(1, i, t) + si
         acc(2, i, t) = acc(2, i, t) + wi
@@ -312,6 +318,11 @@ contains
         acc(1:6, :, t) = 0.0_rk
         !$omp do schedule(static)
         do i = 1, n
+          ws%mor(i) = mass(i)/rho(i)
+        end do
+        !$omp end do
+        !$omp do schedule(static)
+        do i = 1, n
           ti = 0.0_rk
           do k = ws%nl%start(i), ws%nl%start(i + 1) - 1
             j = ws%nl%nbr(k)
@@ -328,8 +339,8 @@ contains
             hh(1) = 2.0_rk/3.0_rk*hh(1)
             hh(4) = 2.0_rk/3.0_rk*hh(4)
             hh(6) = 2.0_rk/3.0_rk*hh(6)
-            ti = ti + mass(j)/rho(j)*hh
-            acc(1:6, j, t) = acc(1:6, j, t) + mass(i)/rho(i)*hh
+            ti = ti + ws%mor(j)*hh
+            acc(1:6, j, t) = acc(1:6, j, t) + ws%mor(i)*hh
           end do
           acc(1:6, i, t) = acc(1:6, i, t) + ti
         end do
@@ -357,6 +368,12 @@ contains
       acc(1:dim + 1, :, t) = 0.0_rk
       !$omp do schedule(static)
       do i = 1, n
+        ws%por(i) = p(i)/rho(i)**2
+        ws%eor(i) = eta(i)/rho(i)**2
+      end do
+      !$omp end do
+      !$omp do schedule(static)
+      do i = 1, n
         fi = 0.0_rk
         hei = 0.0_rk
         do k = ws%nl%start(i), ws%nl%start(i + 1) - 1
@@ -371,8 +388,8 @@ contains
             pj_ = p(j)
           else
             rhoij = 1.0_rk
-            pi_ = p(i)/rho(i)**2
-            pj_ = p(j)/rho(j)**2
+            pi_ = ws%por(i)
+            pj_ = ws%por(j)
           end if
           hv = -(pi_ + pj_)*dw
           he = dot_product(dv, hv)
@@ -380,7 +397,7 @@ contains
             if (cfg%pa_sph == 1) then
               tv = visc_force(eta(i), tau(:, i), eta(j), tau(:, j), dw)
             else
-              tv = visc_force(eta(i)/rho(i)**2, tau(:, i), eta(j)/rho(j)**2, tau(:, j), dw)
+              tv = visc_force(ws%eor(i), tau(:, i), ws%eor(j), tau(:, j), dw)
             end if
             hv = hv + tv
           end if
