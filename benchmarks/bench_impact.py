@@ -11,7 +11,9 @@ A last line {"bench": "impact-summary", ...} gives the ratios measured in this
 run: the speed-up of the most threads over 1 per spacing, and the time per
 particle-step of each spacing over the coarsest one's (O(N): 16x the
 particles from 0.2 to 0.05 mm). --memory adds a run at 0.028 mm (about
-100,000 nodes) for the peak memory per particle.
+100,000 nodes) for the peak memory per particle of the core's step, and
+"memory_full_run": a whole impact run there (frames, checkpoints, results.h5;
+no figures), cut to 3.2 us so that its 40 frames come in about 1,500 steps.
 Usage: python benchmarks/bench_impact.py [--spacings 0.2 0.1 0.05] [--threads 1 2]
        [--steps 200] [--repeats 5] [--memory]
 """
@@ -46,6 +48,23 @@ n = s.state.n
 pairs = len(core.neighbour_pairs(s.state.x, s.state.h, 2.0, "cells"))
 rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 print(json.dumps({"n": n, "walls": walls, "pairs": pairs, "rss_mb": rss}))
+"""
+
+# A whole impact run (python -m erosion.run's path: frames, checkpoints, results.h5; no
+# figures) at about 100,000 nodes, cut to 3.2 us so that its 40 frames come in ~1,500 steps.
+FULL_RUN = r"""
+import json, resource, sys, tempfile, time
+from erosion import case, impact
+c = case.apply_set(case.load("default"), "target.spacing_mm", 0.028)
+c = case.apply_set(c, "numerics.t_end", 3.2e-6)
+c["output"]["gif"] = None
+with tempfile.TemporaryDirectory() as d:
+    t0 = time.perf_counter()
+    s = impact.run_impact(c, d, quiet=True)
+    wall = time.perf_counter() - t0
+rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+print(json.dumps({"n": s["n_particles"], "steps": s["n_steps"], "frames": c["output"]["frames"], "wall_s": wall,
+                  "rss_mb": rss}))
 """
 
 
@@ -95,6 +114,11 @@ def main(argv=None):
         summary["memory"] = {"n": d["n"], "threads": tmax, "peak_rss_mb": d["rss_mb"],
                              "bytes_per_particle": d["rss_mb"] * 2**20 / d["n"],
                              "particle_steps_per_s": d["n"] * 50 / med}
+        r = subprocess.run([sys.executable, "-c", FULL_RUN], capture_output=True, text=True, env=env, check=True)
+        d = json.loads(r.stdout.strip().splitlines()[-1])
+        summary["memory_full_run"] = {"n": d["n"], "steps": d["steps"], "frames": d["frames"], "threads": tmax,
+                                      "wall_s": d["wall_s"], "peak_rss_mb": d["rss_mb"],
+                                      "bytes_per_particle": d["rss_mb"] * 2**20 / d["n"]}
     print(json.dumps(summary), flush=True)
 
 

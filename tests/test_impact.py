@@ -105,15 +105,40 @@ def test_resume_equals_uninterrupted(tmp_path):
     with pytest.raises(impact.Interrupted, match="resume with --resume"):
         cut.run()
     assert (tmp_path / "b" / "checkpoint.pkl").is_file()
+    assert (tmp_path / "b" / "frames.partial").is_dir()  # the frames so far, on disk
     resumed = impact.ImpactRun(impact.setup(c), tmp_path / "b", quiet=True).run(resume=True)
     assert resumed.s.state.step == full.s.state.step
     for name in ("x", "v", "rho", "e", "tau", "eps_p", "temp"):
         np.testing.assert_array_equal(getattr(resumed.s.state, name), getattr(full.s.state, name), err_msg=name)
     np.testing.assert_array_equal(resumed.s.body.state, full.s.body.state)
+    assert len(resumed.frames) == len(full.frames) > 2
+    for fa, fb in zip(full.frames, resumed.frames):
+        assert fa[:2] == fb[:2]
+        np.testing.assert_array_equal(fa[3], fb[3])
+        for k in fa[2]:
+            np.testing.assert_array_equal(fa[2][k], fb[2][k], err_msg=k)
     # a checkpoint of another case is refused
     other = case.apply_set(c, "impact.speed", 50.0)
     with pytest.raises(case.CaseError, match="another case"):
         impact.ImpactRun(impact.setup(other), tmp_path / "b", quiet=True).run(resume=True)
+    # a checkpoint whose frames are gone is refused with a clear error
+    cut2 = impact.ImpactRun(impact.setup(c), tmp_path / "d", quiet=True)
+    cut2.interrupt_after_steps = full.s.state.step // 2
+    with pytest.raises(impact.Interrupted):
+        cut2.run()
+    next((tmp_path / "d" / "frames.partial").glob("frame_*.npz")).unlink()
+    with pytest.raises(case.CaseError, match="a frame of the checkpoint is missing; run without --resume"):
+        impact.ImpactRun(impact.setup(c), tmp_path / "d", quiet=True).run(resume=True)
+    # a fresh run in that directory removes the stale checkpoint
+    impact.ImpactRun(impact.setup(small_case(**{"numerics.max_steps": 60})), tmp_path / "d", quiet=True).run()
+    assert not (tmp_path / "d" / "checkpoint.pkl").exists()
+    resumed.s.case = dict(c, output=dict(c["output"], gif=None))  # no figures: the results only
+    impact.write_results(resumed)
+    assert not (tmp_path / "b" / "frames.partial").exists() and not (tmp_path / "b" / "checkpoint.pkl").exists()
+    import h5py
+
+    with h5py.File(tmp_path / "b" / "results.h5") as f:
+        assert len(f["frames"]) == len(full.frames)
 
 
 def test_the_same_impact_without_python(tmp_path, erosion_sph):

@@ -156,7 +156,7 @@ class ImpactRun:
     def __init__(self, s: ImpactSetup, out: Path, quiet: bool = False):
         self.s, self.out, self.quiet = s, Path(out), quiet
         self.hist: list[np.ndarray] = []
-        self.frames: list = []
+        self.frames = io.FrameStore(self.frames_dir)  # on disk: a run keeps one frame's fields in memory
         self.wall = 0.0
         self.stop_reason = ""
         self._signal = None
@@ -168,10 +168,14 @@ class ImpactRun:
     def checkpoint_path(self) -> Path:
         return self.out / "checkpoint.pkl"
 
+    @property
+    def frames_dir(self) -> Path:
+        return self.out / "frames.partial"
+
     def save_checkpoint(self) -> None:
         st = self.s.state
         data = {"version": __version__, "case": self.s.case, "arrays": st.arrays(), "body": self.s.body.state.copy(),
-                "hist": self.hist, "frames": self.frames, "wall": self.wall, "main": self._main}
+                "hist": self.hist, "frames": self.frames.meta(), "wall": self.wall, "main": self._main}
         with io.atomic_path(self.checkpoint_path) as tmp:
             with open(tmp, "wb") as fh:
                 pickle.dump(data, fh, protocol=pickle.HIGHEST_PROTOCOL)
@@ -185,7 +189,11 @@ class ImpactRun:
         for k, a in data["arrays"].items():
             getattr(self.s.state, k)[...] = a
         self.s.body.state[...] = data["body"]
-        self.hist, self.frames, self.wall = data["hist"], data["frames"], data["wall"]
+        try:
+            frames = io.FrameStore(self.frames_dir, data["frames"])
+        except FileNotFoundError as e:
+            raise CaseError(f"{self.checkpoint_path}: {e}; run without --resume") from None
+        self.hist, self.wall, self.frames = data["hist"], data["wall"], frames
         self._main = data.get("main")
 
     def _handler(self, signum, frame):
@@ -199,8 +207,7 @@ class ImpactRun:
     def _store(self):
         st = self.s.state
         f = frame_fields(st)
-        self.frames.append((st.step, st.time, {k: np.array(a, copy=True) for k, a in f.items()},
-                            self.s.body.state.copy()))
+        self.frames.append(st.step, st.time, f, self.s.body.state)
 
     def _should_stop(self) -> bool:
         """True when the particle has left contact and, in free flight, can never touch again.
@@ -253,6 +260,10 @@ class ImpactRun:
             if not self.checkpoint_path.is_file():
                 raise CaseError(f"--resume: no checkpoint in {self.out}")
             self.load_checkpoint()
+        else:  # a fresh start: what an interrupted run left here is no longer valid
+            self.frames.clear()
+            if self.checkpoint_path.exists():
+                self.checkpoint_path.unlink()
         t_end, max_steps = nu["t_end"], nu["max_steps"]
         frame_dt = t_end / outp["frames"]
         if not self.frames:
@@ -317,7 +328,7 @@ def write_results(run: ImpactRun) -> dict:
         for step, t, fields, _ in run.frames:
             w.add_frame(step, t, fields)
         w.add_group("body", {**hist, "vertices_body_frame": s.polygon.vertices,
-                             "frame_body_state": np.array([b for *_, b in run.frames])},
+                             "frame_body_state": io.body_states(run.frames)},
                     attrs={"mass_per_thickness": s.mass, "inertia_per_thickness": s.inertia,
                            "thickness": s.thickness,
                            "columns_frame_body_state": "xc yc vx vy theta omega fx fy torque contacts"})
@@ -343,6 +354,8 @@ def write_results(run: ImpactRun) -> dict:
         plots.impact_figures(out, s, run.frames, hist, prof, summary, gif=s.case["output"]["gif"])
     if run.checkpoint_path.exists():
         run.checkpoint_path.unlink()
+    if isinstance(run.frames, io.FrameStore):
+        run.frames.clear()
     return summary
 
 

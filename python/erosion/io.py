@@ -18,6 +18,7 @@ import json
 import math
 import os
 import tempfile
+from collections.abc import Mapping, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -155,6 +156,109 @@ def _pad3(a: np.ndarray) -> np.ndarray:
     out = np.zeros((n, 3))
     out[:, :dim] = a.T
     return out
+
+
+class _FrameFields(Mapping):
+    """The fields of one stored frame, read from its file at the first access."""
+
+    def __init__(self, path: Path):
+        self._path = path
+        self._data: dict | None = None
+
+    def _load(self) -> dict:
+        if self._data is None:
+            with np.load(self._path) as z:
+                self._data = {k: z[k] for k in z.files}
+        return self._data
+
+    def __getitem__(self, key):
+        return self._load()[key]
+
+    def __iter__(self):
+        return iter(self._load())
+
+    def __len__(self):
+        return len(self._load())
+
+
+class FrameStore(Sequence):
+    """The output frames of a run as a sequence of (step, time, fields, body_state), kept
+    on disk: one .npz file per frame in ``directory`` (each written atomically), with
+    only the steps, times and body states in memory. The fields of a frame are read
+    when they are first used, so a run holds one frame's fields instead of all of them.
+
+    ``meta()`` is what a checkpoint keeps; ``FrameStore(directory, meta)`` reopens the
+    frames of a checkpoint and deletes any frame file written after it (a checkpoint
+    of an older version, with the frames' fields in it, is written out first).
+    ``FrameStore(directory)`` is empty and touches nothing on disk until the first
+    append; ``clear()`` removes what an earlier run left there."""
+
+    def __init__(self, directory, meta: list | None = None):
+        self.dir = Path(directory)
+        self._meta: list[tuple[int, float, np.ndarray]] = []
+        if meta is None:
+            return
+        if meta and len(meta[0]) == 4:  # (step, time, fields, body): frames kept in the checkpoint
+            self.clear()
+            for step, t, fields, body in meta:
+                self.append(step, t, fields, body)
+            return
+        for step, t, body in meta:
+            if not self._path(len(self._meta)).is_file():
+                raise FileNotFoundError(f"{self._path(len(self._meta))}: a frame of the checkpoint is missing")
+            self._meta.append((int(step), float(t), np.array(body, copy=True)))
+        for f in self.dir.glob("frame_*.npz"):
+            if int(f.stem.split("_")[1]) >= len(self._meta):
+                f.unlink()  # written after the checkpoint
+
+    def _path(self, k: int) -> Path:
+        return self.dir / f"frame_{k:06d}.npz"
+
+    def append(self, step: int, time: float, fields: dict, body_state) -> None:
+        self.dir.mkdir(parents=True, exist_ok=True)
+        k = len(self._meta)
+        with atomic_path(self._path(k)) as tmp:
+            with open(tmp, "wb") as fh:
+                np.savez(fh, **{name: np.asarray(a) for name, a in fields.items()})
+        self._meta.append((int(step), float(time), np.array(body_state, copy=True)))
+
+    def meta(self) -> list:
+        return [(step, t, body.copy()) for step, t, body in self._meta]
+
+    def body_states(self) -> np.ndarray:
+        return np.array([body for *_, body in self._meta])
+
+    def clear(self) -> None:
+        """Remove the frame files (the directory too, if that leaves it empty)."""
+        self._meta = []
+        if self.dir.is_dir():
+            for f in self.dir.glob("frame_*.npz"):
+                f.unlink()
+            try:
+                self.dir.rmdir()
+            except OSError:
+                pass
+
+    def __len__(self) -> int:
+        return len(self._meta)
+
+    def __getitem__(self, k):
+        if isinstance(k, slice):
+            return [self[i] for i in range(*k.indices(len(self)))]
+        if k < 0:
+            k += len(self)
+        if not 0 <= k < len(self):
+            raise IndexError(k)
+        step, t, body = self._meta[k]
+        return step, t, _FrameFields(self._path(k)), body
+
+
+def body_states(frames) -> np.ndarray:
+    """The body state of every frame of a FrameStore or a list of frames, without
+    reading their fields."""
+    if isinstance(frames, FrameStore):
+        return frames.body_states()
+    return np.array([b for *_, b in frames])
 
 
 class ResultsWriter:
