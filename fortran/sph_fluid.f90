@@ -9,7 +9,7 @@
 module sph_fluid
   use sph_kinds, only: rk
   use sph_status, only: status_t, status_set, status_ok, SPH_ERR_INPUT
-  use sph_kernels, only: kernel_pair, kernel_factor, kernel_shape, kernel_support, kernel_valid
+  use sph_kernels, only: kernel_pair, kernel_factor, kernel_shape, kernel_support, kernel_valid, KERNEL_CUBIC
   use sph_neighbours, only: neighbour_list_t, neighbours_build, verlet_t, neighbours_update, skin_fraction, &
                             pair_within, NNPS_CELLS
   use sph_pairsum, only: pairsum_t, pairsum_setup
@@ -166,7 +166,38 @@ contains
     real(rk), intent(in) :: x(cfg%dim, n), h(n)
     type(fluid_work_t), intent(inout) :: ws
     integer :: i, k, j
-    real(rk) :: dx(cfg%dim)
+    real(rk) :: dx(cfg%dim), dx1, r2, g, cfac
+    if (cfg%skf == KERNEL_CUBIC) then
+      ! The cubic spline inline, with two divisions per pair instead of kernel_pair's four
+      ! (the same kernel to round-off); 1D on its own (no loops over the dimension).
+      cfac = kernel_factor(KERNEL_CUBIC, cfg%dim, 1.0_rk)
+      if (cfg%dim == 1) then
+        !$omp parallel do default(shared) private(i, k, j, dx1, r2, g) schedule(static)
+        do i = 1, n
+          do k = ws%nl%start(i), ws%nl%start(i + 1) - 1
+            j = ws%nl%nbr(k)
+            dx1 = x(1, i) - x(1, j)
+            r2 = dx1**2
+            call cubic_pair(r2, h(i) + h(j), cfac, 1, ws%w(k), g)
+            ws%dwdx(1, k) = g*dx1
+          end do
+        end do
+        !$omp end parallel do
+      else
+        !$omp parallel do default(shared) private(i, k, j, dx, r2, g) schedule(static)
+        do i = 1, n
+          do k = ws%nl%start(i), ws%nl%start(i + 1) - 1
+            j = ws%nl%nbr(k)
+            dx = x(:, i) - x(:, j)
+            r2 = sum(dx*dx)
+            call cubic_pair(r2, h(i) + h(j), cfac, cfg%dim, ws%w(k), g)
+            ws%dwdx(:, k) = g*dx
+          end do
+        end do
+        !$omp end parallel do
+      end if
+      return
+    end if
     !$omp parallel do default(shared) private(i, k, j, dx) schedule(static)
     do i = 1, n
       do k = ws%nl%start(i), ws%nl%start(i + 1) - 1
@@ -177,6 +208,35 @@ contains
     end do
     !$omp end parallel do
   end subroutine pair_kernels
+
+  !> The cubic spline of a pair at squared distance r2 with h_i + h_j = hsum: W and
+  !> (dW/dr)/r (grad_i W = g (x_i - x_j)), with 1/h of the mean h and, on the outer
+  !> piece, 1/r; inside q <= 1, g = fac (1.5 q - 2)/h^2. Zero outside the support by
+  !> the search's own test, r^2 < (h_i + h_j)^2, whatever q rounds to: the extra pairs
+  !> of a Verlet list, and those at exactly 2 h, add exact zeros.
+  pure subroutine cubic_pair(r2, hsum, cfac, dim, w, g)
+    real(rk), intent(in) :: r2, hsum, cfac
+    integer, intent(in) :: dim
+    real(rk), intent(out) :: w, g
+    real(rk) :: r, hinv, q, t, fac
+    r = sqrt(r2)
+    hinv = 2.0_rk/hsum
+    q = r*hinv
+    fac = cfac*hinv
+    if (dim > 1) fac = fac*hinv
+    if (dim > 2) fac = fac*hinv
+    if (q <= 1.0_rk) then
+      w = fac*(2.0_rk/3.0_rk - q*q + 0.5_rk*q*q*q)
+      g = fac*hinv*hinv*(1.5_rk*q - 2.0_rk)
+    else if (q <= 2.0_rk .and. r2 < hsum**2) then
+      t = 2.0_rk - q
+      w = fac*t*t*t*(1.0_rk/6.0_rk)
+      g = -0.5_rk*fac*t*t*hinv/r
+    else
+      w = 0.0_rk
+      g = 0.0_rk
+    end if
+  end subroutine cubic_pair
 
   integer function thread_id()
     thread_id = 1

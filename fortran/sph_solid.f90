@@ -386,7 +386,8 @@ contains
     real(rk), intent(out) :: win(8, ilo:jhi)
     integer :: i, j, k
     real(rk) :: dx(2), dw(2), dvv(2), li(4), gi(2), xi(2), vi(2), rr, hi, hinv_i, hinv, q, t, fac, vo, vj, wk, wq, g
-    real(rk) :: rsinv
+    real(rk) :: rsinv, r2
+    logical :: inside
     real(rk), parameter :: CUBIC_2D = 15.0_rk/(7.0_rk*pi)
 
     win = 0.0_rk
@@ -402,7 +403,8 @@ contains
         j = nbr(k)
         dx(1) = x(1, i) - x(1, j)
         dx(2) = x(2, i) - x(2, j)
-        rr = sqrt(dx(1)**2 + dx(2)**2)
+        r2 = dx(1)**2 + dx(2)**2
+        rr = sqrt(r2)
         if (cubic2d) then
           ! The 2D cubic spline with one division per pair (the pair loop is bound
           ! by the latency of its divisions): inside q <= 1, (dW/dr)/r = fac (1.5 q - 2)/h^2.
@@ -418,9 +420,12 @@ contains
           t = 2.0_rk - q
           g = -0.5_rk*fac*t*t*hinv/rr
           if (xsph) rsinv = 1.0_rk/(rho(i) + rho(j))
+          ! Zero outside the support by the search's own test, r^2 < (kappa (h_i + h_j)/2)^2,
+          ! whatever q rounds to: the extra pairs of a Verlet list add exact zeros.
+          inside = q <= 2.0_rk .and. r2 < (hi + h(j))**2
           wk = merge(fac*(2.0_rk/3.0_rk - q*q + 0.5_rk*q*q*q), &
-                     merge(fac*t*t*t*(1.0_rk/6.0_rk), 0.0_rk, q <= 2.0_rk), q <= 1.0_rk)
-          g = merge(fac*hinv*hinv*(1.5_rk*q - 2.0_rk), merge(g, 0.0_rk, q <= 2.0_rk), q <= 1.0_rk)
+                     merge(fac*t*t*t*(1.0_rk/6.0_rk), 0.0_rk, inside), q <= 1.0_rk)
+          g = merge(fac*hinv*hinv*(1.5_rk*q - 2.0_rk), merge(g, 0.0_rk, inside), q <= 1.0_rk)
         else
           call kernel_w_dwdr(skf, dim, rr, 0.5_rk*(hi + h(j)), wk, wq)
           if (rr > 0.0_rk) then
