@@ -406,8 +406,8 @@ contains
         r2 = dx(1)**2 + dx(2)**2
         rr = sqrt(r2)
         if (cubic2d) then
-          ! The 2D cubic spline with one division per pair (the pair loop is bound
-          ! by the latency of its divisions): inside q <= 1, (dW/dr)/r = fac (1.5 q - 2)/h^2.
+          ! The 2D cubic spline with one division per pair (1/r, used on the outer piece
+          ! only); inside q <= 1, (dW/dr)/r = fac (1.5 q - 2)/h^2.
           if (h(j) == hi) then
             hinv = hinv_i  ! 2/(h + h) is 1/h exactly: no division for equal h
           else
