@@ -9,7 +9,9 @@
 !> The result is a half list grouped by i (CSR: `start`, `nbr`) in ascending i,
 !> built in parallel by contiguous blocks of i with per-thread buffers that are
 !> concatenated in thread order, so the list is the same for any thread count.
-!> Buffers grow when needed and are kept between calls.
+!> Buffers grow when needed and are kept between calls. `neighbours_update`
+!> keeps a Verlet list (the pairs within kappa h + skin, rebuilt once a particle
+!> has moved skin/2) for the solid and the fluid's cell list.
 module sph_neighbours
   use sph_kinds, only: rk
   use sph_status, only: status_t, status_set, status_ok, SPH_ERR_INPUT, SPH_ERR_NONFINITE
