@@ -85,3 +85,43 @@ def test_quintic_gradient_is_not_the_books():
 def test_bad_kernel_is_refused():
     with pytest.raises(core.CoreInputError, match="skf must be"):
         core.kernel(9, 2, np.array([0.1]), 1.0)
+
+
+@pytest.mark.parametrize("dim", [1, 2, 3])
+def test_fluid_pair_kernel_equals_the_kernel_module(dim):
+    """The fluid core's inline cubic spline (cubic_pair) gives the W and grad W of
+    sph_kernels: the summation density and the continuity rate of one step of
+    scattered particles with varying h, against sums over core.neighbour_pairs
+    with core.kernel (including pairs near q = 1 and q = 2)."""
+    from erosion import fluid
+
+    rng = np.random.default_rng(dim)
+    n = {1: 200, 2: 300, 3: 300}[dim]
+    x = np.asfortranarray(rng.random((dim, n)))
+    h = rng.uniform(0.08, 0.16, n) if dim > 1 else rng.uniform(0.01, 0.02, n)
+    v = np.asfortranarray(rng.normal(size=(dim, n)))
+    mass = rng.uniform(0.5, 1.5, n)
+    pairs = core.neighbour_pairs(x, h, 2.0, "direct")
+    i, j = pairs[:, 0], pairs[:, 1]
+    dx = x[:, i] - x[:, j]
+    r = np.sqrt((dx**2).sum(axis=0))
+    hm = 0.5 * (h[i] + h[j])
+    w = np.empty(len(r))
+    g = np.empty(len(r))
+    for k in range(len(r)):  # per pair: core.kernel takes one h
+        wk, dk = core.kernel(1, dim, r[k:k + 1], hm[k])
+        w[k], g[k] = wk[0], dk[0] / r[k]
+    w0 = np.array([core.kernel(1, dim, np.zeros(1), hh)[0][0] for hh in h])
+    rho_sum = mass * w0 + np.bincount(i, mass[j] * w, n) + np.bincount(j, mass[i] * w, n)
+    vcc = ((v[:, i] - v[:, j]) * dx).sum(axis=0) * g
+    drho = np.bincount(i, mass[j] * vcc, n) + np.bincount(j, mass[i] * vcc, n)
+
+    def one_step(summation):
+        cfg = fluid.FluidConfig(dim=dim, nnps=2, summation_density=summation, visc_artificial=False)
+        st = fluid.FluidState(x=x.copy(order="F"), v=v.copy(order="F"), mass=mass, rho=np.ones(n),
+                              p=np.zeros(n), u=np.ones(n), h=h, itype=np.ones(n))
+        fluid.advance(cfg, st, 1e-9, 1)
+        return st
+
+    np.testing.assert_allclose(one_step(True).rho, rho_sum, rtol=1e-12)
+    np.testing.assert_allclose(one_step(False).drho, drho, rtol=1e-10, atol=1e-10 * np.abs(drho).max())
