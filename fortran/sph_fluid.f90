@@ -553,8 +553,9 @@ contains
     real(rk), intent(in) :: x(cfg%dim, n), h(n)
     type(fluid_work_t), intent(inout) :: ws
     integer :: i, k, j, t, d, dim
-    real(rk) :: dx(cfg%dim), rr, f, fi(cfg%dim)
+    real(rk) :: dx(cfg%dim), rr, f, fi(cfg%dim), kappa
     dim = cfg%dim
+    kappa = kernel_support(cfg%skf)
     ws%exdvxdt = 0.0_rk
     if (cfg%gravity /= 0.0_rk) then
       do i = 1, n
@@ -573,7 +574,7 @@ contains
           j = ws%nl%nbr(k)
           if ((itype(i) > 0) .eqv. (itype(j) > 0)) cycle
           if (ws%vl%skin > 0.0_rk) then
-            if (.not. pair_within(dim, x(:, i), x(:, j), h(i), h(j), kernel_support(cfg%skf))) cycle
+            if (.not. pair_within(dim, x(:, i), x(:, j), h(i), h(j), kappa)) cycle
           end if
           dx = x(:, i) - x(:, j)
           rr = sqrt(dot_product(dx, dx))

@@ -407,7 +407,9 @@ contains
         rr = sqrt(r2)
         if (cubic2d) then
           ! The 2D cubic spline with one division per pair (1/r, used on the outer piece
-          ! only); inside q <= 1, (dW/dr)/r = fac (1.5 q - 2)/h^2.
+          ! only); inside q <= 1, (dW/dr)/r = fac (1.5 q - 2)/h^2. The arithmetic of
+          ! sph_fluid's cubic_pair, written out here so that it stays inlined in the hot
+          ! loop (a call into another module is not inlined without LTO) and branch-free.
           if (h(j) == hi) then
             hinv = hinv_i  ! 2/(h + h) is 1/h exactly: no division for equal h
           else
