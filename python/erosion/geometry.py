@@ -78,6 +78,15 @@ def _cross(a, b):
     return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
 
 
+def pose(points, xc, yc, theta):
+    """Body-frame points (N, 2) about the centroid, rotated by theta (rad, CCW) and
+    moved to the centroid (xc, yc): world coordinates (N, 2). The one pose of the
+    rigid particle, used by the driver, the figures and the results reader."""
+    c, sn = np.cos(theta), np.sin(theta)
+    rot = np.array([[c, -sn], [sn, c]])
+    return (rot @ np.asarray(points, dtype=float).T).T + np.array([xc, yc])
+
+
 def rotate_points(points, angle_deg, about=(0.0, 0.0)):
     """Rotate points (K, 2) by ``angle_deg`` counter-clockwise about ``about``."""
     p = np.asarray(points, dtype=float)

@@ -141,9 +141,7 @@ def setup(case: dict) -> ImpactSetup:
 
 def body_vertices(s: ImpactSetup, bstate) -> np.ndarray:
     """Vertices (N, 2) of the particle at body state bstate."""
-    c, sn = np.cos(bstate[4]), np.sin(bstate[4])
-    rot = np.array([[c, -sn], [sn, c]])
-    return (rot @ s.polygon.vertices.T).T + bstate[0:2]
+    return geometry.pose(s.polygon.vertices, bstate[0], bstate[1], bstate[4])
 
 
 class Interrupted(Exception):

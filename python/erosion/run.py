@@ -201,5 +201,10 @@ def main(argv=None) -> int:
     return 0
 
 
+# erosion.run(...) is the Python API's run (docs/api.md); this module is its command line
+from .api import callable_module as _callable_module, run as _api_run  # noqa: E402
+
+_callable_module(__name__, _api_run)
+
 if __name__ == "__main__":
     sys.exit(main())

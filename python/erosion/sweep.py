@@ -575,5 +575,10 @@ def main(argv=None) -> int:
     return 1 if nf else 0
 
 
+# erosion.sweep(...) is the Python API's sweep (docs/api.md); this module is its command line
+from .api import callable_module as _callable_module, sweep as _api_sweep  # noqa: E402
+
+_callable_module(__name__, _api_sweep)
+
 if __name__ == "__main__":
     sys.exit(main())

@@ -31,6 +31,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 
+from .geometry import pose  # noqa: E402
 from .plots import _save  # noqa: E402
 
 MM, US = 1e3, 1e6  # m -> mm, s -> us
@@ -217,8 +218,7 @@ class CaseData:
 
     def outline(self, k: int) -> np.ndarray:
         """World vertices (nv, 2) at history row k."""
-        c, s = math.cos(self.theta[k]), math.sin(self.theta[k])
-        return self.verts @ np.array([[c, s], [-s, c]]) + np.array([self.xc[k], self.yc[k]])
+        return pose(self.verts, self.xc[k], self.yc[k], self.theta[k])
 
     def zone(self) -> tuple:
         """x span (m) of the impact zone: touched nodes, plastic zone, crater dip."""
