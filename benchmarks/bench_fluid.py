@@ -10,7 +10,7 @@ and a last line {"bench": "fluid-summary", ...}: the speed-up of the most thread
 over 1 and the ratio to the book's time per step, per case, from this run.
 
 Usage: python benchmarks/bench_fluid.py [--repeats 5] [--threads 1 2] [--quick]
-The book's code on the project machine (../shared/reference/liuliu/README.md):
+The book's code on the project machine (its own timings, measured once):
 0.26 ms/step at N=400 and 837 ms/step at N=25600 (direct search), 16 ms/step at
 N=25600 with its linked list and an enlarged grid cap; cavity 4.7 ms/step.
 This is a benchmark, not a test (it is outside tests/, pytest's testpaths).

@@ -29,7 +29,7 @@ module sph_solid
   public :: solid_config_t, solid_work_t, solid_check, solid_rates, solid_energy_rate, solid_yield_stress, &
             EOS_KIND_MG, EOS_KIND_LINEAR, STRENGTH_ELASTIC, STRENGTH_JOHNSON_COOK, STRENGTH_PERFECT
 
-  integer, parameter :: EOS_KIND_MG = 1 !< Hugoniot polynomial form (PHYSICS.md sec. 1)
+  integer, parameter :: EOS_KIND_MG = 1 !< Hugoniot polynomial form (docs/model.md)
   integer, parameter :: EOS_KIND_LINEAR = 2        !< p = rho0 c0^2 (rho/rho0 - 1) (GMS 2001 rings)
   integer, parameter :: STRENGTH_ELASTIC = 0  !< no yield
   integer, parameter :: STRENGTH_JOHNSON_COOK = 1

@@ -1,4 +1,5 @@
-"""Shared fixtures: where ../shared is, and how to find the erosion-sph program."""
+"""Shared fixtures: where the book code's reference output is (the tests' only use of the
+shared folder beside the checkout, or $EROSION_SHARED), and how to find erosion-sph."""
 
 import os
 import shutil

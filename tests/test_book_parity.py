@@ -1,4 +1,4 @@
-"""Parity with the Liu & Liu book's code (reference output in ../shared/reference/liuliu).
+"""Parity with the Liu & Liu book's code (its reference output: see conftest.py; skipped when absent).
 
 Every field of every particle must agree with the reference to 1e-5 of that
 field's range; fields that are constant, or vary by less than the reference

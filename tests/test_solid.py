@@ -1,4 +1,4 @@
-"""The elastic-plastic target: elastic wave, colliding rings, flat punch (PHYSICS.md sec. 4)."""
+"""The elastic-plastic target: elastic wave, colliding rings, flat punch (docs/definitions.md)."""
 
 import h5py
 import numpy as np

@@ -1,8 +1,8 @@
 !> Unit and verification tests of the material laws (modules sph_eos and
-!> sph_strength) with OFHC copper data (docs: shared PHYSICS.md section 3).
+!> sph_strength) with OFHC copper data (data and sources: docs/definitions.md).
 !> Expected values were computed by hand (30-digit arithmetic) from the
 !> formulas in the module headers; the material-point problems follow
-!> PHYSICS.md section 4 (homogeneous plane-strain loading of one point).
+!> docs/definitions.md (homogeneous plane-strain loading of one point).
 !> Prints one line per check, "PASS|FAIL name value expected", then
 !> "N passed, M failed"; exits non-zero if any check failed.
 program test_material_laws
@@ -13,7 +13,7 @@ program test_material_laws
                           plastic_heating, artificial_stress
   implicit none
 
-  ! OFHC copper (PHYSICS.md section 3)
+  ! OFHC copper (docs/definitions.md)
   real(rk), parameter :: rho0 = 8960.0_rk, c0 = 3940.0_rk, s_hug = 1.489_rk, gamma0 = 2.02_rk
   real(rk), parameter :: jc_a = 90.0e6_rk, jc_b = 292.0e6_rk, jc_n = 0.31_rk
   real(rk), parameter :: jc_c = 0.025_rk, jc_m = 1.09_rk

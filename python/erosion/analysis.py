@@ -1,4 +1,4 @@
-"""Post-processing: connected bodies, crater profile, rebound, energy (PHYSICS.md sec. 2)."""
+"""Post-processing: connected bodies, crater profile, rebound, energy (docs/definitions.md)."""
 
 from __future__ import annotations
 
@@ -182,7 +182,7 @@ def vertex_impacts(corners: np.ndarray, time: np.ndarray, min_gap: float = 5.0e-
 
 
 def impact_summary(s, frames, hist) -> dict:
-    """The impact's results (PHYSICS.md sec. 2; DESIGN.md summary keys, SI units)."""
+    """The impact's results (docs/definitions.md; summary keys in docs/results.md, SI units)."""
     step, t, f, b = frames[-1]
     x, itype = f["x"], f["itype"]
     body = main_body(x, itype, s.d)

@@ -5,7 +5,7 @@ defects that change the output (ideal-gas sound speed without gamma; XSPH
 added to the stored velocity) and with its single-precision literals (dt, h,
 gamma, 1.e-3, ...: rounded to float32 as the F77 code does). ``shocktube`` and
 ``shearcavity`` are the same cases in double precision with those defects
-corrected. See ../shared/reference/liuliu/README.md for the settings.
+corrected. The settings are listed in docs/cases.md.
 """
 
 from __future__ import annotations

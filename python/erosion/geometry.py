@@ -5,7 +5,7 @@ its corner vertices; this module validates it, computes its section
 properties, mass and moment of inertia, the boundary points with their
 Surface_List neighbours and Eq. 7 normals, places it above the target
 (surface Y = 0, target below) and computes the impact descriptors of
-PHYSICS.md section 2 (rake angle, angularity, offset angle).
+docs/definitions.md (rake angle, angularity, offset angle).
 
 Conventions (drawn in ``docs/geometry.md``):
 
@@ -560,7 +560,7 @@ def boundary_points(polygon, spacing):
 
 @dataclass(frozen=True)
 class ImpactDescriptors:
-    """Descriptors at the impacting vertex (paper Fig. 8b; PHYSICS.md s. 2).
+    """Descriptors at the impacting vertex (paper Fig. 8b; docs/definitions.md).
 
     vertex: index of the impacting vertex (first to reach Y = 0 under pure
     translation: the lowest vertex; ties go to the most forward one).

@@ -1,6 +1,6 @@
 """One impact of a rigid angular particle on the target: set-up, run, results.
 
-The data flow (DESIGN.md): case -> geometry (polygon, boundary points,
+The data flow: case -> geometry (polygon, boundary points,
 normals, mass, inertia, descriptors) + target lattice -> state arrays ->
 loop { core advance ; frame ; progress ; checkpoint } -> results.h5 (+ .xdmf)
 -> analysis -> summary.json + figures.

@@ -1,7 +1,7 @@
 """Comparison with the reference output of the Liu & Liu book's code.
 
-``python -m erosion.parity [REFERENCE_DIR]`` (default: $EROSION_SHARED or
-../shared, then reference/liuliu) runs the ``-book`` cases and
+``python -m erosion.parity [REFERENCE_DIR]`` (default: reference/liuliu in the
+folder named by $EROSION_SHARED) runs the ``-book`` cases and
 prints the largest deviation of every field, relative to the field's range
 in the reference (the reference carries 8 significant digits: deviations
 below half its last printed digit are below what the file can resolve).
@@ -53,8 +53,11 @@ def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     import os
 
-    default = Path(os.environ.get("EROSION_SHARED", "../shared")) / "reference" / "liuliu"
-    ref_root = Path(argv[0]) if argv else default
+    if not argv and "EROSION_SHARED" not in os.environ:
+        print("usage: python -m erosion.parity REFERENCE_DIR (the book code's output: shocktube/, shearcavity/), "
+              "or set EROSION_SHARED to the folder that holds reference/liuliu", file=sys.stderr)
+        return 2
+    ref_root = Path(argv[0]) if argv else Path(os.environ["EROSION_SHARED"]) / "reference" / "liuliu"
     if not ref_root.is_dir():
         print(f"no reference directory {ref_root}", file=sys.stderr)
         return 2

@@ -10,13 +10,13 @@ centroid.
   :func:`regular_polygon`: the symmetric particles of the literature.
 * :func:`particle_A`, :func:`particle_B`, :func:`particle_C`: stand-ins for
   the paper's quartz, SiC and alumina particles, whose vertices were never
-  published (PHYSICS.md section 4).  They are constructed, not measured:
+  published (docs/definitions.md).  They are constructed, not measured:
   they reproduce the published descriptors listed in each docstring and
   nothing else.
 * :func:`get` / :func:`names`: look shapes up by name (for case files).
 
 Construction of the stand-ins.  For a convex outline the lowest vertex, and
-with it the rake angle of PHYSICS.md section 2, depends only on the turning
+with it the rake angle of docs/definitions.md, depends only on the turning
 (exterior) angles e_k = 180 - A_k and on where the centroid line sits
 relative to the edges: while vertex k is the lowest, turning the particle
 by d(theta) changes the rake by d(theta), from -90 deg (leading edge

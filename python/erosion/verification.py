@@ -1,7 +1,7 @@
 """Built-in verification cases of the solid target: elastic-wave, rings, punch.
 
 Each writes results.h5 (+ .xdmf), summary.json and PNG figures into its
-output directory and returns its summary. Reference numbers: PHYSICS.md sec. 4.
+output directory and returns its summary. Reference numbers: docs/definitions.md.
 """
 
 from __future__ import annotations
@@ -122,7 +122,7 @@ def ring_positions(cx: float, r_in: float, r_out: float, dx: float) -> np.ndarra
 
 def rings(out, dx: float = 1.0e-3, art_stress: bool = True, t_end: float = 4.0e-4, quiet: bool = False,
           figures: bool = True, max_steps: int | None = None, **over) -> dict:
-    """Colliding rubber rings (Gray, Monaghan & Swift 2001; PHYSICS.md sec. 4)."""
+    """Colliding rubber rings (Gray, Monaghan & Swift 2001; docs/definitions.md)."""
     out = Path(out)
     e_mod, nu, rho0 = 1.0e7, 0.3975, 1.0
     k_mod = e_mod / (3 * (1 - 2 * nu))
