@@ -20,7 +20,7 @@ import numpy as np
 
 from . import __version__, analysis, core, geometry, io, materials, shapes, solid
 from .case import CaseError
-from .progress import Progress
+from .progress import ImpactEnd, Progress
 from .solidrun import frame_fields
 
 MM = 1.0e-3
@@ -142,6 +142,9 @@ def setup(case: dict) -> ImpactSetup:
 def body_vertices(s: ImpactSetup, bstate) -> np.ndarray:
     """Vertices (N, 2) of the particle at body state bstate."""
     return geometry.pose(s.polygon.vertices, bstate[0], bstate[1], bstate[4])
+
+
+_CONTACTS = solid.HIST_NAMES.index("contacts")
 
 
 class Interrupted(Exception):
@@ -270,7 +273,8 @@ class ImpactRun:
         # signals reach only the main thread (a Dask worker runs tasks in threads: no handlers there)
         main = threading.current_thread() is threading.main_thread()
         old = {sig: signal.signal(sig, self._handler) for sig in (signal.SIGINT, signal.SIGTERM)} if main else {}
-        prog = Progress(1, label=s.case["name"], quiet=self.quiet, left_is_bound=True)
+        prog = Progress(1, label=s.case["name"], quiet=self.quiet)
+        end = ImpactEnd(t_end, nu["quiet_time"], s.y_contact, s.polygon.vertices, s.mass)
         t0 = time.perf_counter() - self.wall
         last_ckpt = time.perf_counter()
         chunk = 50
@@ -290,7 +294,10 @@ class ImpactRun:
                 if st.time >= next_frame - 1e-15:
                     self._store()
                     next_frame += frame_dt
-                prog.update(st.step, st.time, fraction=st.time / t_end)
+                if not self.quiet:
+                    surf = None if self._main is None else float(st.x[1][self._main].max()) + s.h + 0.5 * s.d
+                    t_est = end.update(st.time, s.body.state, bool(np.any(h[:, _CONTACTS] > 0)), surf)
+                    prog.update(st.step, st.time, fraction=st.time / t_est)
                 if self._should_stop():
                     break
                 if self.interrupt_after_steps is not None and st.step >= self.interrupt_after_steps:
