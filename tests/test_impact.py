@@ -104,7 +104,7 @@ def test_resume_equals_uninterrupted(tmp_path):
     cut.interrupt_after_steps = full.s.state.step // 2
     with pytest.raises(impact.Interrupted, match="resume with --resume"):
         cut.run()
-    assert (tmp_path / "b" / "checkpoint.pkl").is_file()
+    assert (tmp_path / "b" / "checkpoint.ckpt").is_file()
     assert (tmp_path / "b" / "frames.partial").is_dir()  # the frames so far, on disk
     resumed = impact.ImpactRun(impact.setup(c), tmp_path / "b", quiet=True).run(resume=True)
     assert resumed.s.state.step == full.s.state.step
@@ -131,10 +131,10 @@ def test_resume_equals_uninterrupted(tmp_path):
         impact.ImpactRun(impact.setup(c), tmp_path / "d", quiet=True).run(resume=True)
     # a fresh run in that directory removes the stale checkpoint
     impact.ImpactRun(impact.setup(small_case(**{"numerics.max_steps": 60})), tmp_path / "d", quiet=True).run()
-    assert not (tmp_path / "d" / "checkpoint.pkl").exists()
+    assert not (tmp_path / "d" / "checkpoint.ckpt").exists()
     resumed.s.case = dict(c, output=dict(c["output"], gif=None))  # no figures: the results only
     impact.write_results(resumed)
-    assert not (tmp_path / "b" / "frames.partial").exists() and not (tmp_path / "b" / "checkpoint.pkl").exists()
+    assert not (tmp_path / "b" / "frames.partial").exists() and not (tmp_path / "b" / "checkpoint.ckpt").exists()
     import h5py
 
     with h5py.File(tmp_path / "b" / "results.h5") as f:

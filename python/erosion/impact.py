@@ -9,7 +9,6 @@ loop { core advance ; frame ; progress ; checkpoint } -> results.h5 (+ .xdmf)
 from __future__ import annotations
 
 import json
-import pickle
 import signal
 import threading
 import time
@@ -18,12 +17,14 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, analysis, core, geometry, io, materials, shapes, solid
+from . import __version__, analysis, checkpoint, core, geometry, io, materials, shapes, solid
 from .case import CaseError
 from .progress import Progress
 from .solidrun import frame_fields
 
 MM = 1.0e-3
+CHECKPOINT = "checkpoint.ckpt"   # erosion.checkpoint; checkpoint.pkl of older versions is never read
+LEGACY_CHECKPOINT = "checkpoint.pkl"
 
 
 def build_polygon(p: dict) -> geometry.Polygon:
@@ -163,10 +164,10 @@ class ImpactRun:
         self.interrupt_after_steps = None  # testing: act as if SIGTERM arrived after this step
         self._main = None  # the target's connected body, cached by the stop check (checkpointed)
 
-    # -- checkpoints
+    # -- checkpoints (erosion.checkpoint: data only, checksummed, tied to the case)
     @property
     def checkpoint_path(self) -> Path:
-        return self.out / "checkpoint.pkl"
+        return self.out / CHECKPOINT
 
     @property
     def frames_dir(self) -> Path:
@@ -174,27 +175,45 @@ class ImpactRun:
 
     def save_checkpoint(self) -> None:
         st = self.s.state
-        data = {"version": __version__, "case": self.s.case, "arrays": st.arrays(), "body": self.s.body.state.copy(),
-                "hist": self.hist, "frames": self.frames.meta(), "wall": self.wall, "main": self._main}
-        with io.atomic_path(self.checkpoint_path) as tmp:
-            with open(tmp, "wb") as fh:
-                pickle.dump(data, fh, protocol=pickle.HIGHEST_PROTOCOL)
+        fm = self.frames.meta()
+        meta = {"erosion_version": __version__, "case": self.s.case, "wall": float(self.wall),
+                "frame_steps": [int(a) for a, _, _ in fm], "frame_times": [float(t) for _, t, _ in fm],
+                "frame_sha256": self.frames.digests(), "has_main": self._main is not None}
+        hist = np.concatenate(self.hist, axis=0) if self.hist else np.zeros((0, len(solid.HIST_NAMES)))
+        arrays = {**{f"state.{k}": a for k, a in st.arrays().items()}, "body": self.s.body.state,
+                  "hist": hist, "frame_body": np.array([b for *_, b in fm]).reshape(len(fm), -1)}
+        if self._main is not None:
+            arrays["main"] = self._main
+        checkpoint.write(self.checkpoint_path, io._jsonable(meta), arrays)
 
     def load_checkpoint(self) -> None:
-        with open(self.checkpoint_path, "rb") as fh:
-            data = pickle.load(fh)
-        if json.dumps(data["case"], sort_keys=True) != json.dumps(self.s.case, sort_keys=True):
-            raise CaseError(f"{self.checkpoint_path}: the checkpoint is of another case; run without --resume "
+        path = self.checkpoint_path
+        meta, arrays = checkpoint.read(path)
+        st = self.s.state
+        checkpoint.require(meta, arrays, path, {"case": dict, "wall": float, "frame_steps": list,
+                                                "frame_times": list, "frame_sha256": list, "has_main": bool},
+                           {**{f"state.{k}": a for k, a in st.arrays().items()}, "body": self.s.body.state})
+        if json.dumps(meta["case"], sort_keys=True) != json.dumps(io._jsonable(self.s.case), sort_keys=True):
+            raise CaseError(f"{path}: the checkpoint is of another case; run without --resume "
                             "or into another --out directory")
-        for k, a in data["arrays"].items():
-            getattr(self.s.state, k)[...] = a
-        self.s.body.state[...] = data["body"]
+        nf = len(meta["frame_steps"])
+        hist, fb = arrays.get("hist"), arrays.get("frame_body")
+        if (hist is None or hist.ndim != 2 or hist.shape[1] != len(solid.HIST_NAMES) or fb is None
+                or fb.shape != (nf, self.s.body.state.size) or len(meta["frame_times"]) != nf
+                or len(meta["frame_sha256"]) != nf
+                or (meta["has_main"] and arrays.get("main", np.zeros(0)).shape != (st.n,))):
+            raise CaseError(f"{path}: the checkpoint's history or frame records do not fit this case; "
+                            "run without --resume")
         try:
-            frames = io.FrameStore(self.frames_dir, data["frames"])
-        except FileNotFoundError as e:
-            raise CaseError(f"{self.checkpoint_path}: {e}; run without --resume") from None
-        self.hist, self.wall, self.frames = data["hist"], data["wall"], frames
-        self._main = data.get("main")
+            frames = io.FrameStore(self.frames_dir, list(zip(meta["frame_steps"], meta["frame_times"], fb)),
+                                   digests=meta["frame_sha256"])
+        except (OSError, ValueError) as e:
+            raise CaseError(f"{path}: {e}; run without --resume") from None
+        for k, a in st.arrays().items():
+            a[...] = arrays[f"state.{k}"]
+        self.s.body.state[...] = arrays["body"]
+        self.hist, self.wall, self.frames = [hist], meta["wall"], frames
+        self._main = arrays["main"] if meta["has_main"] else None
 
     def _handler(self, signum, frame):
         self._signal = signum
@@ -258,12 +277,16 @@ class ImpactRun:
         self.out.mkdir(parents=True, exist_ok=True)
         if resume:
             if not self.checkpoint_path.is_file():
+                if (self.out / LEGACY_CHECKPOINT).exists():
+                    raise CaseError(f"--resume: {self.out / LEGACY_CHECKPOINT} is a Python pickle of an older "
+                                    "version; it is not read (loading a pickle can run code): run without --resume")
                 raise CaseError(f"--resume: no checkpoint in {self.out}")
             self.load_checkpoint()
         else:  # a fresh start: what an interrupted run left here is no longer valid
             self.frames.clear()
-            if self.checkpoint_path.exists():
-                self.checkpoint_path.unlink()
+            for name in (CHECKPOINT, LEGACY_CHECKPOINT):
+                if (self.out / name).exists():
+                    (self.out / name).unlink()
         t_end, max_steps = nu["t_end"], nu["max_steps"]
         frame_dt = t_end / outp["frames"]
         if not self.frames:

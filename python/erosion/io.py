@@ -158,6 +158,16 @@ def _pad3(a: np.ndarray) -> np.ndarray:
     return out
 
 
+def _file_sha256(path) -> str:
+    import hashlib
+
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
 class _FrameFields(Mapping):
     """The fields of one stored frame, read from its file at the first access."""
 
@@ -193,9 +203,10 @@ class FrameStore(Sequence):
     ``FrameStore(directory)`` is empty and touches nothing on disk until the first
     append; ``clear()`` removes what an earlier run left there."""
 
-    def __init__(self, directory, meta: list | None = None):
+    def __init__(self, directory, meta: list | None = None, digests: list | None = None):
         self.dir = Path(directory)
         self._meta: list[tuple[int, float, np.ndarray]] = []
+        self._digests: list[str] = []  # SHA-256 of each frame file, checked on reopening
         if meta is None:
             return
         if meta and len(meta[0]) == 4:  # (step, time, fields, body): frames kept in the checkpoint
@@ -203,10 +214,15 @@ class FrameStore(Sequence):
             for step, t, fields, body in meta:
                 self.append(step, t, fields, body)
             return
-        for step, t, body in meta:
-            if not self._path(len(self._meta)).is_file():
-                raise FileNotFoundError(f"{self._path(len(self._meta))}: a frame of the checkpoint is missing")
+        for k, (step, t, body) in enumerate(meta):
+            if not self._path(k).is_file():
+                raise FileNotFoundError(f"{self._path(k)}: a frame of the checkpoint is missing")
+            digest = _file_sha256(self._path(k))
+            if digests is not None and digest != digests[k]:
+                raise ValueError(f"{self._path(k)}: a frame of the checkpoint was altered or damaged "
+                                 "(its SHA-256 differs from the checkpoint's)")
             self._meta.append((int(step), float(t), np.array(body, copy=True)))
+            self._digests.append(digest)
         for f in self.dir.glob("frame_*.npz"):
             if int(f.stem.split("_")[1]) >= len(self._meta):
                 f.unlink()  # written after the checkpoint
@@ -220,17 +236,23 @@ class FrameStore(Sequence):
         with atomic_path(self._path(k)) as tmp:
             with open(tmp, "wb") as fh:
                 np.savez(fh, **{name: np.asarray(a) for name, a in fields.items()})
+            digest = _file_sha256(tmp)
         self._meta.append((int(step), float(time), np.array(body_state, copy=True)))
+        self._digests.append(digest)
 
     def meta(self) -> list:
         return [(step, t, body.copy()) for step, t, body in self._meta]
+
+    def digests(self) -> list:
+        """The SHA-256 (hex) of each frame file, as written."""
+        return list(self._digests)
 
     def body_states(self) -> np.ndarray:
         return np.array([body for *_, body in self._meta])
 
     def clear(self) -> None:
         """Remove the frame files (the directory too, if that leaves it empty)."""
-        self._meta = []
+        self._meta, self._digests = [], []
         if self.dir.is_dir():
             for f in self.dir.glob("frame_*.npz"):
                 f.unlink()

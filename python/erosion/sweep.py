@@ -186,7 +186,7 @@ def run_one(case: dict, folder: str, threads: int, digest: str) -> dict:
         io.write_json(d / "case.json", {"digest": digest, "case": case})
         c = json.loads(json.dumps(case))
         c["output"]["gif"] = None  # the study draws its own figures
-        resume = (d / "checkpoint.pkl").exists()
+        resume = (d / impact.CHECKPOINT).exists()
         summary = impact.run_impact(c, d, quiet=True, resume=resume)
         summary["status"] = "done"
         return summary
