@@ -227,3 +227,120 @@ def test_resume_after_sigkill_from_a_periodic_checkpoint_is_bitwise(tmp_path):
         for k in a["body"]:
             np.testing.assert_array_equal(a["body"][k][()], b["body"][k][()], err_msg=k)
     print(f"killed at step {int(step)} of 1500, resumed bitwise")
+
+
+# ---------------------------------------------------------------- files read
+def _polygon_case(tmp_path, vfile):
+    toml = tmp_path / "c.toml"
+    toml.write_text(f"[particle]\nshape = 'polygon'\nvertices_file = '{vfile}'\n"
+                    "[target]\nspacing_mm = 0.05\nlength_mm = 2.0\ndepth_mm = 0.6\n[impact]\nx_mm = 0.0\n")
+    return toml
+
+
+@pytest.mark.parametrize("content, fragment", [
+    (b"0, 0\n0.4, 0.05\n0.3 0.35\n0.05, 0.3\n", "line 3: '0.3 0.35' is not one 'x,y' pair"),
+    (b"0, 0\n0.4, 0.05\n0.3, abc\n0.05, 0.3\n", "line 3 ('0.3, abc'): expected numbers"),
+    (b"0, 0\n0.4, 0.05, 7\n0.3, 0.35\n", "line 2: '0.4, 0.05, 7' is not one 'x,y' pair"),
+    (b"0, 0\n0.4, 0.05\n0.3, nan\n", "line 3 ('0.3, nan'): numbers must be finite"),
+    (b"# x y\n0, 0\n\xff\xfe0.3, 0.35\n", "line 3: not UTF-8 text"),
+    (b"0, 0\n1, 1\n", "2 vertices, a polygon needs at least 3"),
+])
+def test_bad_vertex_file_names_the_line(tmp_path, capsys, content, fragment):
+    (tmp_path / "v.csv").write_bytes(content)
+    refused(capsys, [str(_polygon_case(tmp_path, "v.csv")), "--out", str(tmp_path / "o"), "--quiet"], fragment,
+            out=tmp_path / "o")
+
+
+@pytest.mark.parametrize("content, fragment", [
+    (b"[[0, 0], [0.4, 0.05], [0.3, 0.35]", "not valid JSON"),
+    (b'[[0, 0], [0.4, "a"], [0.3, 0.35]]', "vertex 1: [0.4, 'a'] is not a pair of numbers"),
+    (b'{"x": 1}', "expected a JSON list of [x, y] pairs"),
+])
+def test_bad_json_vertex_file(tmp_path, capsys, content, fragment):
+    (tmp_path / "v.json").write_bytes(content)
+    refused(capsys, [str(_polygon_case(tmp_path, "v.json")), "--out", str(tmp_path / "o"), "--quiet"], fragment)
+
+
+def test_case_file_encoding_and_kind(tmp_path, capsys):
+    bad = tmp_path / "latin1.toml"
+    bad.write_bytes("name = 'caf\xe9'\n".encode("latin-1"))
+    refused(capsys, [str(bad), "--out", str(tmp_path / "o")], "line 1: not UTF-8 text", out=tmp_path / "o")
+    (tmp_path / "dir.toml").mkdir()
+    refused(capsys, [str(tmp_path / "dir.toml"), "--out", str(tmp_path / "o")], "is not a file")
+    (tmp_path / "garbage.toml").write_bytes(b"[impact\nspeed = = 3\n")
+    refused(capsys, [str(tmp_path / "garbage.toml"), "--out", str(tmp_path / "o")], "not valid TOML")
+
+
+@pytest.fixture(scope="module")
+def deck_run(tmp_path_factory, erosion_sph):
+    """A tiny impact deck run by erosion-sph (100 steps)."""
+    d = tmp_path_factory.mktemp("deck")
+    impact.write_deck(tiny_case(**{"numerics.max_steps": 100}), d)
+    r = subprocess.run([str(erosion_sph), str(d / "deck.nml")], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    return d
+
+
+def _damage(d, what):
+    if what == "no case.json":
+        (d / "case.json").unlink()
+    elif what == "garbage case.json":
+        (d / "case.json").write_text("{not json")
+    elif what == "case.json of another case":
+        impact.write_deck(tiny_case(**{"impact.speed": 50.0, "numerics.max_steps": 100}), d.parent / "other")
+        (d / "case.json").write_bytes((d.parent / "other" / "case.json").read_bytes())
+    elif what == "truncated frame":
+        f = d / "frame_000001.dat"
+        f.write_text("\n".join(f.read_text().splitlines()[:-3]) + "\n")
+    elif what == "garbage frame":
+        f = d / "frame_000000.dat"
+        lines = f.read_text().splitlines()
+        lines[5] = lines[5].replace("E", "Q", 1)
+        f.write_text("\n".join(lines) + "\n")
+    elif what == "missing frame":
+        (d / "frame_000001.dat").unlink()
+    elif what == "short history line":
+        f = d / "history.dat"
+        f.write_text(f.read_text()[:-40] + "\n")
+    elif what == "binary contact":
+        (d / "contact.dat").write_bytes(b"\x00\xff" * 64)
+
+
+@pytest.mark.parametrize("what, fragment", [
+    ("no case.json", "case record"), ("garbage case.json", "not valid JSON"),
+    ("case.json of another case", "the files are of another case"),
+    ("truncated frame", "frame_000001.dat': 597 lines, expected 600"),
+    ("garbage frame", "frame_000000.dat', line 6"), ("missing frame", "frame_000001.dat' not found"),
+    ("short history line", "history.dat', line"), ("binary contact", "contact.dat', line 1: not UTF-8"),
+])
+def test_post_refuses_bad_inputs(deck_run, tmp_path, capsys, what, fragment):
+    d = _copy(deck_run, tmp_path / "deck")
+    _damage(d, what)
+    refused(capsys, ["--post", str(d), "--out", str(tmp_path / "o"), "--no-figures"], fragment, out=tmp_path / "o")
+    assert not (d / "results.h5").exists() and not (d / "summary.json").exists()
+
+
+def test_post_of_an_intact_deck_runs(deck_run, tmp_path, capsys):
+    d = _copy(deck_run, tmp_path / "deck")
+    assert runmod.main(["--post", str(d), "--out", str(tmp_path / "o"), "--no-figures"]) == 0
+    assert (tmp_path / "o" / "results.h5").is_file()
+    refused(capsys, ["--post", str(tmp_path / "nowhere")], "no such directory")
+
+
+# ---------------------------------------------------------------- messages
+def test_unknown_case_lists_every_built_in_case(tmp_path, capsys):
+    from erosion.bookcases import CASES
+
+    err = refused(capsys, ["nosuchcase", "--out", str(tmp_path / "o")], "unknown case 'nosuchcase'")
+    for name in (*case.builtin(), *CASES, *runmod.VERIFICATION):
+        assert name in err, name
+    assert "default" in err and "study" in err and "elastic-wave" in err
+
+
+def test_string_keys_take_any_string():
+    c = case.apply_set(case.load("default"), "name", 2024)
+    assert c["name"] == "2024"
+    assert runmod._parse_sets(["name=2024"]) == {"name": 2024}
+    assert case.apply_set(c, "description", True)["description"] == "true"
+    with pytest.raises(case.CaseError, match="particle.material = '3': allowed values are"):
+        case.apply_set(c, "particle.material", 3)  # a string key, then checked against the library

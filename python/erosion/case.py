@@ -185,15 +185,17 @@ def load(path_or_name) -> dict:
 
         res = resources.files("erosion").joinpath(f"cases/{p.name}.toml")
         if not res.is_file():
-            raise CaseError(f"unknown case {str(path_or_name)!r}")
+            raise CaseError(f"unknown case {str(path_or_name)!r}; built-in impact cases: {', '.join(builtin())} "
+                            "(or a .toml case file)")
         with res.open("rb") as fh:
             data = tomllib.load(fh)
         base = None
     else:
-        if not p.is_file():
-            raise CaseError(f"case file {str(p)!r} not found")
+        from .readers import read_text
+
+        text = read_text(p, "case file")
         try:
-            data = tomllib.loads(p.read_text())
+            data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
             raise CaseError(f"{p}: not valid TOML: {exc}") from None
         base = p.parent
@@ -204,11 +206,19 @@ def load(path_or_name) -> dict:
     return c
 
 
+def builtin() -> list:
+    """Names of the built-in impact cases (cases/NAME.toml)."""
+    from importlib import resources
+
+    return sorted(p.name[:-5] for p in resources.files("erosion").joinpath("cases").iterdir()
+                  if p.name.endswith(".toml"))
+
+
 def apply_set(c: dict, key: str, value) -> dict:
     """--set table.key=value on a resolved case (validated again)."""
     if "." not in key:
         if key in TOP_KEYS:
-            c[key] = value
+            c[key] = value if TOP_KEYS[key][0] is not str or isinstance(value, str) else _as_text(value)
             return resolve({k: v for k, v in c.items()})
         raise CaseError(f"--set {key}: use TABLE.KEY, e.g. impact.speed=100 (tables: {', '.join(SCHEMA)})")
     t, k = key.split(".", 1)
@@ -219,10 +229,15 @@ def apply_set(c: dict, key: str, value) -> dict:
     if spec[0] is float and isinstance(value, int) and not isinstance(value, bool):
         value = float(value)
     if spec[0] is str and not isinstance(value, str):
-        value = str(value)
+        value = _as_text(value)
     d = json.loads(json.dumps(c))
     d[t][k] = value
     return resolve(d)
+
+
+def _as_text(value) -> str:
+    """A --set value parsed as a number or a boolean, given back to a string key as typed."""
+    return str(value).lower() if isinstance(value, bool) else str(value)
 
 
 def reference(markdown: bool = True) -> str:

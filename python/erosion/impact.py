@@ -48,22 +48,11 @@ def build_polygon(p: dict) -> geometry.Polygon:
 
 
 def read_vertices(path: str) -> np.ndarray:
-    """Vertices [mm] from a CSV (x,y per line; '#' comments) or JSON ([[x, y], ...]) file."""
-    f = Path(path)
-    if not f.is_file():
-        raise CaseError(f"particle.vertices_file {path!r} not found")
-    text = f.read_text()
-    try:
-        if f.suffix.lower() == ".json":
-            v = np.asarray(json.loads(text), dtype=float)
-        else:
-            rows = [ln.split("#")[0].replace(";", ",").split(",") for ln in text.splitlines()]
-            v = np.asarray([[float(a), float(b)] for a, b in (r for r in rows if len(r) >= 2)], dtype=float)
-    except (ValueError, TypeError) as exc:
-        raise CaseError(f"particle.vertices_file {path!r}: {exc}") from None
-    if v.ndim != 2 or v.shape[1] != 2:
-        raise CaseError(f"particle.vertices_file {path!r}: expected x, y pairs")
-    return v
+    """Vertices [mm] from a CSV (x,y per line; '#' comments) or JSON ([[x, y], ...]) file
+    (erosion.readers: a malformed line or a file that is not UTF-8 is an error naming it)."""
+    from .readers import read_vertices as read
+
+    return read(path)
 
 
 @dataclass
@@ -427,7 +416,8 @@ def write_deck(case: dict, deck_dir) -> Path:
     body = {"bmode": int(b.mode), "hb": b.h, "mass_b": b.mass, "inertia": b.inertia, "chi": b.chi, "mu": b.mu,
             "model": int(b.model), "xc": b.state[0], "yc": b.state[1], "vx": b.state[2], "vy": b.state[3],
             "theta": b.state[4], "omega": b.state[5]}
-    out = [f"! erosion-sph deck for impact case {case['name']} (erosion {__version__})", "&run"]
+    out = [f"! erosion-sph deck for impact case {case['name']} (erosion {__version__}) case-sha256 {_case_digest(case)}",
+           "&run"]
     out += [f"  {k} = {_nml(v)}" for k, v in run.items()]
     out.append("  box = " + ", ".join(repr(float(a)) for a in s.box))
     out += ["/", "&solid"] + [f"  {k} = {_nml(v)}" for k, v in cfg.items()] + ["/", "&body"]
@@ -437,20 +427,42 @@ def write_deck(case: dict, deck_dir) -> Path:
     return d / "deck.nml"
 
 
+def _case_digest(case: dict) -> str:
+    import hashlib
+
+    return hashlib.sha256(json.dumps(io._jsonable(case), sort_keys=True).encode()).hexdigest()
+
+
 def post(deck_dir, out=None, figures: bool = True) -> dict:
-    """results.h5, summary.json and figures from the files erosion-sph wrote in deck_dir."""
+    """results.h5, summary.json and figures from the files erosion-sph wrote in deck_dir.
+
+    Every file is checked before it is used (erosion.readers): case.json must be the
+    case of deck.nml (its SHA-256 is in the deck's first line), and every table must
+    have the columns and, per node, the rows of that case; an error names the file
+    and the line."""
+    from .readers import read_json, read_rows, read_text
+
     d = Path(deck_dir)
+    if not d.is_dir():
+        raise CaseError(f"--post {d}: no such directory")
     if not (d / "frames.dat").is_file():
         raise CaseError(f"--post {d}: no frames.dat: run erosion-sph {d / 'deck.nml'} first")
     c = case_from_json(d / "case.json")
+    first = read_text(d / "deck.nml", "--post deck").split("\n", 1)[0]
+    if f"case-sha256 {_case_digest(c)}" not in first:
+        raise CaseError(f"--post {d}: case.json is not the case of deck.nml (the SHA-256 in its first line "
+                        "differs): the files are of another case")
     if not figures:
         c["output"]["gif"] = None
     s = setup(c)
     st = s.state
-    idx = np.loadtxt(d / "frames.dat", ndmin=2)
+    nb = len(s.body.state)
+    idx = read_rows(d / "frames.dat", "--post frames index", 3 + nb)
+    if np.any(idx[:, 0] != np.arange(len(idx))):
+        raise CaseError(f"--post frames index {str(d / 'frames.dat')!r}: frame numbers must count 0, 1, 2, ...")
     frames = []
     for row in idx:
-        a = np.loadtxt(d / f"frame_{int(row[0]):06d}.dat", ndmin=2)
+        a = read_rows(d / f"frame_{int(row[0]):06d}.dat", "--post frame", 14, nrows=st.n)
         st.x[...] = a[:, 0:2].T
         st.v[...] = a[:, 2:4].T
         st.rho[...] = a[:, 4]
@@ -461,19 +473,24 @@ def post(deck_dir, out=None, figures: bool = True) -> dict:
         st.eps_rate[...] = a[:, 12]
         st.temp[...] = a[:, 13]
         st.clock[0:2] = [row[1], row[2]]
-        bstate = np.asarray(row[3:13], dtype=float)
+        bstate = np.asarray(row[3:3 + nb], dtype=float)
         f = frame_fields(st)
         frames.append((int(row[1]), float(row[2]), {k: np.array(v, copy=True) for k, v in f.items()}, bstate))
-    st.tcon[...] = np.loadtxt(d / "contact.dat", ndmin=2).T
+    st.tcon[...] = read_rows(d / "contact.dat", "--post contact", 3, nrows=st.n).T
     s.body.state[...] = frames[-1][3]
     run = ImpactRun(s, out or d, quiet=True)
     run.frames = frames
-    run.hist = [np.loadtxt(d / "history.dat", ndmin=2)]
+    run.hist = [read_rows(d / "history.dat", "--post history", len(solid.HIST_NAMES))]
     run.stop_reason = "erosion-sph: numerics.t_end or numerics.max_steps"
     return write_results(run)
 
 
 def case_from_json(path) -> dict:
     from .case import resolve
+    from .readers import read_json
 
-    return resolve(json.loads(Path(path).read_text()))
+    data = read_json(path, "case record")
+    try:
+        return resolve(data)
+    except CaseError as exc:
+        raise CaseError(f"case record {str(path)!r}: {exc}") from None

@@ -61,16 +61,25 @@ def run_verification(name, out, overrides, quiet=False, figures=True):
 def _is_impact(name: str) -> bool:
     from importlib import resources
 
-    if name.endswith(".toml"):
+    from .bookcases import CASES
+
+    if name.endswith(".toml") or (name not in CASES and name not in VERIFICATION and os.path.exists(name)):
         return True
     return resources.files("erosion").joinpath(f"cases/{name}.toml").is_file()
 
 
-def _impact_cases():
-    from importlib import resources
+def _unknown_case(name: str):
+    from .bookcases import CASES
+    from .fluidrun import CaseError
 
-    return sorted(p.name[:-5] for p in resources.files("erosion").joinpath("cases").iterdir()
-                  if p.name.endswith(".toml"))
+    return CaseError(f"unknown case {name!r}; built-in cases: {', '.join([*_impact_cases(), *CASES, *VERIFICATION])} "
+                     "(or a .toml case file; --list describes them)")
+
+
+def _impact_cases():
+    from .case import builtin
+
+    return builtin()
 
 
 def _print_impact(s, out):
@@ -176,6 +185,8 @@ def main(argv=None) -> int:
             summary = run_verification(name, out, overrides, quiet=args.quiet, figures=not args.no_figures)
             _print_summary(summary, out)
             return 0
+        if name not in CASES:
+            raise _unknown_case(name)
         if args.deck:
             path = write_deck(name, args.deck, args.max_steps, overrides)
             print(f"wrote {path}; run it with: erosion-sph {path}")
