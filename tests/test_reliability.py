@@ -327,6 +327,157 @@ def test_post_of_an_intact_deck_runs(deck_run, tmp_path, capsys):
     refused(capsys, ["--post", str(tmp_path / "nowhere")], "no such directory")
 
 
+# ---------------------------------------------------------------- resources
+@pytest.mark.parametrize("sets, fragment", [
+    (["target.spacing_mm=1e-9"], "nodes), more than the limit limits.memory_gib = 4.0 GiB"),
+    (["target.length_mm=1e9"], "500,000,000,000 nodes"),
+    (["particle.boundary_spacing_mm=1e-9"], "boundary points on 4 vertices"),
+    (["particle.shape=regular_polygon", "particle.n_sides=100000"], "100,000 vertices"),
+])
+def test_memory_guard_refuses_before_allocating(tmp_path, capsys, sets, fragment):
+    import resource
+
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    argv = ["default", "--out", str(tmp_path / "o"), "--quiet"] + [a for s in sets for a in ("--set", s)]
+    err = refused(capsys, argv, fragment, out=tmp_path / "o")
+    assert "GiB" in err and "raise it" in err
+    assert resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before < 200_000  # KiB: nothing large allocated
+
+
+def test_memory_limit_can_be_raised_and_dry_run_prints_the_estimate(tmp_path, capsys):
+    argv = ["default", "--set", "target.spacing_mm=0.005", "--out", str(tmp_path / "o")]
+    refused(capsys, argv, "more than the limit limits.memory_gib = 4.0")
+    assert runmod.main([*argv, "--max-memory-gib", "8", "--dry-run"]) == 0
+    out = capsys.readouterr().out
+    assert "nodes: 3,200,000 (3,200 x 1,000)" in out and "limit 8 GiB" in out and "steps" in out
+    assert "wall time" in out and not (tmp_path / "o").exists()
+    assert runmod.main(["default", "--dry-run", "--set", "limits.memory_gib=8", "--set",
+                        "target.spacing_mm=0.005"]) == 0
+    capsys.readouterr()
+    assert runmod.main(["--dry-run"]) == 0
+    assert "nodes: 8,000 (160 x 50)" in capsys.readouterr().out
+
+
+def test_sweep_size_is_guarded(tmp_path, capsys):
+    from erosion import sweep
+
+    out = tmp_path / "s"
+    refused(capsys, ["--vary", "impact.speed=1:1e11:1", "--out", str(out)], "a range of 99,999,999,999 values",
+            main=sweep.main)
+    refused(capsys, ["--vary", "impact.speed=1:101:1", "--orientation", "0:360:1", "--out", str(out)],
+            "the study has 36,000 cases, more than --max-cases 10,000", main=sweep.main)
+    assert not out.exists()
+
+
+# ---------------------------------------------------------------- physical sanity
+@pytest.mark.parametrize("sets, fragment", [
+    (["impact.speed=1e30"], "impact.speed = 1e+30: beyond the model's range; at most 788 m/s"),
+    (["impact.omega=1e6"], "impact.omega = 1000000.0: the particle's corners would move at"),
+    (["target.fixed_layers=100"], "target.fixed_layers = 100: leaves 0 free node layers of 50"),
+    (["particle.side_mm=50"], "particle: 86.6 mm across, larger than the target"),
+    (["target.spacing_mm=50"], "target.spacing_mm = 50.0: 0.1 nodes across the target's depth"),
+    (["impact.gap_mm=100"], "impact.gap_mm = 100.0: the particle needs"),
+    (["impact.x_mm=7.9", "impact.gap_mm=3"], "would reach the surface at x = 10.417 mm, beyond the target"),
+    (["impact.x_mm=9"], "impact.x_mm = 9.0: the impacting vertex must start above the target"),
+    (["particle.n_sides=5"], "particle.n_sides = 5 is ignored with particle.shape = 'rhombus'"),
+    (["particle.shape=square", "particle.acute_angle_deg=45"], "particle.acute_angle_deg = 45.0 is ignored"),
+    (["numerics.xsph_eps=0.3"], "numerics.xsph_eps = 0.3 is ignored with numerics.xsph = false"),
+    (["particle.vertices_file=v.csv"], "particle.vertices_file = 'v.csv' is ignored with particle.shape"),
+])
+def test_meaningless_cases_are_refused(tmp_path, capsys, sets, fragment):
+    argv = ["default", "--out", str(tmp_path / "o"), "--quiet"] + [a for s in sets for a in ("--set", s)]
+    refused(capsys, argv, fragment, out=tmp_path / "o")
+
+
+def test_vertices_without_polygon_is_refused_in_a_case_file(tmp_path, capsys):
+    f = tmp_path / "c.toml"
+    f.write_text("[particle]\nvertices_mm = [[0, 0], [1, 0], [0, 1]]\n")
+    refused(capsys, [str(f), "--out", str(tmp_path / "o")],
+            "particle.vertices_mm = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]] is ignored with particle.shape = 'rhombus'")
+    f.write_text("[particle]\nshape = 'polygon'\nvertices_mm = [[0, 0], [1, 0], [0, 1]]\nvertices_file = 'v.csv'\n")
+    refused(capsys, [str(f), "--out", str(tmp_path / "o")], "both given")
+
+
+def test_set_order_does_not_matter():
+    c = case.apply_sets(case.load("default"), {"particle.n_sides": 5, "particle.shape": "regular_polygon"})
+    assert c["particle"]["n_sides"] == 5
+
+
+def test_legitimate_cases_still_load_and_pass_the_checks():
+    from erosion import guards
+
+    for name in case.builtin():
+        guards.check_case(case.load(name))
+    guards.check_case(tiny_case())
+    guards.check_case(case.apply_set(case.load("study"), "target.spacing_mm", 0.05))
+    guards.check_case(case.apply_set(case.load("default"), "target.spacing_mm", 0.2))
+    guards.check_case(case.apply_sets(case.load("default"), {"target.fixed_layers": 24, "target.fixed_sides": False}))
+
+
+# ---------------------------------------------------------------- output paths
+def test_output_paths_are_checked_before_any_work(tmp_path, capsys):
+    f = tmp_path / "file"
+    f.write_text("x")
+    refused(capsys, ["default", "--out", str(f)], "a file is in the way")
+    refused(capsys, ["default", "--out", str(f / "below")], "is a file, not a directory")
+    refused(capsys, ["default", "--deck", str(f)], "--deck")
+    refused(capsys, ["default", "--out", "/proc/erosion-test/out"], "cannot write in '/proc'")
+    refused(capsys, ["--post", str(tmp_path), "--out", str(f)], "a file is in the way")
+    if os.geteuid() != 0:  # root may write anywhere
+        ro = tmp_path / "ro"
+        ro.mkdir(mode=0o500)
+        refused(capsys, ["default", "--out", str(ro / "o")], "cannot write in")
+    assert f.read_text() == "x"
+
+
+# ---------------------------------------------------------------- the sweep
+def test_sweep_validates_everything_before_writing(tmp_path, capsys):
+    from erosion import sweep
+
+    out = tmp_path / "s"
+    for argv, fragment in ((["--scheduler", "nonsense"], "--scheduler 'nonsense': not a scheduler address; allowed:"),
+                           (["--scheduler", "local:0"], "N of local:N must be a whole number >= 1"),
+                           (["--scheduler", "tcp://127.0.0.1:1"], "no scheduler answers at 127.0.0.1:1"),
+                           (["--vary", "impact.x_mm=0,9"], "case 001_x_mm9: impact.x_mm = 9.0"),
+                           (["--set", "impact.speed=5000"], "beyond the model's range"),
+                           (["--figures-only"], "run the study first")):
+        if argv[0] == "--scheduler":
+            pytest.importorskip("distributed")
+        refused(capsys, [*argv, "--out", str(out)], fragment, main=sweep.main)
+        assert not out.exists() or argv[0] == "--figures-only", argv
+    f = tmp_path / "file"
+    f.write_text("x")
+    refused(capsys, ["--out", str(f)], "a file is in the way", main=sweep.main)
+    assert sweep.main(["--dry-run", "--out", str(out), "--particle", "A,B"]) == 0
+    assert "24 cases (nothing is run)" in capsys.readouterr().out and not out.exists()
+
+
+# ---------------------------------------------------------------- erosion-sph
+@pytest.mark.parametrize("key, value, fragment", [
+    ("t_end", "-1.0", "run: t_end = -1.0000000: must be > 0 (numerics.t_end)"),
+    ("n_frames", "0", "run: n_frames = 0: must be >= 2 (output.frames)"),
+    ("chunk", "0", "run: chunk = 0: must be >= 1"),
+    ("max_steps", "-5", "run: max_steps = -5: must be >= 0"),
+    ("cfl", "0.0", "solid: cfl = 0.0000000: must be in (0, 1]"),
+    ("chi", "1.0", "body: chi = 1.0000000: must be in [0, 1)"),
+    ("mass_b", "-1.0", "body: mass_b = -1.0000000: must be > 0"),
+    ("model", "7", "body: model = 7: must be 1 (radial) or 2 (paper)"),
+])
+def test_erosion_sph_checks_every_namelist_value(deck_run, tmp_path, erosion_sph, key, value, fragment):
+    import re
+
+    d = _copy(deck_run, tmp_path / "deck")
+    (d / "frames.dat").unlink()
+    nml = d / "deck.nml"
+    text, n = re.subn(rf"(?m)^  {key} = .*$", f"  {key} = {value}", nml.read_text())
+    assert n == 1, key
+    nml.write_text(text)
+    r = subprocess.run([str(erosion_sph), str(nml)], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 1, (r.stdout, r.stderr)
+    assert fragment in r.stderr, r.stderr
+    assert not (d / "frames.dat").exists()  # refused before any output
+
+
 # ---------------------------------------------------------------- messages
 def test_unknown_case_lists_every_built_in_case(tmp_path, capsys):
     from erosion.bookcases import CASES
@@ -344,3 +495,65 @@ def test_string_keys_take_any_string():
     assert case.apply_set(c, "description", True)["description"] == "true"
     with pytest.raises(case.CaseError, match="particle.material = '3': allowed values are"):
         case.apply_set(c, "particle.material", 3)  # a string key, then checked against the library
+
+
+# ---------------------------------------------------------------- fuzz: the case loader
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as hs  # noqa: E402
+
+_ANY = hs.recursive(hs.none() | hs.booleans() | hs.integers() | hs.integers(-10**30, 10**30)
+                    | hs.floats(allow_nan=True, allow_infinity=True) | hs.text(max_size=12)
+                    | hs.datetimes(), lambda inner: hs.lists(inner, max_size=4)
+                    | hs.dictionaries(hs.text(max_size=6), inner, max_size=3), max_leaves=8)
+
+
+def _typed(spec):
+    """Mostly plausible values of a key's type (so that many documents load), sometimes anything."""
+    typ = spec[0]
+    plausible = {float: hs.floats(-1e3, 1e3) | hs.sampled_from([spec[1]] if isinstance(spec[1], float) else [1.0]),
+                 int: hs.integers(-3, 200), bool: hs.booleans(),
+                 str: hs.sampled_from(["rhombus", "square", "polygon", "regular_polygon", "particle_B", "steel",
+                                       "ofhc-copper", "cubic", "paper", "elastic", ""]) | hs.text(max_size=8),
+                 "vertices": hs.lists(hs.lists(hs.floats(-3, 3), min_size=2, max_size=2), max_size=6)}[typ]
+    return plausible | _ANY
+
+
+_TABLES = hs.fixed_dictionaries({}, optional={
+    **{t: hs.fixed_dictionaries({}, optional={k: _typed(spec) for k, spec in keys.items()}) | _ANY
+       for t, keys in case.SCHEMA.items()},
+    "name": _ANY, "description": hs.text(max_size=10), "bogus": _ANY})
+
+
+def _loads_or_case_error(fn, *args):
+    try:
+        return fn(*args)
+    except case.CaseError as exc:
+        assert str(exc)
+        return None
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=list(HealthCheck))
+@given(_TABLES)
+def test_any_case_document_loads_or_is_a_case_error(data):
+    from erosion import guards
+
+    c = _loads_or_case_error(case.resolve, data)
+    if c is not None:  # a case that loads is then checked as a run would check it
+        _loads_or_case_error(guards.check_case, c)
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=list(HealthCheck))
+@given(hs.text(max_size=200) | hs.binary(max_size=200).map(lambda b: b.decode("latin-1")))
+def test_any_toml_text_loads_or_is_a_case_error(tmp_path_factory, text):
+    f = tmp_path_factory.mktemp("fuzz") / "c.toml"
+    f.write_text(text, encoding="utf-8", errors="surrogateescape")
+    _loads_or_case_error(case.load, f)
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=list(HealthCheck))
+@given(hs.sampled_from(["name", "description", "bogus", "impact", "impact.nokey"]
+                       + [f"{t}.{k}" for t, keys in case.SCHEMA.items() for k in keys]),
+       hs.text(max_size=20) | hs.sampled_from(["1e400", "-0", "nan", "inf", "true", "2024", "[1, 2]", "0x10"]))
+def test_any_set_loads_or_is_a_case_error(key, text):
+    base = case.load("default")
+    _loads_or_case_error(case.apply_set, base, key, runmod._parse_sets([f"{key}={text}"])[key])

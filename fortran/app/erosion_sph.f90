@@ -112,6 +112,8 @@ program erosion_sph
   if (trim(mode) /= 'fluid') call fail("run: mode must be 'fluid' or 'solid' (got '"//trim(mode)//"')")
   if (dim < 1 .or. dim > 3) call fail('run: dim must be 1, 2 or 3')
   if (nsteps < 0) call fail('run: nsteps must be >= 0')
+  if (print_step < 0) call fail('run: print_step must be >= 0')
+  if (vp_save_step < 0) call fail('run: vp_save_step must be >= 0')
   if (.not. dt > 0.0_rk) call fail('run: dt must be > 0')
 
   cfg = fluid_config_t(dim=dim, skf=skf, pa_sph=pa_sph, nnps=nnps, sle=sle, nsym=nsym, &

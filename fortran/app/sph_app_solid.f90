@@ -127,6 +127,8 @@ contains
       goto 900
     end if
     close (u)
+    call check_values()
+    if (ierr /= 0) return
     cfg = solid_config_t(dim=2, skf=skf, form=form, alpha=alpha, beta=beta, etq=etq, art_stress=art_stress, &
                          as_eps=as_eps, as_n=as_n, as_dp=as_dp, xsph=xsph, xsph_eps=xsph_eps, eos=eos, rho0=rho0, &
                          c0=c0, s=s, gamma0=gamma0, shear_modulus=shear_modulus, strength=strength, jc_a=jc_a, &
@@ -238,6 +240,60 @@ contains
     if (len_trim(msg) == 0) msg = 'cannot read the deck or its files'
 
   contains
+
+    !> Every namelist value with the rule and the words of the Python case (erosion.case):
+    !> 'GROUP: KEY = VALUE: must be RULE (the case key)'; the first bad value ends the run (exit 1).
+    subroutine check_values()
+      if (.not. (t_end > 0.0_rk .and. t_end <= huge(t_end))) call bad_real('run', 't_end', t_end, &
+        '> 0 (numerics.t_end)')
+      if (max_steps < 0) call bad_int('run', 'max_steps', max_steps, '>= 0 (numerics.max_steps; 0 = no limit)')
+      if (n_frames < 2) call bad_int('run', 'n_frames', n_frames, '>= 2 (output.frames)')
+      if (chunk < 1) call bad_int('run', 'chunk', chunk, '>= 1')
+      if (.not. (box(1) < box(2) .and. box(3) < box(4))) then
+        ierr = 1
+        msg = 'run: box = xmin, xmax, ymin, ymax: must have xmin < xmax and ymin < ymax'
+      end if
+      if (.not. (alpha >= 0.0_rk)) call bad_real('solid', 'alpha', alpha, '>= 0 (numerics.alpha)')
+      if (.not. (beta >= 0.0_rk)) call bad_real('solid', 'beta', beta, '>= 0 (numerics.beta)')
+      if (.not. (etq > 0.0_rk)) call bad_real('solid', 'etq', etq, '> 0 (numerics.etq)')
+      if (.not. (as_eps >= 0.0_rk)) call bad_real('solid', 'as_eps', as_eps, '>= 0 (numerics.art_stress_eps)')
+      if (.not. (xsph_eps >= 0.0_rk .and. xsph_eps <= 1.0_rk)) call bad_real('solid', 'xsph_eps', xsph_eps, &
+        'in [0, 1] (numerics.xsph_eps)')
+      if (.not. (cfl > 0.0_rk .and. cfl <= 1.0_rk)) call bad_real('solid', 'cfl', cfl, 'in (0, 1] (numerics.cfl)')
+      if (bmode /= 0 .and. bmode /= 1) call bad_int('body', 'bmode', bmode, '0 (no body) or 1 (a rigid body)')
+      if (model /= 1 .and. model /= 2) call bad_int('body', 'model', model, '1 (radial) or 2 (paper) (contact.model)')
+      if (bmode == 1) then
+        if (.not. (hb > 0.0_rk)) call bad_real('body', 'hb', hb, '> 0')
+        if (.not. (mass_b > 0.0_rk .and. mass_b <= huge(mass_b))) call bad_real('body', 'mass_b', mass_b, '> 0')
+        if (.not. (inertia > 0.0_rk .and. inertia <= huge(inertia))) call bad_real('body', 'inertia', inertia, '> 0')
+      end if
+      if (.not. (chi >= 0.0_rk .and. chi < 1.0_rk)) call bad_real('body', 'chi', chi, 'in [0, 1) (contact.chi)')
+      if (.not. (mu >= 0.0_rk)) call bad_real('body', 'mu', mu, '>= 0 (contact.friction)')
+      if (.not. all(abs([xc, yc, vx, vy, theta, omega]) <= huge(1.0_rk))) then
+        ierr = 1
+        msg = 'body: xc, yc, vx, vy, theta, omega: must be finite'
+      end if
+    end subroutine check_values
+
+    subroutine bad_real(group, key, value, rule)
+      character(len=*), intent(in) :: group, key, rule
+      real(rk), intent(in) :: value
+      character(len=40) :: buf
+      if (ierr /= 0) return
+      write (buf, '(g0.8)') value
+      ierr = 1
+      msg = group//': '//key//' = '//trim(adjustl(buf))//': must be '//rule
+    end subroutine bad_real
+
+    subroutine bad_int(group, key, value, rule)
+      character(len=*), intent(in) :: group, key, rule
+      integer, intent(in) :: value
+      character(len=20) :: buf
+      if (ierr /= 0) return
+      write (buf, '(i0)') value
+      ierr = 1
+      msg = group//': '//key//' = '//trim(buf)//': must be '//rule
+    end subroutine bad_int
 
     subroutine write_frame()
       integer :: uf, j

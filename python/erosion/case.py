@@ -88,6 +88,9 @@ SCHEMA = {
         "gif": (bool, True, None, "write impact.gif"),
         "checkpoint_s": (float, 60.0, _POS, "wall seconds between checkpoints"),
     },
+    "limits": {
+        "memory_gib": (float, 4.0, _POS, "refuse a case whose estimated memory exceeds this [GiB] (docs/limits.md)"),
+    },
 }
 TOP_KEYS = {"name": (str, "case", None, "case name"), "description": (str, "", None, "free text")}
 
@@ -108,7 +111,7 @@ def _check_value(where: str, spec, value):
             raise CaseError(f"{where}: must be a list of [x, y] pairs")
         try:
             pts = [[float(a), float(b)] for a, b in value]
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, OverflowError):
             raise CaseError(f"{where}: vertices must be numbers") from None
         if not all(math.isfinite(c) for p in pts for c in p):
             raise CaseError(f"{where}: vertices must be finite numbers")
@@ -116,7 +119,10 @@ def _check_value(where: str, spec, value):
     if typ is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise CaseError(f"{where} = {value!r}: must be a number")
-        value = float(value)
+        try:
+            value = float(value)
+        except OverflowError:
+            raise CaseError(f"{where} = {value!r}: must be finite") from None
         if not math.isfinite(value):
             raise CaseError(f"{where} = {value!r}: must be finite")
     elif typ is int:
@@ -151,6 +157,9 @@ def resolve(data: dict) -> dict:
         else:
             raise CaseError(f"unknown key or table {key!r}; allowed: {', '.join([*TOP_KEYS, *SCHEMA])}")
     _check_choices(out)
+    from .guards import check_keys
+
+    check_keys(out)
     return out
 
 
@@ -216,22 +225,28 @@ def builtin() -> list:
 
 def apply_set(c: dict, key: str, value) -> dict:
     """--set table.key=value on a resolved case (validated again)."""
-    if "." not in key:
-        if key in TOP_KEYS:
-            c[key] = value if TOP_KEYS[key][0] is not str or isinstance(value, str) else _as_text(value)
-            return resolve({k: v for k, v in c.items()})
-        raise CaseError(f"--set {key}: use TABLE.KEY, e.g. impact.speed=100 (tables: {', '.join(SCHEMA)})")
-    t, k = key.split(".", 1)
-    if t not in SCHEMA or k not in SCHEMA[t]:
-        allowed = ", ".join(f"{tt}.{kk}" for tt in SCHEMA for kk in SCHEMA[tt])
-        raise CaseError(f"unknown key {key!r}; allowed keys: {allowed}")
-    spec = SCHEMA[t][k]
-    if spec[0] is float and isinstance(value, int) and not isinstance(value, bool):
-        value = float(value)
-    if spec[0] is str and not isinstance(value, str):
-        value = _as_text(value)
+    return apply_sets(c, {key: value})
+
+
+def apply_sets(c: dict, sets: dict) -> dict:
+    """Several --set table.key=value at once, validated together (their order does not matter)."""
     d = json.loads(json.dumps(c))
-    d[t][k] = value
+    for key, value in sets.items():
+        if "." not in key:
+            if key in TOP_KEYS:
+                d[key] = value if TOP_KEYS[key][0] is not str or isinstance(value, str) else _as_text(value)
+                continue
+            raise CaseError(f"--set {key}: use TABLE.KEY, e.g. impact.speed=100 (tables: {', '.join(SCHEMA)})")
+        t, k = key.split(".", 1)
+        if t not in SCHEMA or k not in SCHEMA[t]:
+            allowed = ", ".join(f"{tt}.{kk}" for tt in SCHEMA for kk in SCHEMA[tt])
+            raise CaseError(f"unknown key {key!r}; allowed keys: {allowed}")
+        spec = SCHEMA[t][k]
+        if spec[0] is float and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        if spec[0] is str and not isinstance(value, str):
+            value = _as_text(value)
+        d[t][k] = value
     return resolve(d)
 
 

@@ -75,8 +75,10 @@ class ImpactSetup:
 
 def setup(case: dict) -> ImpactSetup:
     """Target lattice, rigid body and solver configuration of a resolved case."""
+    from .guards import check_case
     from .verification import target_block
 
+    check_case(case)  # sanity and resources before anything of the run's size is allocated
     t, p, im, nu, ct = case["target"], case["particle"], case["impact"], case["numerics"], case["contact"]
     d = t["spacing_mm"] * MM
     h = t["h_factor"] * d
@@ -103,9 +105,6 @@ def setup(case: dict) -> ImpactSetup:
     verts = pl.vertices + np.array([shift, 0.0])
     centroid = pl.centroid + np.array([shift, 0.0])
     placed = geometry.Polygon.from_vertices(verts)
-    if not (-length / 2 < im["x_mm"] * MM < length / 2):
-        raise CaseError(f"impact.x_mm = {im['x_mm']}: the impacting vertex must start above the target "
-                        f"(x from {-length / 2 / MM:.3f} to {length / 2 / MM:.3f} mm)")
     if verts[:, 1].min() < y_contact - 1e-12:
         raise CaseError("the particle starts inside the target's contact range: increase impact.gap_mm")
     density = p["density"] or materials.particle_density(p["material"])

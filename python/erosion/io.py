@@ -177,7 +177,7 @@ class _FrameFields(Mapping):
 
     def _load(self) -> dict:
         if self._data is None:
-            with np.load(self._path) as z:
+            with np.load(self._path, allow_pickle=False) as z:  # data only, never a pickle
                 self._data = {k: z[k] for k in z.files}
         return self._data
 

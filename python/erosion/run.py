@@ -120,6 +120,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", action="store_true", help="continue an impact run from the checkpoint in --out")
     p.add_argument("--post", default=None, metavar="DIR",
                    help="turn the files erosion-sph wrote for an impact deck in DIR into results.h5, summary and figures")
+    p.add_argument("--dry-run", action="store_true",
+                   help="print the estimate of an impact case (nodes, memory, steps, time) and exit without running")
+    p.add_argument("--max-memory-gib", type=float, default=None, metavar="GIB",
+                   help="memory limit of an impact case (the key limits.memory_gib, default 4)")
     p.add_argument("--quiet", action="store_true", help="no progress output")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--version", action="version", version=f"erosion {__version__}")
@@ -146,7 +150,13 @@ def main(argv=None) -> int:
         if args.threads is not None and args.threads < 1:
             raise CaseError(f"--threads {args.threads}: must be >= 1")
         overrides = _parse_sets(args.set)
+        if args.max_memory_gib is not None:
+            overrides["limits.memory_gib"] = args.max_memory_gib
         out = args.out or os.path.join("runs", name)
+        from .guards import check_output_dir
+
+        if not args.dry_run:  # before any work: the folders can be made and written
+            check_output_dir(args.deck, "--deck") if args.deck else check_output_dir(args.out or args.post or out)
         if args.post:
             from .impact import post
 
@@ -158,12 +168,16 @@ def main(argv=None) -> int:
             from .impact import Interrupted, run_impact, write_deck as write_impact_deck
 
             c = casemod.load(name)
-            for k, v in overrides.items():
-                c = casemod.apply_set(c, k, v)
             if args.max_steps is not None:
-                c = casemod.apply_set(c, "numerics.max_steps", int(args.max_steps))
+                overrides["numerics.max_steps"] = int(args.max_steps)
+            c = casemod.apply_sets(c, overrides)
             if args.no_figures:
                 c["output"]["gif"] = None
+            if args.dry_run:
+                from .guards import check_case, describe
+
+                print(f"{c['name']} (nothing is run):\n" + describe(check_case(c, args.threads or core.threads())))
+                return 0
             if args.deck:
                 path = write_impact_deck(c, args.deck)
                 print(f"wrote {path}; run it with: erosion-sph {path}; then: python -m erosion.run --post {args.deck}")
@@ -175,6 +189,8 @@ def main(argv=None) -> int:
                 return 130
             _print_impact(summary, out)
             return 0
+        if args.dry_run or args.max_memory_gib is not None:
+            raise CaseError(f"--dry-run and --max-memory-gib are options of the impact cases, not of {name!r}")
         if name in VERIFICATION:
             if args.deck:
                 raise CaseError(f"--deck is available for the fluid cases ({', '.join(CASES)}), not {name!r}")

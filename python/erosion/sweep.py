@@ -80,6 +80,10 @@ class SweepError(ValueError):
     """A bad sweep argument (reported without a traceback)."""
 
 
+MAX_VALUES = 100_000   # values of one swept key
+MAX_CASES = 10_000     # cases of a study unless --max-cases says more (docs/limits.md)
+
+
 # ---------------------------------------------------------------- values
 def parse_values(key: str, spec: str) -> list:
     """START:STOP:STEP (STOP excluded), a comma list, or one value."""
@@ -97,6 +101,8 @@ def parse_values(key: str, spec: str) -> list:
         if not (math.isfinite(a) and math.isfinite(b) and math.isfinite(s)) or s == 0 or (b - a) / s <= 0:
             raise SweepError(f"{key} = {spec!r}: STEP must be non-zero and lead from START towards STOP")
         n = int(math.ceil((b - a) / s - 1e-9))
+        if n > MAX_VALUES:
+            raise SweepError(f"{key} = {spec!r}: a range of {n:,} values; at most {MAX_VALUES:,} per key")
         return [_clean(a + k * s) for k in range(n)]
     out = []
     for p in spec.split(","):
@@ -149,24 +155,21 @@ def build_cases(base: dict, vary: dict, sets: dict | None = None) -> list:
     combos = list(itertools.product(*(vary[k] for k in keys))) if keys else [()]
     out = []
     for i, combo in enumerate(combos):
-        c = json.loads(json.dumps(base))
-        for k, v in (sets or {}).items():
-            c = casemod.apply_set(c, k, v)
-        parts = []
+        c = casemod.apply_sets(base, sets or {})
+        parts, swept = [], {}
         for k, v in zip(keys, combo):
             if k == "particle":
-                for kk, vv in _particle_sets(str(v)).items():
-                    try:
-                        c = casemod.apply_set(c, kk, vv)
-                    except casemod.CaseError as exc:
-                        raise SweepError(f"--particle {v}: {exc} (or A, B, C)") from None
+                swept.update(_particle_sets(str(v)))
                 parts.append(str(v))
             else:
-                try:
-                    c = casemod.apply_set(c, k, v)
-                except casemod.CaseError as exc:
-                    raise SweepError(f"{k} = {v!r}: {exc}") from None
+                swept[k] = v
                 parts.append(f"{k.split('.')[-1].replace('_deg', '')}{_label_value(v)}")
+        try:
+            c = casemod.apply_sets(c, swept)  # together: a shape and its keys may be swept at once
+        except casemod.CaseError as exc:
+            what = ", ".join(f"--particle {v}" if k == "particle" else f"{k} = {v!r}" for k, v in zip(keys, combo))
+            hint = " (or A, B, C)" if "particle" in keys else ""
+            raise SweepError(f"{what}: {exc}{hint}") from None
         c["name"] = f"{base['name']}_{i:03d}"
         label = f"{i:03d}_" + "_".join(parts) if parts else f"{i:03d}"
         out.append(StudyCase(i, label, dict(zip(keys, combo)), c))
@@ -435,6 +438,37 @@ def _alive(pid: int) -> bool:
     return True
 
 
+def check_scheduler(address: str) -> None:
+    """--scheduler: 'local', 'local:N' or tcp://HOST:PORT (also tls://, ws://, wss://, or HOST:PORT),
+    and a scheduler that answers there; checked before the study writes anything."""
+    import importlib.util
+    import socket
+    from urllib.parse import urlsplit
+
+    allowed = "allowed: local, local:N (N >= 1 workers), tcp://HOST:PORT, tls://HOST:PORT, HOST:PORT"
+    if importlib.util.find_spec("distributed") is None:
+        raise SweepError("--scheduler needs dask[distributed]: pip install 'erosion[sweep]'")
+    if address == "local":
+        return
+    if address.startswith("local:"):
+        n = address.split(":", 1)[1]
+        if not n.isdigit() or int(n) < 1:
+            raise SweepError(f"--scheduler {address!r}: N of local:N must be a whole number >= 1; {allowed}")
+        return
+    url = urlsplit(address if "://" in address else "tcp://" + address)
+    try:
+        port = url.port
+    except ValueError:
+        port = None
+    if url.scheme not in ("tcp", "tls", "ws", "wss") or not url.hostname or port is None or url.path not in ("", "/"):
+        raise SweepError(f"--scheduler {address!r}: not a scheduler address; {allowed}")
+    try:
+        socket.create_connection((url.hostname, port), timeout=5).close()
+    except OSError as exc:
+        raise SweepError(f"--scheduler {address!r}: no scheduler answers at {url.hostname}:{port} "
+                         f"({exc.strerror or exc})") from None
+
+
 def _run_dask(scheduler, todo, args, collect, workers, threads):
     try:
         from dask.distributed import Client, LocalCluster, as_completed
@@ -487,6 +521,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scheduler", default=None,
                    help="Dask scheduler address (tcp://host:8786), or 'local[:N]' for a local Dask cluster")
     p.add_argument("--list", action="store_true", help="print the cases and exit")
+    p.add_argument("--dry-run", action="store_true", help="check every case, print the estimate and exit")
+    p.add_argument("--max-cases", type=int, default=MAX_CASES, help=f"refuse a larger study (default {MAX_CASES})")
+    p.add_argument("--max-memory-gib", type=float, default=None, metavar="GIB",
+                   help="memory limit of each case (the key limits.memory_gib, default 4)")
     p.add_argument("--figures-only", action="store_true", help="redraw the figures from OUT and exit")
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
     p.add_argument("--quiet", action="store_true", help="no progress output")
@@ -527,6 +565,8 @@ def main(argv=None) -> int:
             raise SweepError(f"--threads {args.threads}: must be >= 1")
         if args.workers is not None and args.workers < 1:
             raise SweepError(f"--workers {args.workers}: must be >= 1")
+        if args.max_cases < 1:
+            raise SweepError(f"--max-cases {args.max_cases}: must be >= 1")
         base = casemod.load(args.case)
         vary = {}
         for name in ("particle", "angle", "speed", "orientation"):
@@ -541,15 +581,41 @@ def main(argv=None) -> int:
             vary[k] = parse_values(k, spec)
         if not any(k != "particle" for k in vary):  # the paper's orientation sweep by default
             vary["impact.orientation_deg"] = parse_values("orientation", "-180:180:30")
-        cases = build_cases(base, vary, _parse_sets(args.set))
+        sets = _parse_sets(args.set)
+        if args.max_memory_gib is not None:
+            sets["limits.memory_gib"] = args.max_memory_gib
+        count = math.prod(len(v) for v in vary.values())
+        if count > args.max_cases:
+            raise SweepError(f"the study has {count:,} cases, more than --max-cases {args.max_cases:,}; "
+                             "raise it or sweep fewer values")
+        cases = build_cases(base, vary, sets)
         out = Path(args.out or os.path.join("runs", f"sweep-{base['name']}"))
-        if args.list:
+        if args.scheduler:
+            check_scheduler(args.scheduler)
+        if not args.list and not args.figures_only:  # everything that can be checked, before anything is written
+            from .guards import check_case, check_output_dir, describe
+
+            check_output_dir(out)
+            est = []
+            for sc in cases:
+                try:
+                    est.append(check_case(sc.case, args.threads))
+                except casemod.CaseError as exc:
+                    raise SweepError(f"case {sc.label}: {exc}") from None
+            if args.dry_run:
+                total = sum(e["time_s"] for e in est)
+                big = max(est, key=lambda e: e["memory_bytes"])
+                print(f"{len(cases)} cases (nothing is run); the largest:\n{describe(big)}\n"
+                      f"all cases: at most about {total / 3600:.3g} h of 1-case time")
+                return 0
             for sc in cases:
                 print(f"{sc.case_id:4d}  {sc.label}")
             return 0
         if args.figures_only:
             from . import sweep_plots
 
+            if not (out / "sweep.csv").is_file():
+                raise SweepError(f"--figures-only: no {out / 'sweep.csv'}; run the study first")
             table = read_table(out / "sweep.csv")
             sweep_plots.study_figures(out, table)
             print(f"figures in {out}")

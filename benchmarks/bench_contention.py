@@ -1,0 +1,106 @@
+"""A 2-thread impact run beside other CPU-bound jobs, with libgomp's wait policy set in different ways.
+
+Each measurement runs in its own process (so that libgomp reads its environment
+afresh) and prints one JSON line: {"bench": "contention", "variant", "env",
+"hogs", "threads", "n", "steps", "wall_s": [...], "median_s",
+"particle_steps_per_s"}. A hog is a separate single-threaded busy loop
+(another CPU-bound job). A last line {"bench": "contention-summary", ...}
+gives, per variant, the median time over the quiet time of the program's
+default ("quiet_ratio"), and per number of hogs the time over the fair share
+("fair_ratio": the quiet time of the same variant x max(1, (threads + hogs) /
+cores), what the run would take if the cores were shared out evenly).
+
+Variants: "libgomp" (neither OMP_WAIT_POLICY nor GOMP_SPINCOUNT set, and the
+program's own default switched off with EROSION_OMP_DEFAULTS=0), "program" (the
+default that erosion sets when the user sets neither, erosion/__init__.py),
+"passive" (OMP_WAIT_POLICY=passive), "active" (OMP_WAIT_POLICY=active) and
+"spin=N" (GOMP_SPINCOUNT=N).
+
+The steps timed start at the first contact of the default case's rhombus.
+Usage: python benchmarks/bench_contention.py [--spacing 0.1] [--steps 300] [--hogs 0 1 2]
+       [--variants libgomp program passive spin=10000] [--repeats 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from bench_impact import CHILD  # noqa: E402  (the same timed steps from the first contact)
+
+HOG = "while True:\n    pass\n"
+WAIT_VARS = ("OMP_WAIT_POLICY", "GOMP_SPINCOUNT", "EROSION_OMP_DEFAULTS")
+
+
+def variant_env(name: str) -> dict:
+    env = {k: v for k, v in os.environ.items() if k not in WAIT_VARS}
+    if name == "libgomp":
+        env["EROSION_OMP_DEFAULTS"] = "0"
+    elif name == "passive":
+        env["OMP_WAIT_POLICY"] = "passive"
+    elif name == "active":
+        env["OMP_WAIT_POLICY"] = "active"
+    elif name.startswith("spin="):
+        env["GOMP_SPINCOUNT"] = name.split("=", 1)[1]
+    elif name != "program":
+        raise SystemExit(f"unknown variant {name!r}")
+    return env
+
+
+def measure(variant, hogs, args):
+    procs = [subprocess.Popen([sys.executable, "-c", HOG]) for _ in range(hogs)]
+    try:
+        time.sleep(0.2)
+        env = {**variant_env(variant), "OMP_NUM_THREADS": str(args.threads)}
+        out = subprocess.run([sys.executable, "-c", CHILD, str(args.spacing), str(args.steps), str(args.repeats)],
+                             env=env, capture_output=True, text=True, check=True).stdout
+    finally:
+        for p in procs:
+            p.kill()
+            p.wait()
+    r = json.loads(out.strip().splitlines()[-1])
+    med = statistics.median(r["walls"])
+    env = {k: v for k, v in variant_env(variant).items() if k in WAIT_VARS}
+    return {"bench": "contention", "variant": variant, "env": env, "hogs": hogs, "threads": args.threads,
+            "n": r["n"], "steps": args.steps, "wall_s": r["walls"], "median_s": med,
+            "particle_steps_per_s": r["n"] * args.steps / med}
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--spacing", type=float, default=0.1)
+    ap.add_argument("--steps", type=int, default=300)
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--hogs", type=int, nargs="+", default=[0, 1, 2])
+    ap.add_argument("--variants", nargs="+", default=["libgomp", "program", "passive", "spin=10000"])
+    ap.add_argument("--repeats", type=int, default=2)
+    args = ap.parse_args()
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    rows = []
+    for hogs in args.hogs:  # variants side by side at each load
+        for v in args.variants:
+            rows.append(measure(v, hogs, args))
+            print(json.dumps(rows[-1]), flush=True)
+    quiet = {r["variant"]: r["median_s"] for r in rows if r["hogs"] == 0}
+    summary = {"bench": "contention-summary", "cores": cores, "threads": args.threads,
+               "note": "other jobs may share the machine: the hogs come on top of them"}
+    base = quiet.get("program")
+    if base:
+        summary["quiet_ratio"] = {v: round(t / base, 3) for v, t in quiet.items()}
+    fair = {}
+    for r in rows:
+        if r["hogs"] and r["variant"] in quiet:
+            share = quiet[r["variant"]] * max(1.0, (args.threads + r["hogs"]) / cores)
+            fair.setdefault(r["variant"], {})[str(r["hogs"])] = round(r["median_s"] / share, 2)
+    summary["fair_ratio"] = fair
+    print(json.dumps(summary), flush=True)
+
+
+if __name__ == "__main__":
+    main()
