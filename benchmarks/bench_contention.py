@@ -87,7 +87,10 @@ def main():
         for v in args.variants:
             rows.append(measure(v, hogs, args))
             print(json.dumps(rows[-1]), flush=True)
-    quiet = {r["variant"]: r["median_s"] for r in rows if r["hogs"] == 0}
+    def med(variant, hogs):  # a variant named twice (interleaved, against drift) pools its times
+        return statistics.median([w for r in rows if r["variant"] == variant and r["hogs"] == hogs for w in r["wall_s"]])
+
+    quiet = {r["variant"]: med(r["variant"], 0) for r in rows if r["hogs"] == 0}
     summary = {"bench": "contention-summary", "cores": cores, "threads": args.threads,
                "note": "other jobs may share the machine: the hogs come on top of them"}
     base = quiet.get("program")
@@ -97,7 +100,7 @@ def main():
     for r in rows:
         if r["hogs"] and r["variant"] in quiet:
             share = quiet[r["variant"]] * max(1.0, (args.threads + r["hogs"]) / cores)
-            fair.setdefault(r["variant"], {})[str(r["hogs"])] = round(r["median_s"] / share, 2)
+            fair.setdefault(r["variant"], {})[str(r["hogs"])] = round(med(r["variant"], r["hogs"]) / share, 2)
     summary["fair_ratio"] = fair
     print(json.dumps(summary), flush=True)
 

@@ -557,3 +557,15 @@ def test_any_toml_text_loads_or_is_a_case_error(tmp_path_factory, text):
 def test_any_set_loads_or_is_a_case_error(key, text):
     base = case.load("default")
     _loads_or_case_error(case.apply_set, base, key, runmod._parse_sets([f"{key}={text}"])[key])
+
+
+# ---------------------------------------------------------------- sharing the machine
+@pytest.mark.parametrize("env, want", [({}, "1000"), ({"GOMP_SPINCOUNT": "7"}, "7"),
+                                       ({"OMP_WAIT_POLICY": "active"}, "None"),
+                                       ({"EROSION_OMP_DEFAULTS": "0"}, "None")])
+def test_wait_policy_default_is_set_only_when_the_user_sets_none(env, want):
+    base = {k: v for k, v in os.environ.items()
+            if k not in ("GOMP_SPINCOUNT", "OMP_WAIT_POLICY", "EROSION_OMP_DEFAULTS")}
+    r = subprocess.run([sys.executable, "-c", "import os, erosion; print(os.environ.get('GOMP_SPINCOUNT'))"],
+                       env={**base, **env}, capture_output=True, text=True, check=True)
+    assert r.stdout.strip() == want

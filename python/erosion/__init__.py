@@ -13,7 +13,7 @@ __version__ = "0.1.0"
 #: many times, then sleep, so that a run beside other CPU-bound jobs does not burn its
 #: share spinning (docs/performance.md, benchmarks/bench_contention.py). libgomp reads it
 #: once, when the core is loaded; EROSION_OMP_DEFAULTS=0 leaves libgomp's own default.
-SPINCOUNT = "10000"
+SPINCOUNT = "1000"
 if (_os.environ.get("EROSION_OMP_DEFAULTS", "1") != "0" and "OMP_WAIT_POLICY" not in _os.environ
         and "GOMP_SPINCOUNT" not in _os.environ):
     _os.environ["GOMP_SPINCOUNT"] = SPINCOUNT
