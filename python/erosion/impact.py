@@ -9,7 +9,6 @@ loop { core advance ; frame ; progress ; checkpoint } -> results.h5 (+ .xdmf)
 from __future__ import annotations
 
 import json
-import pickle
 import signal
 import threading
 import time
@@ -18,12 +17,14 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, analysis, core, geometry, io, materials, shapes, solid
+from . import __version__, analysis, checkpoint, core, geometry, io, materials, shapes, solid
 from .case import CaseError
 from .progress import ImpactEnd, Progress
 from .solidrun import frame_fields
 
 MM = 1.0e-3
+CHECKPOINT = "checkpoint.ckpt"   # erosion.checkpoint; checkpoint.pkl of older versions is never read
+LEGACY_CHECKPOINT = "checkpoint.pkl"
 
 
 def build_polygon(p: dict) -> geometry.Polygon:
@@ -47,22 +48,11 @@ def build_polygon(p: dict) -> geometry.Polygon:
 
 
 def read_vertices(path: str) -> np.ndarray:
-    """Vertices [mm] from a CSV (x,y per line; '#' comments) or JSON ([[x, y], ...]) file."""
-    f = Path(path)
-    if not f.is_file():
-        raise CaseError(f"particle.vertices_file {path!r} not found")
-    text = f.read_text()
-    try:
-        if f.suffix.lower() == ".json":
-            v = np.asarray(json.loads(text), dtype=float)
-        else:
-            rows = [ln.split("#")[0].replace(";", ",").split(",") for ln in text.splitlines()]
-            v = np.asarray([[float(a), float(b)] for a, b in (r for r in rows if len(r) >= 2)], dtype=float)
-    except (ValueError, TypeError) as exc:
-        raise CaseError(f"particle.vertices_file {path!r}: {exc}") from None
-    if v.ndim != 2 or v.shape[1] != 2:
-        raise CaseError(f"particle.vertices_file {path!r}: expected x, y pairs")
-    return v
+    """Vertices [mm] from a CSV (x,y per line; '#' comments) or JSON ([[x, y], ...]) file
+    (erosion.readers: a malformed line or a file that is not UTF-8 is an error naming it)."""
+    from .readers import read_vertices as read
+
+    return read(path)
 
 
 @dataclass
@@ -85,8 +75,10 @@ class ImpactSetup:
 
 def setup(case: dict) -> ImpactSetup:
     """Target lattice, rigid body and solver configuration of a resolved case."""
+    from .guards import check_case
     from .verification import target_block
 
+    check_case(case)  # sanity and resources before anything of the run's size is allocated
     t, p, im, nu, ct = case["target"], case["particle"], case["impact"], case["numerics"], case["contact"]
     d = t["spacing_mm"] * MM
     h = t["h_factor"] * d
@@ -113,9 +105,6 @@ def setup(case: dict) -> ImpactSetup:
     verts = pl.vertices + np.array([shift, 0.0])
     centroid = pl.centroid + np.array([shift, 0.0])
     placed = geometry.Polygon.from_vertices(verts)
-    if not (-length / 2 < im["x_mm"] * MM < length / 2):
-        raise CaseError(f"impact.x_mm = {im['x_mm']}: the impacting vertex must start above the target "
-                        f"(x from {-length / 2 / MM:.3f} to {length / 2 / MM:.3f} mm)")
     if verts[:, 1].min() < y_contact - 1e-12:
         raise CaseError("the particle starts inside the target's contact range: increase impact.gap_mm")
     density = p["density"] or materials.particle_density(p["material"])
@@ -164,10 +153,10 @@ class ImpactRun:
         self.interrupt_after_steps = None  # testing: act as if SIGTERM arrived after this step
         self._main = None  # the target's connected body, cached by the stop check (checkpointed)
 
-    # -- checkpoints
+    # -- checkpoints (erosion.checkpoint: data only, checksummed, tied to the case)
     @property
     def checkpoint_path(self) -> Path:
-        return self.out / "checkpoint.pkl"
+        return self.out / CHECKPOINT
 
     @property
     def frames_dir(self) -> Path:
@@ -175,27 +164,45 @@ class ImpactRun:
 
     def save_checkpoint(self) -> None:
         st = self.s.state
-        data = {"version": __version__, "case": self.s.case, "arrays": st.arrays(), "body": self.s.body.state.copy(),
-                "hist": self.hist, "frames": self.frames.meta(), "wall": self.wall, "main": self._main}
-        with io.atomic_path(self.checkpoint_path) as tmp:
-            with open(tmp, "wb") as fh:
-                pickle.dump(data, fh, protocol=pickle.HIGHEST_PROTOCOL)
+        fm = self.frames.meta()
+        meta = {"erosion_version": __version__, "case": self.s.case, "wall": float(self.wall),
+                "frame_steps": [int(a) for a, _, _ in fm], "frame_times": [float(t) for _, t, _ in fm],
+                "frame_sha256": self.frames.digests(), "has_main": self._main is not None}
+        hist = np.concatenate(self.hist, axis=0) if self.hist else np.zeros((0, len(solid.HIST_NAMES)))
+        arrays = {**{f"state.{k}": a for k, a in st.arrays().items()}, "body": self.s.body.state,
+                  "hist": hist, "frame_body": np.array([b for *_, b in fm]).reshape(len(fm), -1)}
+        if self._main is not None:
+            arrays["main"] = self._main
+        checkpoint.write(self.checkpoint_path, io._jsonable(meta), arrays)
 
     def load_checkpoint(self) -> None:
-        with open(self.checkpoint_path, "rb") as fh:
-            data = pickle.load(fh)
-        if json.dumps(data["case"], sort_keys=True) != json.dumps(self.s.case, sort_keys=True):
-            raise CaseError(f"{self.checkpoint_path}: the checkpoint is of another case; run without --resume "
+        path = self.checkpoint_path
+        meta, arrays = checkpoint.read(path)
+        st = self.s.state
+        checkpoint.require(meta, arrays, path, {"case": dict, "wall": float, "frame_steps": list,
+                                                "frame_times": list, "frame_sha256": list, "has_main": bool},
+                           {**{f"state.{k}": a for k, a in st.arrays().items()}, "body": self.s.body.state})
+        if json.dumps(meta["case"], sort_keys=True) != json.dumps(io._jsonable(self.s.case), sort_keys=True):
+            raise CaseError(f"{path}: the checkpoint is of another case; run without --resume "
                             "or into another --out directory")
-        for k, a in data["arrays"].items():
-            getattr(self.s.state, k)[...] = a
-        self.s.body.state[...] = data["body"]
+        nf = len(meta["frame_steps"])
+        hist, fb = arrays.get("hist"), arrays.get("frame_body")
+        if (hist is None or hist.ndim != 2 or hist.shape[1] != len(solid.HIST_NAMES) or fb is None
+                or fb.shape != (nf, self.s.body.state.size) or len(meta["frame_times"]) != nf
+                or len(meta["frame_sha256"]) != nf
+                or (meta["has_main"] and arrays.get("main", np.zeros(0)).shape != (st.n,))):
+            raise CaseError(f"{path}: the checkpoint's history or frame records do not fit this case; "
+                            "run without --resume")
         try:
-            frames = io.FrameStore(self.frames_dir, data["frames"])
-        except FileNotFoundError as e:
-            raise CaseError(f"{self.checkpoint_path}: {e}; run without --resume") from None
-        self.hist, self.wall, self.frames = data["hist"], data["wall"], frames
-        self._main = data.get("main")
+            frames = io.FrameStore(self.frames_dir, list(zip(meta["frame_steps"], meta["frame_times"], fb)),
+                                   digests=meta["frame_sha256"])
+        except (OSError, ValueError) as e:
+            raise CaseError(f"{path}: {e}; run without --resume") from None
+        for k, a in st.arrays().items():
+            a[...] = arrays[f"state.{k}"]
+        self.s.body.state[...] = arrays["body"]
+        self.hist, self.wall, self.frames = [hist], meta["wall"], frames
+        self._main = arrays["main"] if meta["has_main"] else None
 
     def _handler(self, signum, frame):
         self._signal = signum
@@ -259,12 +266,16 @@ class ImpactRun:
         self.out.mkdir(parents=True, exist_ok=True)
         if resume:
             if not self.checkpoint_path.is_file():
+                if (self.out / LEGACY_CHECKPOINT).exists():
+                    raise CaseError(f"--resume: {self.out / LEGACY_CHECKPOINT} is a Python pickle of an older "
+                                    "version; it is not read (loading a pickle can run code): run without --resume")
                 raise CaseError(f"--resume: no checkpoint in {self.out}")
             self.load_checkpoint()
         else:  # a fresh start: what an interrupted run left here is no longer valid
             self.frames.clear()
-            if self.checkpoint_path.exists():
-                self.checkpoint_path.unlink()
+            for name in (CHECKPOINT, LEGACY_CHECKPOINT):
+                if (self.out / name).exists():
+                    (self.out / name).unlink()
         t_end, max_steps = nu["t_end"], nu["max_steps"]
         frame_dt = t_end / outp["frames"]
         if not self.frames:
@@ -409,7 +420,8 @@ def write_deck(case: dict, deck_dir) -> Path:
     body = {"bmode": int(b.mode), "hb": b.h, "mass_b": b.mass, "inertia": b.inertia, "chi": b.chi, "mu": b.mu,
             "model": int(b.model), "xc": b.state[0], "yc": b.state[1], "vx": b.state[2], "vy": b.state[3],
             "theta": b.state[4], "omega": b.state[5]}
-    out = [f"! erosion-sph deck for impact case {case['name']} (erosion {__version__})", "&run"]
+    out = [f"! erosion-sph deck for impact case {case['name']} (erosion {__version__}) case-sha256 {_case_digest(case)}",
+           "&run"]
     out += [f"  {k} = {_nml(v)}" for k, v in run.items()]
     out.append("  box = " + ", ".join(repr(float(a)) for a in s.box))
     out += ["/", "&solid"] + [f"  {k} = {_nml(v)}" for k, v in cfg.items()] + ["/", "&body"]
@@ -419,20 +431,42 @@ def write_deck(case: dict, deck_dir) -> Path:
     return d / "deck.nml"
 
 
+def _case_digest(case: dict) -> str:
+    import hashlib
+
+    return hashlib.sha256(json.dumps(io._jsonable(case), sort_keys=True).encode()).hexdigest()
+
+
 def post(deck_dir, out=None, figures: bool = True) -> dict:
-    """results.h5, summary.json and figures from the files erosion-sph wrote in deck_dir."""
+    """results.h5, summary.json and figures from the files erosion-sph wrote in deck_dir.
+
+    Every file is checked before it is used (erosion.readers): case.json must be the
+    case of deck.nml (its SHA-256 is in the deck's first line), and every table must
+    have the columns and, per node, the rows of that case; an error names the file
+    and the line."""
+    from .readers import read_json, read_rows, read_text
+
     d = Path(deck_dir)
+    if not d.is_dir():
+        raise CaseError(f"--post {d}: no such directory")
     if not (d / "frames.dat").is_file():
         raise CaseError(f"--post {d}: no frames.dat: run erosion-sph {d / 'deck.nml'} first")
     c = case_from_json(d / "case.json")
+    first = read_text(d / "deck.nml", "--post deck").split("\n", 1)[0]
+    if f"case-sha256 {_case_digest(c)}" not in first:
+        raise CaseError(f"--post {d}: case.json is not the case of deck.nml (the SHA-256 in its first line "
+                        "differs): the files are of another case")
     if not figures:
         c["output"]["gif"] = None
     s = setup(c)
     st = s.state
-    idx = np.loadtxt(d / "frames.dat", ndmin=2)
+    nb = len(s.body.state)
+    idx = read_rows(d / "frames.dat", "--post frames index", 3 + nb)
+    if np.any(idx[:, 0] != np.arange(len(idx))):
+        raise CaseError(f"--post frames index {str(d / 'frames.dat')!r}: frame numbers must count 0, 1, 2, ...")
     frames = []
     for row in idx:
-        a = np.loadtxt(d / f"frame_{int(row[0]):06d}.dat", ndmin=2)
+        a = read_rows(d / f"frame_{int(row[0]):06d}.dat", "--post frame", 14, nrows=st.n)
         st.x[...] = a[:, 0:2].T
         st.v[...] = a[:, 2:4].T
         st.rho[...] = a[:, 4]
@@ -443,19 +477,24 @@ def post(deck_dir, out=None, figures: bool = True) -> dict:
         st.eps_rate[...] = a[:, 12]
         st.temp[...] = a[:, 13]
         st.clock[0:2] = [row[1], row[2]]
-        bstate = np.asarray(row[3:13], dtype=float)
+        bstate = np.asarray(row[3:3 + nb], dtype=float)
         f = frame_fields(st)
         frames.append((int(row[1]), float(row[2]), {k: np.array(v, copy=True) for k, v in f.items()}, bstate))
-    st.tcon[...] = np.loadtxt(d / "contact.dat", ndmin=2).T
+    st.tcon[...] = read_rows(d / "contact.dat", "--post contact", 3, nrows=st.n).T
     s.body.state[...] = frames[-1][3]
     run = ImpactRun(s, out or d, quiet=True)
     run.frames = frames
-    run.hist = [np.loadtxt(d / "history.dat", ndmin=2)]
+    run.hist = [read_rows(d / "history.dat", "--post history", len(solid.HIST_NAMES))]
     run.stop_reason = "erosion-sph: numerics.t_end or numerics.max_steps"
     return write_results(run)
 
 
 def case_from_json(path) -> dict:
     from .case import resolve
+    from .readers import read_json
 
-    return resolve(json.loads(Path(path).read_text()))
+    data = read_json(path, "case record")
+    try:
+        return resolve(data)
+    except CaseError as exc:
+        raise CaseError(f"case record {str(path)!r}: {exc}") from None
