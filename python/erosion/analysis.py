@@ -13,7 +13,9 @@ def connected_components(x: np.ndarray, radius: float) -> np.ndarray:
     x has shape (dim, n). Labels are the smallest index in each group.
     """
     n = x.shape[1]
-    pairs = core.neighbour_pairs(np.asfortranarray(x), np.full(n, float(radius)), 1.0, "cells")
+    # radius: one for all, or per particle (then pairs closer than the mean of theirs are linked)
+    pairs = core.neighbour_pairs(np.asfortranarray(x), np.broadcast_to(np.asarray(radius, dtype=float), (n,)),
+                                 1.0, "cells")
     parent = np.arange(n)
 
     def find(a):
@@ -34,8 +36,8 @@ def connected_components(x: np.ndarray, radius: float) -> np.ndarray:
     return np.array([find(i) for i in range(n)])
 
 
-def main_body(x: np.ndarray, itype: np.ndarray, d: float) -> np.ndarray:
-    """Mask of the target's connected body: the group that holds the fixed layers."""
+def main_body(x: np.ndarray, itype: np.ndarray, d) -> np.ndarray:
+    """Mask of the target's connected body: the group that holds the fixed layers (d: spacing, or per node)."""
     lab = connected_components(x, 1.5 * d)
     fixed = itype <= 0
     if np.any(fixed):
@@ -45,11 +47,19 @@ def main_body(x: np.ndarray, itype: np.ndarray, d: float) -> np.ndarray:
     return lab == vals[np.argmax(counts)]
 
 
-def crater_profile(x: np.ndarray, body: np.ndarray, d: float, x0: float, x1: float):
+def crater_profile(x: np.ndarray, body: np.ndarray, d: float, x0: float, x1: float, spacing=None):
     """Surface profile y_s(x) of the connected body: top of the nodes + d/2, per bin of width d.
 
-    The undeformed surface is y_s = 0 (the lattice's top edge).
+    The undeformed surface is y_s = 0 (the lattice's top edge). spacing (n,): a
+    graded target's cell sizes; a node of cell size k d then stands for k points
+    d apart across its cell, each with its top y + k d/2.
     """
+    if spacing is not None:
+        k = np.maximum(np.rint(np.asarray(spacing) / d).astype(int), 1)
+        rep = np.repeat(np.arange(k.size), k)
+        sub = np.arange(rep.size) - np.repeat(np.cumsum(k) - k, k) - 0.5 * (k[rep] - 1)
+        pts = np.stack([x[0][rep] + sub * d, x[1][rep] + 0.5 * (k[rep] - 1) * d])
+        return crater_profile(pts, body[rep], d, x0, x1)
     edges = np.arange(x0, x1 + d / 2, d)
     xc = 0.5 * (edges[:-1] + edges[1:])
     ys = np.full(xc.size, np.nan)
@@ -185,9 +195,9 @@ def impact_summary(s, frames, hist) -> dict:
     """The impact's results (PHYSICS.md sec. 2; DESIGN.md summary keys, SI units)."""
     step, t, f, b = frames[-1]
     x, itype = f["x"], f["itype"]
-    body = main_body(x, itype, s.d)
+    body = main_body(x, itype, s.node_spacing)
     length = s.case["target"]["length_mm"] * 1e-3
-    xc, ys = crater_profile(x, body, s.d, -length / 2, length / 2)
+    xc, ys = crater_profile(x, body, s.d, -length / 2, length / 2, spacing=s.spacing)
     m = crater_measures(xc, ys, s.d)
     bt = s.thickness
     removed = float(np.sum(f["mass"][~body]) * bt)

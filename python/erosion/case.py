@@ -61,6 +61,16 @@ SCHEMA = {
         "fixed_layers": (int, 3, (">= 1", lambda v: v >= 1), "fixed node layers at the bottom (and sides)"),
         "fixed_sides": (bool, True, None, "hold the side layers fixed (else free sides)"),
         "strength": (str, "johnson-cook", None, "johnson-cook | perfectly-plastic | elastic"),
+        "grading": (str, "uniform", None, "uniform (spacing d everywhere) | graded (d only in a surface zone, "
+                    "coarser in 2:1 steps with depth and to the sides; docs/model.md)"),
+        "fine_from_mm": (float, 0.0, None, "graded: x where the fine zone starts [mm]; from = to = 0: derived "
+                         "from the impact"),
+        "fine_to_mm": (float, 0.0, None, "graded: x where the fine zone ends [mm]"),
+        "fine_depth_mm": (float, 0.0, _NONNEG, "graded: depth of the fine zone [mm]; 0 = derived from the impact"),
+        "levels": (int, 0, _NONNEG, "graded: number of spacings d, 2d, 4d, ...; 0 = the most with the "
+                   "coarsest <= min(L, H)/6 (at most 6)"),
+        "band_layers": (int, 6, (">= 2", lambda v: v >= 2), "graded: each level's band is more than this many "
+                        "of its own spacings thick"),
     },
     "numerics": {
         "kernel": (str, "cubic", None, "cubic | gauss | quintic"),
@@ -175,6 +185,22 @@ def _check_choices(c: dict) -> None:
         t, k = key.split(".")
         if c[t][k] not in allowed:
             raise CaseError(f"{key} = {c[t][k]!r}: allowed values are {', '.join(allowed)}")
+    _check_grading(c["target"])
+
+
+def _check_grading(t: dict) -> None:
+    """The graded lattice's keys: allowed values, and none set for a uniform target."""
+    if t["grading"] not in ("uniform", "graded"):
+        raise CaseError(f"target.grading = {t['grading']!r}: allowed values are uniform, graded")
+    keys = ("fine_from_mm", "fine_to_mm", "fine_depth_mm", "levels", "band_layers")
+    if t["grading"] == "uniform":
+        for k in keys:
+            if t[k] != SCHEMA["target"][k][1]:
+                raise CaseError(f"target.{k} = {t[k]!r} applies to a graded target only: "
+                                "set target.grading = 'graded' or leave it out")
+    elif t["fine_from_mm"] > t["fine_to_mm"] or (t["fine_from_mm"] == t["fine_to_mm"] != 0.0):
+        raise CaseError(f"target.fine_from_mm = {t['fine_from_mm']!r}, target.fine_to_mm = {t['fine_to_mm']!r}: "
+                        "the fine zone needs from < to (or both 0: derived from the impact)")
 
 
 def load(path_or_name) -> dict:

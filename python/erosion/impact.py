@@ -81,6 +81,12 @@ class ImpactSetup:
     box: tuple
     mass: float                        # per unit thickness
     inertia: float
+    spacing: np.ndarray | None = None  # graded target: each node's cell size (None: d everywhere)
+
+    @property
+    def node_spacing(self):
+        """Each node's cell size (n,), or the scalar d of a uniform target."""
+        return self.d if self.spacing is None else self.spacing
 
 
 def setup(case: dict) -> ImpactSetup:
@@ -97,10 +103,14 @@ def setup(case: dict) -> ImpactSetup:
                                           xsph=nu["xsph"], xsph_eps=nu["xsph_eps"],
                                           cfl=nu["cfl"], strength=strength)
     length, depth = t["length_mm"] * MM, t["depth_mm"] * MM
-    st = target_block(cfg, length, depth, d, h_over_d=t["h_factor"], fixed_layers=t["fixed_layers"],
-                      fixed_sides=t["fixed_sides"])
+    graded = t["grading"] == "graded"
+    if graded:  # built once the particle is placed (the fine zone follows it); its top row is fine
+        st, y_top = None, -0.5 * d
+    else:
+        st = target_block(cfg, length, depth, d, h_over_d=t["h_factor"], fixed_layers=t["fixed_layers"],
+                          fixed_sides=t["fixed_sides"])
+        y_top = float(st.x[1].max())
     poly = build_polygon(p)
-    y_top = float(st.x[1].max())
     y_contact = y_top + h  # boundary points interact with nodes within h_ik = h
     gap = im["gap_mm"] * MM
     try:
@@ -122,6 +132,9 @@ def setup(case: dict) -> ImpactSetup:
     spacing = (p["boundary_spacing_mm"] or t["spacing_mm"]) * MM
     bp = geometry.boundary_points(placed, spacing)
     mp = geometry.mass_properties(placed, density, 1.0)  # per unit thickness
+    spacing = None
+    if graded:
+        st, spacing = graded_target(t, cfg, d, im["x_mm"] * MM, pl.velocity, mp.mass)
     # each boundary point within h of a vertex is tagged with it (1-based): impacts are told
     # apart by the corner that touches (analysis.vertex_impacts)
     dist = np.linalg.norm(bp.points[:, None, :] - verts[None, :, :], axis=2)
@@ -136,7 +149,24 @@ def setup(case: dict) -> ImpactSetup:
     box = (-3 * length, 3 * length, -3 * depth - length, 3 * length)
     body_frame = geometry.Polygon.from_vertices(verts - centroid)
     return ImpactSetup(case, cfg, st, body, body_frame, pl, desc, d, h, y_contact, p["thickness_mm"] * MM, box,
-                       mp.mass, mp.moment_of_inertia)
+                       mp.mass, mp.moment_of_inertia, spacing)
+
+
+def graded_target(t: dict, cfg: solid.SolidConfig, d: float, x_vertex: float, velocity, mass: float):
+    """The graded target block of a case's [target] table (erosion.lattice): (state, local spacing)."""
+    from . import lattice
+
+    zone, zdepth = lattice.fine_zone(x_vertex, velocity, mass, cfg, d)
+    if t["fine_from_mm"] < t["fine_to_mm"]:
+        zone = (t["fine_from_mm"] * MM, t["fine_to_mm"] * MM)
+    if t["fine_depth_mm"] > 0:
+        zdepth = t["fine_depth_mm"] * MM
+    try:
+        return lattice.graded_block(cfg, t["length_mm"] * MM, t["depth_mm"] * MM, d, zone, zdepth,
+                                    levels=t["levels"], band=t["band_layers"], h_over_d=t["h_factor"],
+                                    fixed_layers=t["fixed_layers"], fixed_sides=t["fixed_sides"])
+    except ValueError as exc:
+        raise CaseError(f"target: {exc}") from None
 
 
 def body_vertices(s: ImpactSetup, bstate) -> np.ndarray:
@@ -237,7 +267,7 @@ class ImpactRun:
         # The connected body is found once after the contact ends and refreshed now and
         # then: chips only drift away, so membership hardly changes in flight.
         if self._main is None or check % 500 == 0:
-            self._main = analysis.main_body(st.x, st.itype, s.d)
+            self._main = analysis.main_body(st.x, st.itype, s.node_spacing)
         surf = float(st.x[1][self._main].max()) + s.h + 0.5 * s.d
         rel = s.polygon.vertices  # body frame
         radius = float(np.hypot(rel[:, 0], rel[:, 1]).max())
