@@ -28,6 +28,12 @@
 !> |f_t| <= mu |f_n| opposes the tangential slip (mu = 0 by default; the paper
 !> names a tangential force but gives no law). Force and torque on the body
 !> are summed over all contacts (F_tol, T_tol of Eqs. 5-6).
+!> The contact distance is the paper's h_ik times the body's `range` (1 by
+!> default): the particle rides on the top nodes about h_ik - d/2 above the
+!> surface, which at h = 1.2 d is most of a shallow crater; a range tied to
+!> the spacing (range = 0.5 d / h_ik: the nodes' half spacing) lets the
+!> outline reach the surface itself. h_ik is replaced by range x h_ik in
+!> every formula above, so the radial model stays conservative.
 module sph_contact
   use, intrinsic :: iso_fortran_env, only: int64
   use sph_kinds, only: rk
@@ -52,6 +58,7 @@ module sph_contact
     real(rk) :: xc(2) = 0.0_rk, vc(2) = 0.0_rk, theta = 0.0_rk, omega = 0.0_rk
     real(rk) :: chi = 0.0_rk, mu = 0.0_rk
     integer :: model = 1                !< 1 radial penetration (default), 2 paper Eq. 8 as printed
+    real(rk) :: range = 1.0_rk          !< contact distance as a multiple of h_ik (1: the paper's h_ik)
     ! results of the last force evaluation
     real(rk) :: force(2) = 0.0_rk, torque = 0.0_rk
     integer :: ncontact = 0
@@ -112,7 +119,7 @@ contains
       b%best_pen = 0.0_rk
     end if
     call body_points_world(b, b%pw, b%nw)
-    radius = 0.5_rk*(maxval(h) + b%hb)
+    radius = b%range*(0.5_rk*(maxval(h) + b%hb))
     ntouch = 0
     ! One contact per SPH node (paper Eq. 5: f_nj is the force on node j): the
     ! boundary point that penetrates it most.
@@ -125,7 +132,7 @@ contains
       end do
       do q = 1, cnt
         i = idxbuf(q)
-        hik = 0.5_rk*(h(i) + b%hb)
+        hik = b%range*(0.5_rk*(h(i) + b%hb))
         r = b%pw(:, k) - x(:, i)
         rr = r(1)**2 + r(2)**2
         if (rr >= hik*hik .or. rr <= 0.0_rk) cycle
@@ -183,7 +190,7 @@ contains
       end if
       if (tcon(1, i) < 0.0_rk) tcon(1, i) = time
       tcon(2, i) = time
-      tcon(3, i) = max(tcon(3, i), pen/(0.5_rk*(h(i) + b%hb)))
+      tcon(3, i) = max(tcon(3, i), pen/(b%range*(0.5_rk*(h(i) + b%hb))))
     end do
     do m = 1, ntouch
       b%best_pen(b%touched(m)) = 0.0_rk

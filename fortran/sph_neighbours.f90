@@ -9,6 +9,12 @@
 !> The result is a half list grouped by i (CSR: `start`, `nbr`) in ascending i,
 !> built in parallel by contiguous blocks of i with per-thread buffers that are
 !> concatenated in thread order, so the list is the same for any thread count.
+!> When h varies (a graded lattice, h from 1.2 d to 1.2 x 16 d), cells sized
+!> for max(h) would hold hundreds of the finest particles each; then the cells
+!> are sized for min(h), each particle searches the cells within its own reach
+!> kappa h_i + skin_i and keeps the partners of smaller h (equal h: larger
+!> index), since kappa (h_i + h_j)/2 <= kappa max(h_i, h_j): every pair is found
+!> once, from its larger-h side, and filed under its smaller index.
 !> Buffers grow when needed and are kept between calls. `neighbours_update`
 !> keeps a Verlet list (the pairs within kappa h + skin, rebuilt once a particle
 !> has moved skin/2) for the solid and the fluid's cell list.
@@ -46,6 +52,8 @@ module sph_neighbours
   type :: verlet_t
     real(rk), allocatable :: x_build(:, :), h_build(:) !< positions and h at the last build
     real(rk) :: skin = 0.0_rk    !< skin of the current list (a length)
+    real(rk) :: frac = 0.0_rk    !< with scaled: the skin of each pair is frac (h_i + h_j)/2
+    logical :: scaled = .false.  !< per-pair skins (h varies): rebuilt once any particle has moved frac h_i/2
     logical :: have_list = .false.
     integer :: builds = 0        !< builds so far
   end type verlet_t
@@ -60,7 +68,10 @@ contains
 
   !> The pair list of x, h: rebuilt (with a skin of fraction max(h)) when there is
   !> none yet, n, dim or an h has changed, or a particle has moved skin/2 since the
-  !> last build; kept otherwise. rebuilt tells which.
+  !> last build; kept otherwise. rebuilt tells which. Where h varies, the skin of a
+  !> pair is the fraction of its mean h instead (a skin of max(h) would multiply the
+  !> finest particles' pairs), and the list is rebuilt once any particle i has moved
+  !> fraction h_i/2: a pair closer than kappa hbar then was within kappa hbar + skin.
   subroutine neighbours_update(nl, vl, method, dim, n, x, h, kappa, fraction, st, rebuilt)
     type(neighbour_list_t), intent(inout) :: nl
     type(verlet_t), intent(inout) :: vl
@@ -71,7 +82,13 @@ contains
     rebuilt = list_is_stale(vl, nl, dim, n, x, h)
     if (.not. rebuilt) return
     vl%skin = max(fraction, 0.0_rk)*maxval(h)
-    call neighbours_build(nl, method, dim, n, x, h, kappa, st, vl%skin)
+    vl%frac = max(fraction, 0.0_rk)
+    vl%scaled = minval(h) < maxval(h)
+    if (vl%scaled) then
+      call neighbours_build(nl, method, dim, n, x, h, kappa, st, skin_frac=vl%frac)
+    else
+      call neighbours_build(nl, method, dim, n, x, h, kappa, st, vl%skin)
+    end if
     vl%have_list = .false.
     if (.not. status_ok(st)) return
     if (allocated(vl%x_build)) then
@@ -114,6 +131,17 @@ contains
     if (nl%n /= n .or. size(vl%x_build, 1) /= dim) return
     d2 = 0.0_rk
     hchanged = .false.
+    if (vl%scaled) then
+      ! d2: the largest (moved / (frac h_i))^2
+      !$omp parallel do default(shared) private(i) reduction(max:d2) reduction(.or.:hchanged) schedule(static)
+      do i = 1, n
+        d2 = max(d2, sum((x(:, i) - vl%x_build(:, i))**2)/(vl%frac*vl%h_build(i))**2)
+        hchanged = hchanged .or. h(i) /= vl%h_build(i)
+      end do
+      !$omp end parallel do
+      stale = hchanged .or. 4.0_rk*d2 >= 1.0_rk
+      return
+    end if
     !$omp parallel do default(shared) private(i) reduction(max:d2) reduction(.or.:hchanged) schedule(static)
     do i = 1, n
       d2 = max(d2, sum((x(:, i) - vl%x_build(:, i))**2))
@@ -126,14 +154,15 @@ contains
   !> Build the half pair list of the n particles at x(dim, n) with smoothing lengths h(n).
   !> skin (optional, >= 0, a length): list the pairs closer than kappa (h_i + h_j)/2 + skin,
   !> so that the list stays complete while no particle moves more than skin/2.
-  subroutine neighbours_build(nl, method, dim, n, x, h, kappa, st, skin)
+  !> skin_frac (optional, >= 0, instead of skin): the skin of a pair is skin_frac (h_i + h_j)/2.
+  subroutine neighbours_build(nl, method, dim, n, x, h, kappa, st, skin, skin_frac)
     type(neighbour_list_t), intent(inout) :: nl
     integer, intent(in) :: method, dim, n
     real(rk), intent(in) :: x(dim, n), h(n), kappa
     type(status_t), intent(inout) :: st
-    real(rk), intent(in), optional :: skin
+    real(rk), intent(in), optional :: skin, skin_frac
     integer :: nt, tid, i, k, p
-    real(rk) :: sk
+    real(rk) :: sk, sf
     if (dim < 1 .or. dim > 3) then
       call status_set(st, SPH_ERR_INPUT, 'neighbours: dim must be 1, 2 or 3')
       return
@@ -154,7 +183,13 @@ contains
     !$omp end parallel
     sk = 0.0_rk
     if (present(skin)) sk = max(skin, 0.0_rk)
+    sf = 0.0_rk
+    if (present(skin_frac)) sf = max(skin_frac, 0.0_rk)
     call ensure_capacity(nl, n, nt)
+    if (n > 0 .and. (present(skin_frac) .or. (method == NNPS_CELLS .and. minval(h) < maxval(h)))) then
+      call build_varying(nl, method, dim, n, x, h, kappa, sk, sf, nt)
+      return
+    end if
     if (method == NNPS_CELLS) call bin_particles(nl, dim, n, x, maxval(h)*kappa + sk)
 
     !$omp parallel default(shared) private(tid) num_threads(nt)
@@ -164,6 +199,21 @@ contains
     !$omp end parallel
 
     ! Concatenate the per-thread buffers in thread order (= ascending i).
+    call rows_from_counts(nl, n)
+    p = 0
+    do tid = 1, nt
+      k = nl%buf(tid)%n
+      nl%nbr(p + 1:p + k) = nl%buf(tid)%j(1:k)
+      p = p + k
+    end do
+    nl%n = n
+  end subroutine neighbours_build
+
+  !> start(:) from count(:), and room in nbr for the pairs.
+  subroutine rows_from_counts(nl, n)
+    type(neighbour_list_t), intent(inout) :: nl
+    integer, intent(in) :: n
+    integer :: i
     nl%start(1) = 1
     do i = 1, n
       nl%start(i + 1) = nl%start(i) + nl%count(i)
@@ -173,14 +223,7 @@ contains
       deallocate (nl%nbr)
       allocate (nl%nbr(max(nl%npairs + nl%npairs/4, 16)))
     end if
-    p = 0
-    do tid = 1, nt
-      k = nl%buf(tid)%n
-      nl%nbr(p + 1:p + k) = nl%buf(tid)%j(1:k)
-      p = p + k
-    end do
-    nl%n = n
-  end subroutine neighbours_build
+  end subroutine rows_from_counts
 
   subroutine ensure_capacity(nl, n, nt)
     type(neighbour_list_t), intent(inout) :: nl
@@ -240,19 +283,25 @@ contains
     cell_coord = int(min(max((xd - xmin)/cell, 0.0_rk), real(nc - 1, rk)))  ! clipped before the conversion
   end function cell_coord
 
-  !> The block of cells (0-based, per dimension) around the cell of a point.
-  pure subroutine cell_range(nl, dim, point, lo, hi)
+  !> The block of cells (0-based, per dimension) around the cell of a point: the
+  !> neighbouring cells, or with reach (a length) beyond the cell edge, all cells within it.
+  pure subroutine cell_range(nl, dim, point, lo, hi, reach)
     type(neighbour_list_t), intent(in) :: nl
     integer, intent(in) :: dim
     real(rk), intent(in) :: point(dim)
     integer, intent(out) :: lo(3), hi(3)
-    integer :: m, c3
+    real(rk), intent(in), optional :: reach
+    integer :: m, c3, nr
+    nr = 1
+    if (present(reach)) then
+      if (reach > nl%cell) nr = int(reach/nl%cell) + 1
+    end if
     lo = 0
     hi = 0
     do m = 1, dim
       c3 = cell_coord(point(m), nl%xmin(m), nl%cell, nl%ncell(m))
-      lo(m) = max(c3 - 1, 0)
-      hi(m) = min(c3 + 1, nl%ncell(m) - 1)
+      lo(m) = max(c3 - nr, 0)
+      hi(m) = min(c3 + nr, nl%ncell(m) - 1)
     end do
   end subroutine cell_range
 
@@ -343,8 +392,119 @@ contains
     end do
   end subroutine search_block
 
+  !> The pair list where h varies (see the module header), or with per-pair skins
+  !> sk + sf (h_i + h_j)/2. Each thread files the pairs it finds as (row, column) =
+  !> (smaller, larger index); they are counted into rows, and each row is sorted,
+  !> so the list is the same for any thread count and equals the uniform search's.
+  subroutine build_varying(nl, method, dim, n, x, h, kappa, sk, sf, nt)
+    type(neighbour_list_t), intent(inout) :: nl
+    integer, intent(in) :: method, dim, n, nt
+    real(rk), intent(in) :: x(dim, n), h(n), kappa, sk, sf
+    integer :: tid, i, k, p, t, row
+    integer, allocatable :: fill(:)
+    if (method == NNPS_CELLS) call bin_particles(nl, dim, n, x, minval(h)*kappa + sk + sf*minval(h))
+    !$omp parallel default(shared) private(tid) num_threads(nt)
+    tid = 0
+    !$ tid = omp_get_thread_num()
+    call search_varying(nl, method, dim, n, x, h, kappa, sk, sf, tid, nt)
+    !$omp end parallel
+    nl%count(1:n) = 0
+    do t = 1, nt
+      do k = 1, nl%buf(t)%n, 2
+        row = nl%buf(t)%j(k)
+        nl%count(row) = nl%count(row) + 1
+      end do
+    end do
+    call rows_from_counts(nl, n)
+    allocate (fill(n))
+    fill = nl%start(1:n)
+    do t = 1, nt
+      do k = 1, nl%buf(t)%n, 2
+        row = nl%buf(t)%j(k)
+        nl%nbr(fill(row)) = nl%buf(t)%j(k + 1)
+        fill(row) = fill(row) + 1
+      end do
+    end do
+    !$omp parallel do default(shared) private(i, p) schedule(static)
+    do i = 1, n
+      p = nl%start(i)
+      call sort_range(nl%nbr(p:nl%start(i + 1) - 1))
+    end do
+    !$omp end parallel do
+    nl%n = n
+  end subroutine build_varying
+
+  !> The pairs of the block of i owned by thread tid that i finds from its side:
+  !> partners j of smaller h, or of equal h and larger index, within kappa hbar + skin.
+  subroutine search_varying(nl, method, dim, n, x, h, kappa, sk, sf, tid, nt)
+    type(neighbour_list_t), intent(inout) :: nl
+    integer, intent(in) :: method, dim, n, tid, nt
+    real(rk), intent(in) :: x(dim, n), h(n), kappa, sk, sf
+    integer :: ibeg, iend, i, j, m, lo(3), hi(3), a, b, e, c, kc
+    real(rk) :: r2, rc, hm, reach
+    ibeg = int(int(tid, 8)*n/nt) + 1
+    iend = int(int(tid + 1, 8)*n/nt)
+    nl%buf(tid + 1)%n = 0
+    do i = ibeg, iend
+      if (method == NNPS_DIRECT) then
+        do j = 1, n
+          if (mine(i, j)) call test(j)
+        end do
+        cycle
+      end if
+      reach = kappa*h(i) + sk + sf*h(i)
+      call cell_range(nl, dim, x(:, i), lo, hi, reach)
+      do e = lo(3), hi(3)
+        do b = lo(2), hi(2)
+          do a = lo(1), hi(1)
+            c = 1 + a + nl%ncell(1)*(b + nl%ncell(2)*e)
+            do kc = nl%cell_start(c), nl%cell_start(c + 1) - 1
+              j = nl%order(kc)
+              if (mine(i, j)) call test(j)
+            end do
+          end do
+        end do
+      end do
+    end do
+  contains
+    logical function mine(i, j)
+      integer, intent(in) :: i, j
+      mine = h(j) < h(i) .or. (h(j) == h(i) .and. j > i)
+    end function mine
+    subroutine test(j)
+      integer, intent(in) :: j
+      integer :: dummy
+      r2 = 0.0_rk
+      do m = 1, dim
+        r2 = r2 + (x(m, i) - x(m, j))**2
+      end do
+      hm = 0.5_rk*(h(i) + h(j))
+      rc = kappa*hm + sk + sf*hm
+      if (r2 < rc*rc) then
+        call push(nl%buf(tid + 1), min(i, j), dummy)
+        call push(nl%buf(tid + 1), max(i, j), dummy)
+      end if
+    end subroutine test
+  end subroutine search_varying
+
+  !> Insertion sort of a short array.
+  pure subroutine sort_range(a)
+    integer, intent(inout) :: a(:)
+    integer :: p, q, key
+    do p = 2, size(a)
+      key = a(p)
+      q = p - 1
+      do while (q >= 1)
+        if (a(q) <= key) exit
+        a(q + 1) = a(q)
+        q = q - 1
+      end do
+      a(q + 1) = key
+    end do
+  end subroutine sort_range
+
   !> Particles j with |x_j - point| < radius, from the cell grid of the last
-  !> cell-list build (radius must not exceed the cell edge). idx must have room
+  !> cell-list build (cells within reach of the radius). idx must have room
   !> for all of them; cnt > size(idx) on return means it had not.
   subroutine neighbours_near(nl, dim, n, x, point, radius, idx, cnt)
     type(neighbour_list_t), intent(in) :: nl
@@ -354,7 +514,7 @@ contains
     integer :: m, lo(3), hi(3), a, b, e, c, kc, j
     real(rk) :: r2
     cnt = 0
-    call cell_range(nl, dim, point, lo, hi)
+    call cell_range(nl, dim, point, lo, hi, radius)  ! beyond the cell edge: a graded lattice's cells
     do e = lo(3), hi(3)
       do b = lo(2), hi(2)
         do a = lo(1), hi(1)

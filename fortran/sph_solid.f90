@@ -227,7 +227,7 @@ contains
     type(solid_work_t), intent(inout) :: ws
     type(status_t), intent(inout) :: st
     integer :: i, dim, as_ni
-    real(rk) :: hmean, wdp_inv
+    real(rk) :: hmean, wdp_inv, shape_inv
     logical :: rebuilt
 
     dim = cfg%dim
@@ -246,13 +246,18 @@ contains
       ws%wdp = kernel_factor(cfg%skf, dim, hmean)*kernel_shape(cfg%skf, cfg%as_dp/hmean)
       wdp_inv = 1.0_rk/ws%wdp
     end if
+    ! Where h varies (a graded lattice, h following the spacing) each pair is normalised by
+    ! W(dp_ij, h_ij) with dp_ij/h_ij = as_dp/min(h): its own spacing, not the mean h's.
+    shape_inv = 0.0_rk
+    if (cfg%art_stress .and. minval(h) < maxval(h)) shape_inv = 1.0_rk/kernel_shape(cfg%skf, cfg%as_dp/minval(h))
     ! The pair loops work on 2-row positions and velocities (y = 0 in 1D).
     if (dim == 2) then
-      call rates_pairs(cfg, n, x, v, mass, rho, e, tau, h, dv, drho, dtau, p, c, ws, as_ni, wdp_inv)
+      call rates_pairs(cfg, n, x, v, mass, rho, e, tau, h, dv, drho, dtau, p, c, ws, as_ni, wdp_inv, shape_inv)
     else
       call two_rows(n, x, ws%x2)
       call two_rows(n, v, ws%v2)
-      call rates_pairs(cfg, n, ws%x2, ws%v2, mass, rho, e, tau, h, dv, drho, dtau, p, c, ws, as_ni, wdp_inv)
+      call rates_pairs(cfg, n, ws%x2, ws%v2, mass, rho, e, tau, h, dv, drho, dtau, p, c, ws, as_ni, wdp_inv, &
+                       shape_inv)
     end if
     ! The force of the target on its fixed layers, then hold them.
     ws%reaction = 0.0_rk
@@ -278,10 +283,10 @@ contains
   end subroutine two_rows
 
   !> The two pair passes and the per-particle work between them.
-  subroutine rates_pairs(cfg, n, x, v, mass, rho, e, tau, h, dv, drho, dtau, p, c, ws, as_ni, wdp_inv)
+  subroutine rates_pairs(cfg, n, x, v, mass, rho, e, tau, h, dv, drho, dtau, p, c, ws, as_ni, wdp_inv, shape_inv)
     type(solid_config_t), intent(in) :: cfg
     integer, intent(in) :: n, as_ni
-    real(rk), intent(in) :: x(2, n), v(2, n), mass(n), rho(n), e(n), tau(4, n), h(n), wdp_inv
+    real(rk), intent(in) :: x(2, n), v(2, n), mass(n), rho(n), e(n), tau(4, n), h(n), wdp_inv, shape_inv
     real(rk), intent(out) :: dv(cfg%dim, n), drho(n), dtau(4, n)
     real(rk), intent(inout) :: p(n), c(n)
     type(solid_work_t), intent(inout) :: ws
@@ -356,7 +361,7 @@ contains
     ! Pass 2: momentum (the barrier above ended every read of the pass-1 sums in the pool).
     !$omp do schedule(static)
     do b = 1, ws%nblk
-      call pass2_block(ws%blo(b), ws%bhi(b), ws%bjmax(b), n, cfg, as_ni, wdp_inv, x, v, h, rho, mass, c, &
+      call pass2_block(ws%blo(b), ws%bhi(b), ws%bjmax(b), n, cfg, as_ni, wdp_inv, shape_inv, x, v, h, rho, mass, c, &
                        ws%sig, ws%rinv, ws%s2, ws%rart, ws%nl%start, ws%nl%nbr, ws%kw, ws%fpair, &
                        ws%pool(2*ws%boff(b) + 1:2*ws%boff(b + 1)))
     end do
@@ -469,11 +474,11 @@ contains
 
   !> Pass 2 over the particles ilo..ihi of one block: A_ij of each pair (kept
   !> for the energy) and the momentum sums into the block's window win(:, ilo:jhi).
-  subroutine pass2_block(ilo, ihi, jhi, n, cfg, as_ni, wdp_inv, x, v, h, rho, mass, c, sig, rinv, s2, rart, &
-                         start, nbr, kw, fpair, win)
+  subroutine pass2_block(ilo, ihi, jhi, n, cfg, as_ni, wdp_inv, shape_inv, x, v, h, rho, mass, c, sig, rinv, s2, &
+                         rart, start, nbr, kw, fpair, win)
     integer, intent(in) :: ilo, ihi, jhi, n, as_ni
     type(solid_config_t), intent(in) :: cfg
-    real(rk), intent(in) :: wdp_inv, x(2, n), v(2, n), h(n), rho(n), mass(n), c(n)
+    real(rk), intent(in) :: wdp_inv, shape_inv, x(2, n), v(2, n), h(n), rho(n), mass(n), c(n)
     real(rk), intent(in) :: sig(3, n), rinv(n), s2(3, n), rart(3, n)
     integer, intent(in) :: start(n + 1), nbr(*)
     real(rk), intent(in) :: kw(2, *)
@@ -497,7 +502,11 @@ contains
           aij = s2(:, i) + s2(:, j)
         end if
         if (cfg%art_stress) then
-          fn = kw(2, k)*wdp_inv
+          if (shape_inv > 0.0_rk) then
+            fn = kw(2, k)*shape_inv/kernel_factor(cfg%skf, cfg%dim, 0.5_rk*(h(i) + h(j)))
+          else
+            fn = kw(2, k)*wdp_inv
+          end if
           if (as_ni == 4) then
             fn = fn*fn
             fn = fn*fn  ! GMS's n = 4 by two multiplications

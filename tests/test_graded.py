@@ -109,3 +109,180 @@ def test_case_keys_and_errors():
         _study_case(grading="graded", fine_from_mm=0.2, fine_to_mm=0.1)
     with pytest.raises(casemod.CaseError, match="outside the target"):
         impact.setup(_study_case(grading="graded", fine_to_mm=4.0, fine_from_mm=3.0))
+
+
+# ------------------------------------------------------------------ physics on the graded lattice
+def _layered(cfg, nx, ny, jz, d, levels, fixed_layers=0):
+    """A block whose fine zone spans its whole length: horizontal level jumps only."""
+    length, depth = nx * d, ny * d
+    return lattice.graded_block(cfg, length, depth, d, (-length / 2, length / 2), jz * d, levels=levels, band=6,
+                                fixed_layers=fixed_layers, fixed_sides=fixed_layers > 0)
+
+
+def _plane_wave(graded: bool):
+    """A plane compressive pulse (cos^2, 40 d long, peak 0.1 m/s, linear elastic copper) running down
+    from the fine zone (50 d deep) into 2d cells. Returns the times and the mean v_y of the central
+    nodes at y = -40 d (fine, above the jump) and y = -81 d (coarse, below it)."""
+    cfg = solid.SolidConfig.from_material("ofhc-copper", eos=2, strength=0)
+    d, nx, ny = 10e-6, 180, 110
+    if graded:
+        st, _ = _layered(cfg, nx, ny, 50, d, levels=2)
+    else:
+        x = solid.lattice(-nx * d / 2, nx * d / 2, -ny * d, 0.0, d)
+        n = x.shape[1]
+        st = solid.SolidState(x=x, v=np.zeros((2, n)), mass=np.full(n, cfg.rho0 * d * d), rho=np.full(n, cfg.rho0),
+                              h=np.full(n, 1.2 * d), itype=np.ones(n))
+    g, cl = cfg.shear_modulus, cfg.longitudinal_speed
+    s = (st.x[1] + 25 * d) / (40 * d)
+    vy = -0.1 * np.where(np.abs(s) < 0.5, np.cos(np.pi * s) ** 2, 0.0)
+    e = vy / cl  # uniaxial strain of a wave running down: sigma_yy = rho0 c_L v_y
+    st.v[1] = vy
+    st.rho[:] = cfg.rho0 / (1.0 + e)
+    st.tau[0], st.tau[1], st.tau[3] = -2 / 3 * g * e, 4 / 3 * g * e, -2 / 3 * g * e
+    probes = []
+    for yp in (-40 * d, -81 * d):
+        dy = np.abs(st.x[1] - yp) + np.where(np.abs(st.x[0]) < 6 * d, 0.0, np.inf)
+        probes.append(dy <= dy.min() + 1e-12)
+    t, rec = [], []
+    while st.time < 80 * d / cl:  # before the side and bottom edges are heard at the probes
+        solid.advance(cfg, st, 5)
+        t.append(st.time)
+        rec.append([st.v[1][m].mean() for m in probes])
+    return np.array(t), np.array(rec)
+
+
+@pytest.fixture(scope="module")
+def plane_waves():
+    return _plane_wave(True), _plane_wave(False)
+
+
+@pytest.mark.slow
+def test_plane_wave_is_not_reflected_by_a_level_jump(plane_waves):
+    """The graded run minus the uniform one above the jump: what the jump reflects, below 2 % of the
+    incident peak (measured 1.3 %). About 1 min."""
+    (tg, vg), (tu, vu) = plane_waves
+    n = min(len(tg), len(tu))
+    np.testing.assert_allclose(tg[:n], tu[:n], rtol=1e-12)  # the same steps: dt is set by the fine nodes
+    incident = np.abs(vu[:, 0]).max()
+    assert incident > 0.09
+    assert np.abs(vg[:n, 0] - vu[:n, 0]).max() < 0.02 * incident
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="the 2d cells damp the pulse (40 d = 20 coarse spacings long) more: the "
+                   "artificial viscosity grows with h; transmitted peak 0.95 of the uniform run's (measured; "
+                   "1.03 without viscosity in a longer run, the fine-to-coarse amplification of Bazant 1978)")
+def test_plane_wave_crosses_a_level_jump_with_its_amplitude(plane_waves):
+    (tg, vg), (tu, vu) = plane_waves
+    assert np.abs(vg[:, 1]).max() == pytest.approx(np.abs(vu[:, 1]).max(), rel=0.02)
+
+
+def _prestress(cfg, st, p0):
+    """A uniform pressure p0 through the linear equation of state (rho = rho0 (1 + p0/K)), no shear stress."""
+    st.rho[:] = cfg.rho0 * (1.0 + p0 / (cfg.rho0 * cfg.c0**2))
+    st.tau[...] = 0.0
+
+
+def _patch_test(graded: bool) -> float:
+    """A confined block pre-compressed uniformly (outer layers held, top included), 300 steps:
+    the largest relative deviation of the pressure of the moving nodes from p0."""
+    cfg = solid.SolidConfig.from_material("ofhc-copper", eos=2, strength=0)
+    d, nx, ny, p0 = 10e-6, 96, 48, 1.0e8
+    if graded:
+        st, sp = lattice.graded_block(CFG, nx * d, ny * d, d, (-16 * d, 16 * d), 12 * d, levels=3, band=4,
+                                      fixed_layers=3)
+    else:
+        x = solid.lattice(-nx * d / 2, nx * d / 2, -ny * d, 0.0, d)
+        n = x.shape[1]
+        sp = np.full(n, d)
+        fixed = (x[1] < -ny * d + 3 * d) | (np.abs(x[0]) > nx * d / 2 - 3 * d)
+        st = solid.SolidState(x=x, v=np.zeros((2, n)), mass=np.full(n, cfg.rho0 * d * d), rho=np.full(n, cfg.rho0),
+                              h=np.full(n, 1.2 * d), itype=np.where(fixed, 0, 1))
+    top = st.x[1] > -3 * sp
+    st.itype[top] = 0
+    _prestress(cfg, st, p0)
+    solid.advance(cfg, st, 300)
+    moving = st.itype > 0
+    return float(np.max(np.abs(st.p[moving] - p0)) / p0)
+
+
+def test_uniform_prestress_stays_uniform_on_the_uniform_lattice():
+    """The patch test's control: on the uniform lattice the pre-stress stays (round-off)."""
+    assert _patch_test(graded=False) < 1e-9
+
+
+@pytest.mark.xfail(strict=True, reason="the kernel-gradient sum sum_j V_j grad W_ij does not vanish at a level "
+                   "jump (no particle relaxation or zeroth-order correction): a uniform stress pushes the nodes "
+                   "there; the pressure deviates by 0.25 p0 within 300 steps (measured); the issue asks 1e-3")
+def test_uniform_prestress_stays_uniform_across_the_level_jumps():
+    assert _patch_test(graded=True) < 1e-3
+
+
+def _free_block(shear: bool):
+    cfg = solid.SolidConfig.from_material("ofhc-copper", **({} if shear else {"shear_modulus": 0.0}))
+    d = 10e-6
+    st, sp = lattice.graded_block(cfg, 60 * d, 40 * d, d, (-10 * d, 10 * d), 10 * d, levels=3, band=3,
+                                  fixed_layers=0, fixed_sides=False)
+    rng = np.random.default_rng(7)
+    st.v[...] = rng.normal(0.0, 5.0, st.v.shape)
+    return cfg, st
+
+
+def _momenta(st):
+    p = np.sum(st.mass * st.v, axis=1)
+    lz = float(np.sum(st.mass * (st.x[0] * st.v[1] - st.x[1] * st.v[0])))
+    return p, lz
+
+
+@pytest.mark.parametrize("shear", [True, False])
+def test_free_graded_block_keeps_its_momentum(shear):
+    """Random velocities in a free graded block (Johnson-Cook copper), 200 steps. Every pair
+    term is applied +/- with the pair's mean h, so linear momentum is kept to round-off; the
+    pair forces are central when the stress is a pressure (no shear modulus), and then the
+    angular momentum is kept to round-off too."""
+    cfg, st = _free_block(shear)
+    scale_p = float(np.sum(st.mass * np.hypot(st.v[0], st.v[1])))
+    scale_l = scale_p * 60 * 10e-6
+    p0, l0 = _momenta(st)
+    solid.advance(cfg, st, 200)
+    p1, l1 = _momenta(st)
+    assert np.max(np.abs(p1 - p0)) < 1e-13 * scale_p
+    assert st.eps_p.max() > 0 or not shear  # the test is not trivially elastic
+    if not shear:
+        assert abs(l1 - l0) < 1e-13 * scale_l
+
+
+def _graded_study(spacing):
+    return casemod.apply_set(_study_case(grading="graded", spacing_mm=spacing), "output.gif", False)
+
+
+def test_graded_impact_energy_balance(tmp_path):
+    """The study case (particle B, theta_i = 30 deg) on the graded target at 10 um: what the
+    particle loses the target gains (kinetic + internal), within 5 %."""
+    c = _graded_study(0.01)
+    s = impact.setup(c)
+    r = impact.ImpactRun(s, tmp_path, quiet=True).run()
+    h = r.history()
+    e_b = 0.5 * s.mass * (h["vx"] ** 2 + h["vy"] ** 2) + 0.5 * s.inertia * h["omega"] ** 2
+    e_t = h["target_kinetic"] + h["target_internal"]
+    lost, gained = e_b[0] - e_b[-1], e_t[-1] - e_t[0]
+    assert lost > 0.5 * e_b[0]  # the particle does lose most of its energy
+    assert gained == pytest.approx(lost, rel=0.05)
+
+
+def test_graded_impact_is_the_same_on_one_and_two_threads(tmp_path):
+    from erosion import core
+
+    c = casemod.apply_set(_graded_study(0.02), "numerics.max_steps", 3000)
+    old = core.threads()
+    out = []
+    try:
+        for nt in (1, 2):
+            core.set_threads(nt)
+            s = impact.setup(c)
+            impact.ImpactRun(s, tmp_path / f"t{nt}", quiet=True).run()
+            out.append((s.state.x.copy(), s.state.tau.copy(), s.body.state.copy()))
+    finally:
+        core.set_threads(old)
+    for a, b in zip(*out):
+        np.testing.assert_array_equal(a, b)

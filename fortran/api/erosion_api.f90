@@ -198,7 +198,8 @@ subroutine api_solid_advance(dim, n, nb, x, v, mass, rho, e, p, c, h, itype, tau
                              skf, form, alpha, beta, etq, art_stress, as_eps, as_n, as_dp, xsph, xsph_eps, &
                              eos, rho0, c0, s, gamma0, shear_modulus, strength, jc_a, jc_b, jc_n, jc_c, jc_m, &
                              t_ref, t_melt, eps_rate_0, cv, beta_tq, cfl, &
-                             body_mode, pb, nbf, corner, hb, body_mass, body_inertia, chi, mu, contact_model, bstate, &
+                             body_mode, pb, nbf, corner, hb, body_mass, body_inertia, chi, mu, contact_model, &
+                             contact_range, bstate, &
                              hist, ierr, errmsg)
   use iso_c_binding, only: c_double
   use sph_status, only: status_t
@@ -220,6 +221,7 @@ subroutine api_solid_advance(dim, n, nb, x, v, mass, rho, e, p, c, h, itype, tau
   real(c_double), intent(in) :: jc_a, jc_b, jc_n, jc_c, jc_m, t_ref, t_melt, eps_rate_0, cv, beta_tq, cfl
   integer, intent(in) :: corner(nb)
   real(c_double), intent(in) :: pb(2, nb), nbf(2, nb), hb, body_mass, body_inertia, chi, mu
+  real(c_double), intent(in) :: contact_range
   real(c_double), intent(inout) :: bstate(10)
   real(c_double), intent(out) :: hist(18, nsteps)
   integer, intent(out) :: ierr
@@ -248,6 +250,7 @@ subroutine api_solid_advance(dim, n, nb, x, v, mass, rho, e, p, c, h, itype, tau
   body%chi = chi
   body%mu = mu
   body%model = contact_model
+  body%range = contact_range
   body%xc = bstate(1:2)
   body%vc = bstate(3:4)
   body%theta = bstate(5)

@@ -40,12 +40,12 @@ contains
                 jc_b, jc_n, jc_c, jc_m, t_ref, t_melt, eps_rate_0, cv, beta_tq, cfl
     ! &body
     integer :: bmode, model
-    real(rk) :: hb, mass_b, inertia, chi, mu, xc, yc, vx, vy, theta, omega
+    real(rk) :: hb, mass_b, inertia, chi, mu, xc, yc, vx, vy, theta, omega, crange
     namelist /run/ mode, t_end, max_steps, n_frames, box, chunk
     namelist /solid/ skf, form, alpha, beta, etq, art_stress, as_eps, as_n, as_dp, xsph, xsph_eps, eos, rho0, &
       c0, s, gamma0, shear_modulus, strength, jc_a, jc_b, jc_n, jc_c, jc_m, t_ref, t_melt, eps_rate_0, cv, &
       beta_tq, cfl
-    namelist /body/ bmode, hb, mass_b, inertia, chi, mu, model, xc, yc, vx, vy, theta, omega
+    namelist /body/ bmode, hb, mass_b, inertia, chi, mu, model, xc, yc, vx, vy, theta, omega, crange
     type(solid_config_t) :: cfg
     type(body_t) :: b
     type(status_t) :: st
@@ -96,6 +96,7 @@ contains
     bmode = 0
     model = 1
     hb = 0.0_rk
+    crange = 1.0_rk
     mass_b = 1.0_rk
     inertia = 1.0_rk
     chi = 0.0_rk
@@ -183,6 +184,7 @@ contains
     b%mode = bmode
     b%model = model
     b%hb = hb
+    b%range = crange
     b%mass = mass_b
     b%inertia = inertia
     b%chi = chi

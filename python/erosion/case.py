@@ -92,6 +92,10 @@ SCHEMA = {
         "friction": (float, 0.0, _NONNEG, "Coulomb friction coefficient mu"),
         "model": (str, "radial", None, "penetration: radial (Eqs. 8-9 with n along the node-point line; "
                   "conserves energy) | paper (Eq. 8 as printed, force along n_k; creates energy)"),
+        "range": (str, "h", None, "contact distance: h (h_ik = (h_i + h_k)/2, the paper's) | spacing "
+                  "(contact.range_spacings x the local node spacing)"),
+        "range_spacings": (float, 0.5, ("in (0, 2]", lambda v: 0 < v <= 2), "range = spacing: the contact "
+                           "distance in local node spacings"),
     },
     "output": {
         "frames": (int, 40, (">= 2", lambda v: v >= 2), "target frames stored in results.h5"),
@@ -181,11 +185,14 @@ def _check_choices(c: dict) -> None:
                         f"{', '.join(materials.target_names())}")
     for key, allowed in (("target.strength", ("johnson-cook", "perfectly-plastic", "elastic")),
                          ("numerics.kernel", ("cubic", "gauss", "quintic")),
-                         ("contact.model", ("radial", "paper"))):
+                         ("contact.model", ("radial", "paper")), ("contact.range", ("h", "spacing"))):
         t, k = key.split(".")
         if c[t][k] not in allowed:
             raise CaseError(f"{key} = {c[t][k]!r}: allowed values are {', '.join(allowed)}")
     _check_grading(c["target"])
+    if c["contact"]["range"] == "h" and c["contact"]["range_spacings"] != SCHEMA["contact"]["range_spacings"][1]:
+        raise CaseError(f"contact.range_spacings = {c['contact']['range_spacings']!r} applies to "
+                        "contact.range = 'spacing' only")
 
 
 def _check_grading(t: dict) -> None:

@@ -111,7 +111,9 @@ def setup(case: dict) -> ImpactSetup:
                           fixed_sides=t["fixed_sides"])
         y_top = float(st.x[1].max())
     poly = build_polygon(p)
-    y_contact = y_top + h  # boundary points interact with nodes within h_ik = h
+    # the contact distance: h_ik (the paper's; h_ik = h on the top nodes), or a number of local spacings
+    crange = 1.0 if ct["range"] == "h" else ct["range_spacings"] / t["h_factor"]
+    y_contact = y_top + crange * h  # boundary points interact with nodes within crange h_ik
     gap = im["gap_mm"] * MM
     try:
         pl = geometry.place(poly, im["orientation_deg"], im["angle_deg"], im["speed"], y_contact + gap,
@@ -129,7 +131,7 @@ def setup(case: dict) -> ImpactSetup:
     if verts[:, 1].min() < y_contact - 1e-12:
         raise CaseError("the particle starts inside the target's contact range: increase impact.gap_mm")
     density = p["density"] or materials.particle_density(p["material"])
-    spacing = (p["boundary_spacing_mm"] or t["spacing_mm"]) * MM
+    spacing = (p["boundary_spacing_mm"] or t["spacing_mm"] * min(1.0, crange * t["h_factor"])) * MM
     bp = geometry.boundary_points(placed, spacing)
     mp = geometry.mass_properties(placed, density, 1.0)  # per unit thickness
     spacing = None
@@ -142,7 +144,7 @@ def setup(case: dict) -> ImpactSetup:
     corners = np.where(dist[np.arange(near.size), near] <= h * (1 + 1e-9), near + 1, 0)
     body = solid.Body(points=(bp.points - centroid).T, normals=bp.normals.T, h=h, mass=mp.mass,
                       corners=corners, inertia=mp.moment_of_inertia, mode=1, chi=ct["chi"], mu=ct["friction"],
-                      model={"radial": 1, "paper": 2}[ct["model"]])
+                      model={"radial": 1, "paper": 2}[ct["model"]], range=crange)
     body.state[0:2] = centroid
     body.state[2:4] = pl.velocity
     body.state[5] = im["omega"]
@@ -268,7 +270,7 @@ class ImpactRun:
         # then: chips only drift away, so membership hardly changes in flight.
         if self._main is None or check % 500 == 0:
             self._main = analysis.main_body(st.x, st.itype, s.node_spacing)
-        surf = float(st.x[1][self._main].max()) + s.h + 0.5 * s.d
+        surf = float(st.x[1][self._main].max()) + s.h * s.body.range + 0.5 * s.d
         rel = s.polygon.vertices  # body frame
         radius = float(np.hypot(rel[:, 0], rel[:, 1]).max())
         horizon = max(0.0, (surf + radius - b[1]) / b[3])
@@ -434,6 +436,8 @@ def write_deck(case: dict, deck_dir) -> Path:
     body = {"bmode": int(b.mode), "hb": b.h, "mass_b": b.mass, "inertia": b.inertia, "chi": b.chi, "mu": b.mu,
             "model": int(b.model), "xc": b.state[0], "yc": b.state[1], "vx": b.state[2], "vy": b.state[3],
             "theta": b.state[4], "omega": b.state[5]}
+    if b.range != 1.0:
+        body["crange"] = b.range
     out = [f"! erosion-sph deck for impact case {case['name']} (erosion {__version__})", "&run"]
     out += [f"  {k} = {_nml(v)}" for k, v in run.items()]
     out.append("  box = " + ", ".join(repr(float(a)) for a in s.box))

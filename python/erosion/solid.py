@@ -98,6 +98,7 @@ class Body:
     chi: float = 0.0
     mu: float = 0.0
     model: int = 1                # contact penetration: 1 radial (default), 2 paper Eq. 8 as printed
+    range: float = 1.0            # contact distance as a multiple of h_ik = (h_i + h_k)/2 (1: the paper's)
     state: np.ndarray = field(default=None)  # [xc, yc, vx, vy, theta, omega, fx, fy, torque, contacts]
     corners: np.ndarray = field(default=None)  # (nb,) polygon vertex (1-based) a point lies near, 0: none
 
@@ -248,6 +249,7 @@ def advance(cfg: SolidConfig, state: SolidState, nsteps: int, body: Body | None 
         s.dv, s.drho, s.de, s.dtau, s.tcon, s.clock, int(nsteps), float(dt_fixed), float(dt_max), box,
         body_mode=mode, pb=b.points, nbf=b.normals, corner=b.corners, hb=float(b.h), body_mass=float(b.mass),
         body_inertia=float(b.inertia), chi=float(b.chi), mu=float(b.mu), contact_model=int(b.model),
+        contact_range=float(b.range),
         bstate=b.state,
         **cfg.core_kwargs())
     core.check(ierr, msg)
