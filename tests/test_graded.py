@@ -286,3 +286,23 @@ def test_graded_impact_is_the_same_on_one_and_two_threads(tmp_path):
         core.set_threads(old)
     for a, b in zip(*out):
         np.testing.assert_array_equal(a, b)
+
+
+def test_contact_range_tied_to_the_spacing(tmp_path):
+    """contact.range = spacing (0.5 local spacings): at 10 um the particle's corner now reaches below
+    the original surface (with the paper's h_ik it stays 1.6 um above, measured), and the radial
+    contact still conserves energy: what the particle loses the target gains, within 5 %."""
+    c = casemod.apply_set(_graded_study(0.01), "contact.range", "spacing")
+    s = impact.setup(c)
+    assert s.body.range == pytest.approx(0.5 / 1.2)
+    r = impact.ImpactRun(s, tmp_path, quiet=True).run()
+    h = r.history()
+    verts = s.polygon.vertices
+    y = h["yc"][:, None] + np.sin(h["theta"])[:, None] * verts[None, :, 0] + \
+        np.cos(h["theta"])[:, None] * verts[None, :, 1]
+    assert y.min() < -0.5 * s.d
+    e_b = 0.5 * s.mass * (h["vx"] ** 2 + h["vy"] ** 2) + 0.5 * s.inertia * h["omega"] ** 2
+    e_t = h["target_kinetic"] + h["target_internal"]
+    assert e_t[-1] - e_t[0] == pytest.approx(e_b[0] - e_b[-1], rel=0.05)
+    with pytest.raises(casemod.CaseError, match="contact.range_spacings"):
+        casemod.apply_set(_graded_study(0.01), "contact.range_spacings", 0.4)
