@@ -13,7 +13,8 @@ and |rebound_omega| by less than 10 % (the issue's tolerances; null if none did)
 time to that answer (the sum of the wall times of the runs it took, the confirming one
 included), their ratio, and the time per particle-step of graded over uniform at each
 spacing (the graded lattice's cost per node; O(N) when the ratio stays near 1).
-Usage: python benchmarks/bench_graded.py [--spacings 0.02 0.01 0.005] [--threads 1]
+--set KEY=VALUE (repeatable) passes a case key to every run (e.g. contact.range=spacing).
+Usage: python benchmarks/bench_graded.py [--spacings 0.02 0.01 0.005] [--threads 1] [--set KEY=VALUE]
 """
 
 from __future__ import annotations
@@ -31,10 +32,11 @@ CASE = ["--set", "particle.shape=particle_B", "--set", "particle.material=sic", 
 QUANTITIES = {"crater_depth": 0.05, "rebound_speed": 0.05, "energy_loss": 0.05, "rebound_omega": 0.10}
 
 
-def one_run(grading: str, spacing: float, threads: int) -> dict:
+def one_run(grading: str, spacing: float, threads: int, sets=()) -> dict:
     with tempfile.TemporaryDirectory() as d:
         cmd = [sys.executable, "-m", "erosion.run", "study", *CASE, "--set", f"target.spacing_mm={spacing}",
-               "--set", f"target.grading={grading}", "--threads", str(threads), "--out", d, "--quiet"]
+               "--set", f"target.grading={grading}", *[a for kv in sets for a in ("--set", kv)],
+               "--threads", str(threads), "--out", d, "--quiet"]
         subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
         s = json.loads((Path(d) / "summary.json").read_text())
     n, steps, wall = s["n_particles"], s["n_steps"], s["wall_time_s"]
@@ -57,14 +59,15 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--spacings", type=float, nargs="+", default=[0.02, 0.01, 0.005])
     ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     args = ap.parse_args(argv)
     rows = {"uniform": [], "graded": []}
     for sp in args.spacings:
         for grading in ("graded", "uniform"):
-            r = one_run(grading, sp, args.threads)
+            r = one_run(grading, sp, args.threads, args.set)
             rows[grading].append(r)
             print(json.dumps(r), flush=True)
-    summary = {"bench": "graded-summary", "threads": args.threads, "spacings_mm": args.spacings}
+    summary = {"bench": "graded-summary", "threads": args.threads, "spacings_mm": args.spacings, "set": args.set}
     for grading, rr in rows.items():
         sp, t = converged_at(rr)
         summary[f"{grading}_converged_at_mm"] = sp

@@ -40,7 +40,8 @@ SCHEMA = {
         "material": (str, "steel", None, "rigid particle material of the library (its density)"),
         "density": (float, 0.0, _NONNEG, "density [kg/m^3]; 0 = the material's"),
         "thickness_mm": (float, 6.0, _POS, "thickness B [mm] (scales masses and volumes only)"),
-        "boundary_spacing_mm": (float, 0.0, _NONNEG, "boundary point spacing [mm]; 0 = the target spacing"),
+        "boundary_spacing_mm": (float, 0.0, _NONNEG, "boundary point spacing [mm]; 0 = the target spacing (with "
+                                "contact.range = spacing: the contact distance, if smaller)"),
         "reference_vertex": (int, 0, _NONNEG, "vertex that defines the orientation line (centroid -> vertex)"),
     },
     "impact": {
