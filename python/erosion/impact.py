@@ -136,7 +136,8 @@ def setup(case: dict) -> ImpactSetup:
     mp = geometry.mass_properties(placed, density, 1.0)  # per unit thickness
     spacing = None
     if graded:
-        st, spacing = graded_target(t, cfg, d, im["x_mm"] * MM, pl.velocity, mp.mass)
+        st, spacing = graded_target(t, cfg, d, im["x_mm"] * MM, pl.velocity, mp.mass,
+                                    (float(verts[:, 0].min()), float(verts[:, 0].max())))
     # each boundary point within h of a vertex is tagged with it (1-based): impacts are told
     # apart by the corner that touches (analysis.vertex_impacts)
     dist = np.linalg.norm(bp.points[:, None, :] - verts[None, :, :], axis=2)
@@ -154,11 +155,11 @@ def setup(case: dict) -> ImpactSetup:
                        mp.mass, mp.moment_of_inertia, spacing)
 
 
-def graded_target(t: dict, cfg: solid.SolidConfig, d: float, x_vertex: float, velocity, mass: float):
+def graded_target(t: dict, cfg: solid.SolidConfig, d: float, x_vertex: float, velocity, mass: float, extent):
     """The graded target block of a case's [target] table (erosion.lattice): (state, local spacing)."""
     from . import lattice
 
-    zone, zdepth = lattice.fine_zone(x_vertex, velocity, mass, cfg, d)
+    zone, zdepth = lattice.fine_zone(x_vertex, velocity, mass, cfg, d, extent)
     if t["fine_from_mm"] < t["fine_to_mm"]:
         zone = (t["fine_from_mm"] * MM, t["fine_to_mm"] * MM)
     if t["fine_depth_mm"] > 0:

@@ -26,8 +26,11 @@ per thickness E_n = m v_n^2 / 2 pressed against a hardness 3 sigma_flow
 over a contact about twice as wide as deep gives the depth scale
 delta = sqrt(E_n / (3 sigma_flow)); the contact lasts about 2 delta / v_n,
 over which the impacting vertex slides 2 delta v_t / v_n. The zone covers that
-slide with a margin of 2 delta + 12 d on each side and is 3 delta + 12 d deep
-(12 d: at least three coarse kernel supports beyond the plastic zone).
+slide and the particle's own extent along x at the start (a particle that
+rotates may come down with another corner, as the default case's rhombus
+does 4 mm behind its first), with a margin of 2 delta + 12 d on each side, and
+is 3 delta + 12 d deep (12 d: three coarse kernel supports beyond the
+plastic zone).
 It is an estimate; ``target.fine_x_mm`` and ``target.fine_depth_mm`` set the
 zone explicitly.
 """
@@ -196,16 +199,20 @@ def graded_block(cfg: solid.SolidConfig, length: float, depth: float, d: float, 
     return st, spacing
 
 
-def fine_zone(x_vertex: float, velocity, mass: float, cfg: solid.SolidConfig, d: float) -> tuple:
-    """The derived fine zone ((x0, x1), depth) [m] of an impact (the module's docstring)."""
+def fine_zone(x_vertex: float, velocity, mass: float, cfg: solid.SolidConfig, d: float, extent=None) -> tuple:
+    """The derived fine zone ((x0, x1), depth) [m] of an impact (the module's docstring).
+
+    extent: (min, max) x of the particle's outline at the start (default: the vertex alone).
+    """
     vx, vy = float(velocity[0]), float(velocity[1])
     vn, vt = abs(vy), abs(vx)
     hardness = 3.0 * (cfg.jc_a + (cfg.jc_b if cfg.strength == 1 else 0.0))
     delta = float(np.sqrt(0.5 * mass * vn**2 / hardness)) if vn > 0 else 0.0
     slide = 2.0 * delta * vt / vn if vn > 0 else 0.0
     margin = 2.0 * delta + MARGIN_SPACINGS * d
+    lo, hi = extent if extent is not None else (x_vertex, x_vertex)
     if vx >= 0:
-        x0, x1 = x_vertex - margin, x_vertex + slide + margin
+        x0, x1 = min(lo, x_vertex) - margin, max(hi, x_vertex + slide) + margin
     else:
-        x0, x1 = x_vertex - slide - margin, x_vertex + margin
+        x0, x1 = min(lo, x_vertex - slide) - margin, max(hi, x_vertex) + margin
     return (x0, x1), 3.0 * delta + MARGIN_SPACINGS * d
