@@ -40,7 +40,8 @@ SCHEMA = {
         "material": (str, "steel", None, "rigid particle material of the library (its density)"),
         "density": (float, 0.0, _NONNEG, "density [kg/m^3]; 0 = the material's"),
         "thickness_mm": (float, 6.0, _POS, "thickness B [mm] (scales masses and volumes only)"),
-        "boundary_spacing_mm": (float, 0.0, _NONNEG, "boundary point spacing [mm]; 0 = the target spacing"),
+        "boundary_spacing_mm": (float, 0.0, _NONNEG, "boundary point spacing [mm]; 0 = the target spacing (with "
+                                "contact.range = spacing: the contact distance, if smaller)"),
         "reference_vertex": (int, 0, _NONNEG, "vertex that defines the orientation line (centroid -> vertex)"),
     },
     "impact": {
@@ -61,6 +62,16 @@ SCHEMA = {
         "fixed_layers": (int, 3, (">= 1", lambda v: v >= 1), "fixed node layers at the bottom (and sides)"),
         "fixed_sides": (bool, True, None, "hold the side layers fixed (else free sides)"),
         "strength": (str, "johnson-cook", None, "johnson-cook | perfectly-plastic | elastic"),
+        "grading": (str, "uniform", None, "uniform (spacing d everywhere) | graded (d only in a surface zone, "
+                    "coarser in 2:1 steps with depth and to the sides; docs/model.md)"),
+        "fine_from_mm": (float, 0.0, None, "graded: x where the fine zone starts [mm]; from = to = 0: derived "
+                         "from the impact"),
+        "fine_to_mm": (float, 0.0, None, "graded: x where the fine zone ends [mm]"),
+        "fine_depth_mm": (float, 0.0, _NONNEG, "graded: depth of the fine zone [mm]; 0 = derived from the impact"),
+        "levels": (int, 0, _NONNEG, "graded: number of spacings d, 2d, 4d, ...; 0 = the most with the "
+                   "coarsest <= min(L, H)/6 (at most 6)"),
+        "band_layers": (int, 6, (">= 2", lambda v: v >= 2), "graded: each level's band is more than this many "
+                        "of its own spacings thick"),
     },
     "numerics": {
         "kernel": (str, "cubic", None, "cubic | gauss | quintic"),
@@ -82,6 +93,10 @@ SCHEMA = {
         "friction": (float, 0.0, _NONNEG, "Coulomb friction coefficient mu"),
         "model": (str, "radial", None, "penetration: radial (Eqs. 8-9 with n along the node-point line; "
                   "conserves energy) | paper (Eq. 8 as printed, force along n_k; creates energy)"),
+        "range": (str, "h", None, "contact distance: h (h_ik = (h_i + h_k)/2, the paper's) | spacing "
+                  "(contact.range_spacings x the local node spacing)"),
+        "range_spacings": (float, 0.5, ("in (0, 2]", lambda v: 0 < v <= 2), "range = spacing: the contact "
+                           "distance in local node spacings"),
     },
     "output": {
         "frames": (int, 40, (">= 2", lambda v: v >= 2), "target frames stored in results.h5"),
@@ -180,10 +195,29 @@ def _check_choices(c: dict) -> None:
                         f"{', '.join(materials.target_names())}")
     for key, allowed in (("target.strength", ("johnson-cook", "perfectly-plastic", "elastic")),
                          ("numerics.kernel", ("cubic", "gauss", "quintic")),
-                         ("contact.model", ("radial", "paper"))):
+                         ("contact.model", ("radial", "paper")), ("contact.range", ("h", "spacing"))):
         t, k = key.split(".")
         if c[t][k] not in allowed:
             raise CaseError(f"{key} = {c[t][k]!r}: allowed values are {', '.join(allowed)}")
+    _check_grading(c["target"])
+    if c["contact"]["range"] == "h" and c["contact"]["range_spacings"] != SCHEMA["contact"]["range_spacings"][1]:
+        raise CaseError(f"contact.range_spacings = {c['contact']['range_spacings']!r} applies to "
+                        "contact.range = 'spacing' only")
+
+
+def _check_grading(t: dict) -> None:
+    """The graded lattice's keys: allowed values, and none set for a uniform target."""
+    if t["grading"] not in ("uniform", "graded"):
+        raise CaseError(f"target.grading = {t['grading']!r}: allowed values are uniform, graded")
+    keys = ("fine_from_mm", "fine_to_mm", "fine_depth_mm", "levels", "band_layers")
+    if t["grading"] == "uniform":
+        for k in keys:
+            if t[k] != SCHEMA["target"][k][1]:
+                raise CaseError(f"target.{k} = {t[k]!r} applies to a graded target only: "
+                                "set target.grading = 'graded' or leave it out")
+    elif t["fine_from_mm"] > t["fine_to_mm"] or (t["fine_from_mm"] == t["fine_to_mm"] != 0.0):
+        raise CaseError(f"target.fine_from_mm = {t['fine_from_mm']!r}, target.fine_to_mm = {t['fine_to_mm']!r}: "
+                        "the fine zone needs from < to (or both 0: derived from the impact)")
 
 
 def load(path_or_name) -> dict:
