@@ -82,10 +82,16 @@ def test_momentum_energy_and_penetration(tmp_path):
 def test_crater_area_respects_the_energy_bound(tmp_path):
     c = small_case()
     s, r, h = run(c, tmp_path)
+    _, _, f, _ = r.frames[-1]
+    body = analysis.main_body(f["x"], f["itype"], s.d)
+    raw = analysis.crater_measures(*analysis.crater_profile(f["x"], body, s.d, -3e-3, 3e-3), s.d)
     summary = impact.write_results(r)
     ke = 0.5 * s.mass * c["impact"]["speed"] ** 2  # J per m of thickness
     p_dyn = 1.0e9                                   # dynamic hardness of OFHC copper, lower end
-    assert 0.0 < summary["crater_area"] <= ke / p_dyn
+    assert 0.0 <= summary["crater_area"] <= ke / p_dyn
+    # at 0.1 mm this crater is about 0.2 spacings deep: the summary's profile (the median over
+    # +-h) does not count it as a crater; the single-bin profile has it, within the same bound
+    assert 0.0 < raw["crater_area"] <= ke / p_dyn
     for f in ("results.h5", "results.xdmf", "summary.json", "crater_profile.png", "trajectory.png",
               "angular_velocity.png", "plastic_strain.png"):
         assert (tmp_path / f).is_file(), f

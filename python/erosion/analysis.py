@@ -45,21 +45,39 @@ def main_body(x: np.ndarray, itype: np.ndarray, d: float) -> np.ndarray:
     return lab == vals[np.argmax(counts)]
 
 
-def crater_profile(x: np.ndarray, body: np.ndarray, d: float, x0: float, x1: float):
+def crater_profile(x: np.ndarray, body: np.ndarray, d: float, x0: float, x1: float, smooth: float = 0.0):
     """Surface profile y_s(x) of the connected body: top of the nodes + d/2, per bin of width d.
 
-    The undeformed surface is y_s = 0 (the lattice's top edge).
+    The undeformed surface is y_s = 0 (the lattice's top edge). smooth > 0 makes
+    the profile robust at the node scale: each bin takes the median of the bin
+    tops within +-smooth of its centre (empty bins left out), so that a feature
+    narrower than the window (a missing lattice column, one node standing up)
+    does not set the depth or the lips. The impact summary uses smooth = h
+    (3 bins at h = 1.2 d; docs/model.md).
     """
     edges = np.arange(x0, x1 + d / 2, d)
     xc = 0.5 * (edges[:-1] + edges[1:])
-    ys = np.full(xc.size, np.nan)
     xb, yb = x[0][body], x[1][body]
     k = np.floor((xb - x0) / d).astype(int)
     ok = (k >= 0) & (k < xc.size)
     top = np.full(xc.size, -np.inf)
     np.maximum.at(top, k[ok], yb[ok])
     ys = np.where(np.isfinite(top), top + d / 2, np.nan)
+    half = int(np.floor(smooth / d + 1e-9)) if smooth > 0 else 0
+    if half > 0:
+        ys = running_median(ys, half)
     return xc, ys
+
+
+def running_median(y: np.ndarray, half: int) -> np.ndarray:
+    """Median of y over the window [i - half, i + half] (NaN entries left out; a window
+    of NaN only gives NaN; the window is cut at the ends)."""
+    pad = np.concatenate([np.full(half, np.nan), np.asarray(y, dtype=float), np.full(half, np.nan)])
+    win = np.lib.stride_tricks.sliding_window_view(pad, 2 * half + 1)
+    out = np.full(win.shape[0], np.nan)
+    some = np.any(np.isfinite(win), axis=1)
+    out[some] = np.nanmedian(win[some], axis=1)
+    return out
 
 
 def crater_measures(xc, ys, d: float, tol_frac: float = 0.25) -> dict:
@@ -187,7 +205,7 @@ def impact_summary(s, frames, hist) -> dict:
     x, itype = f["x"], f["itype"]
     body = main_body(x, itype, s.d)
     length = s.case["target"]["length_mm"] * 1e-3
-    xc, ys = crater_profile(x, body, s.d, -length / 2, length / 2)
+    xc, ys = crater_profile(x, body, s.d, -length / 2, length / 2, smooth=s.h)
     m = crater_measures(xc, ys, s.d)
     bt = s.thickness
     removed = float(np.sum(f["mass"][~body]) * bt)

@@ -1,0 +1,161 @@
+"""Grid convergence (python -m erosion.converge) and the robust crater profile."""
+
+import json
+import math
+import os
+
+import numpy as np
+import pytest
+
+from erosion import analysis, converge
+
+
+# ---------------------------------------------------------------- the arithmetic on made-up sequences
+@pytest.mark.parametrize("p", [0.7, 1.0, 1.5, 2.0, 3.0])
+@pytest.mark.parametrize("d", [(0.04, 0.02, 0.01), (0.03, 0.02, 0.01), (0.09, 0.03, 0.02)])
+def test_order_and_richardson_recover_a_known_power_law(p, d):
+    """f(d) = a + C d^p: the observed order is p, the extrapolation is a (constant and varying ratio)."""
+    a, c = 2.5, -40.0
+    f = [a + c * x ** p for x in d]
+    q = converge.analyse(f, d, tolerance=0.05)
+    assert q["order"] == pytest.approx(p, rel=1e-8)
+    assert q["extrapolated"] == pytest.approx(a, rel=1e-9)
+    # with the exact order the GCI without its safety factor is the exact error of the finest level
+    true_error = abs(f[-1] - a) / abs(f[-1])
+    if p <= 2.0:  # the GCI uses min(p, max_order = 2)
+        assert q["gci"] / 1.25 == pytest.approx(true_error, rel=1e-8)
+    else:
+        assert q["gci"] > 1.25 * true_error  # capped order: more cautious
+    assert q["change"] == pytest.approx(abs(f[-1] - f[-2]) / abs(f[-1]), rel=1e-12)
+    assert q["converged"] == (q["change"] < 0.05)
+
+
+def test_four_levels_give_the_order_of_each_triple():
+    d = [0.08, 0.04, 0.02, 0.01]
+    f = [1.0 + 0.3 * x for x in d]
+    q = converge.analyse(f, d)
+    assert q["orders"] == pytest.approx([1.0, 1.0], rel=1e-9)
+    assert q["converged"] is None and q["tolerance"] is None
+
+
+def test_oscillating_diverging_and_two_levels_give_no_order():
+    d = (0.04, 0.02, 0.01)
+    for f in ([1.0, 1.2, 1.1], [1.0, 1.1, 1.3], [5.0, 5.0, 4.0]):  # oscillating, diverging, a flat pair
+        q = converge.analyse(f, d)
+        assert q["order"] is None and q["extrapolated"] is None
+        # Roache's two-grid form: safety 3, assumed formal order 1, ratio 2
+        assert q["gci_safety"] == 3.0
+        assert q["gci"] == pytest.approx(3.0 * abs(f[2] - f[1]) / abs(f[2]) / (2.0 - 1.0))
+    q = converge.analyse([2.0, 2.1], [0.02, 0.01], tolerance=0.1, formal_order=2.0)
+    assert q["order"] is None and q["gci"] == pytest.approx(3.0 * 0.1 / 2.1 / 3.0)
+    assert q["converged"] is True
+
+
+def test_relative_change_of_a_sign_flip_and_of_zeros():
+    assert converge.relative_change(-100.0, 100.0) == pytest.approx(2.0)  # omega changing its sense
+    assert converge.relative_change(0.0, 0.0) == 0.0
+    assert converge.relative_change(0.0, 1.0) == math.inf
+    assert converge.analyse([1.0, 0.0], [0.02, 0.01], tolerance=0.05)["converged"] is False
+
+
+def test_observed_order_needs_increasing_spacings():
+    with pytest.raises(ValueError):
+        converge.observed_order((1, 2, 3), (0.01, 0.01, 0.02))
+
+
+# ---------------------------------------------------------------- the robust profile
+def lattice(nx=60, ny=8, d=1.0):
+    i, j = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
+    x = np.vstack([(i.ravel() + 0.5) * d - nx * d / 2, -(j.ravel() + 0.5) * d])
+    return x
+
+
+def test_a_missing_column_sets_the_single_bin_depth_but_not_the_robust_one():
+    d = 1.0
+    x = lattice(d=d)
+    keep = ~((np.abs(x[0] - 3.5) < 1e-9) & (x[1] > -3.0))  # a column 3 nodes short at x = 3.5
+    x = x[:, keep]
+    body = np.ones(x.shape[1], bool)
+    xc, ys = analysis.crater_profile(x, body, d, -30.0, 30.0)
+    assert analysis.crater_measures(xc, ys, d)["crater_depth"] == pytest.approx(3.0)
+    xc, ys = analysis.crater_profile(x, body, d, -30.0, 30.0, smooth=1.2 * d)
+    m = analysis.crater_measures(xc, ys, d)
+    assert m["crater_depth"] == 0.0 and m["craters"] == 0
+
+
+def test_the_robust_profile_keeps_a_crater_wider_than_its_window():
+    """A crater 6 bins wide and 4 deep with a 1-node spike standing up in it and one
+    node sticking up beside it: the median keeps the depth, the length, drops the spikes."""
+    d = 1.0
+    x = lattice(d=d)
+    dig = (x[0] > -3.0) & (x[0] < 3.0) & (x[1] > -4.0)
+    x = x[:, ~dig]
+    x = np.hstack([x, [[0.5], [-0.5]], [[10.5], [2.5]]])  # a node in the crater, a node 3 above the surface
+    body = np.ones(x.shape[1], bool)
+    xc, ys = analysis.crater_profile(x, body, d, -30.0, 30.0, smooth=1.2 * d)
+    m = analysis.crater_measures(xc, ys, d)
+    assert m["crater_depth"] == pytest.approx(4.0)
+    assert m["crater_length"] == pytest.approx(6.0)
+    assert m["lip_height"] == 0.0
+    raw = analysis.crater_measures(*analysis.crater_profile(x, body, d, -30.0, 30.0), d)
+    assert raw["lip_height"] == pytest.approx(3.0)
+
+
+def test_running_median_skips_gaps_and_edges():
+    y = np.array([np.nan, 1.0, 5.0, 1.0, np.nan, np.nan, np.nan, 2.0])
+    m = analysis.running_median(y, 1)
+    np.testing.assert_allclose(m[:4], [1.0, 3.0, 1.0, 3.0])
+    assert np.isnan(m[5]) and m[6] == 2.0 and m[7] == 2.0
+
+
+# ---------------------------------------------------------------- the command
+TINY = ["study", "--set", "target.length_mm=1.0", "--set", "target.depth_mm=0.25", "--set", "impact.x_mm=-0.2"]
+
+
+def test_converge_runs_the_levels_writes_the_report_and_keeps_finished_levels(tmp_path, capsys):
+    out = tmp_path / "conv"
+    assert converge.main(TINY + ["--set", "target.spacing_mm=0.08", "--levels", "3", "--out", str(out), "--quiet"]) == 0
+    text = capsys.readouterr().out
+    rep = json.loads((out / "convergence.json").read_text())
+    assert [lv["spacing_mm"] for lv in rep["levels"]] == pytest.approx([0.08, 0.04, 0.02])
+    for lv in rep["levels"]:
+        for k in ("spacing_mm", "n_particles", "n_steps", "wall_time_s", "crater_depth", "crater_length",
+                  "crater_area", "rebound_speed", "rebound_angle_deg", "rebound_omega", "energy_loss",
+                  "removed_mass"):
+            assert lv[k] is not None, k
+        assert (tmp_path / "conv" / "cases").is_dir() and os.path.isfile(os.path.join(lv["folder"], "results.h5"))
+        summ = json.loads(open(os.path.join(lv["folder"], "summary.json")).read())
+        assert summ["rebound_speed"] == lv["rebound_speed"]
+    n = [lv["n_particles"] for lv in rep["levels"]]
+    assert n[1] > 3 * n[0] and n[2] > 3 * n[1]
+    for k, tol in converge.TOLERANCES.items():
+        q = rep["quantities"][k]
+        assert q["tolerance"] == tol
+        vals = [lv[k] for lv in rep["levels"]]
+        assert q["change"] == pytest.approx(converge.relative_change(vals[2], vals[1]))
+        assert q["converged"] == (q["change"] < tol)
+        assert k in text  # one printed line per quantity
+    assert (out / "convergence.png").stat().st_size > 10000
+    # again, with one more level: the three finished ones are kept
+    stamps = [os.stat(os.path.join(lv["folder"], "summary.json")).st_mtime_ns for lv in rep["levels"]]
+    assert converge.main(TINY + ["--spacings", "0.08,0.04,0.02,0.1", "--out", str(out), "--quiet",
+                                 "--tol", "crater_depth=0.5", "--no-figure"]) == 0
+    rep2 = json.loads((out / "convergence.json").read_text())
+    assert [lv["spacing_mm"] for lv in rep2["levels"]] == pytest.approx([0.1, 0.08, 0.04, 0.02])
+    assert rep2["quantities"]["crater_depth"]["tolerance"] == 0.5
+    assert [os.stat(os.path.join(lv["folder"], "summary.json")).st_mtime_ns for lv in rep2["levels"][1:]] == stamps
+
+
+@pytest.mark.parametrize("extra, msg", [
+    (["--levels", "1"], "--levels 1"),
+    (["--spacings", "0.05"], "at least two"),
+    (["--spacings", "0.05,0.1", "--set", "target.spacing_mm=0.05"], "ignored"),
+    (["--tol", "speed=0.1"], "unknown quantity"),
+    (["--tol", "energy_loss=-1"], "fraction"),
+    (["--jobs", "0"], "--jobs"),
+    (["--set", "target.nope=1"], "nope"),
+])
+def test_converge_errors(tmp_path, capsys, extra, msg):
+    assert converge.main(TINY + extra + ["--out", str(tmp_path / "c")]) == 2
+    assert msg in capsys.readouterr().err
+    assert not (tmp_path / "c" / "convergence.json").exists()
