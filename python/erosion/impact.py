@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, analysis, core, geometry, io, materials, shapes, solid
+from . import __version__, analysis, animation, core, geometry, io, materials, shapes, solid
 from .case import CaseError
 from .progress import Progress
 from .solidrun import frame_fields
@@ -146,6 +146,9 @@ def body_vertices(s: ImpactSetup, bstate) -> np.ndarray:
     return (rot @ s.polygon.vertices.T).T + bstate[0:2]
 
 
+_CONTACTS = solid.HIST_NAMES.index("contacts")
+
+
 class Interrupted(Exception):
     pass
 
@@ -162,6 +165,8 @@ class ImpactRun:
         self._signal = None
         self.interrupt_after_steps = None  # testing: act as if SIGTERM arrived after this step
         self._main = None  # the target's connected body, cached by the stop check (checkpointed)
+        # the animation's frames over the contact (not in results.h5)
+        self.anim = animation.ContactFrames(self.out / "anim.partial") if s.case["output"]["gif"] else None
 
     # -- checkpoints
     @property
@@ -175,7 +180,8 @@ class ImpactRun:
     def save_checkpoint(self) -> None:
         st = self.s.state
         data = {"version": __version__, "case": self.s.case, "arrays": st.arrays(), "body": self.s.body.state.copy(),
-                "hist": self.hist, "frames": self.frames.meta(), "wall": self.wall, "main": self._main}
+                "hist": self.hist, "frames": self.frames.meta(), "wall": self.wall, "main": self._main,
+                "anim": self.anim.meta() if self.anim is not None else None}
         with io.atomic_path(self.checkpoint_path) as tmp:
             with open(tmp, "wb") as fh:
                 pickle.dump(data, fh, protocol=pickle.HIGHEST_PROTOCOL)
@@ -194,6 +200,11 @@ class ImpactRun:
         except FileNotFoundError as e:
             raise CaseError(f"{self.checkpoint_path}: {e}; run without --resume") from None
         self.hist, self.wall, self.frames = data["hist"], data["wall"], frames
+        if self.anim is not None and data.get("anim"):
+            try:
+                self.anim = animation.ContactFrames(self.anim.dir, meta=data["anim"])
+            except FileNotFoundError as e:
+                raise CaseError(f"{self.checkpoint_path}: {e}; run without --resume") from None
         self._main = data.get("main")
 
     def _handler(self, signum, frame):
@@ -262,6 +273,8 @@ class ImpactRun:
             self.load_checkpoint()
         else:  # a fresh start: what an interrupted run left here is no longer valid
             self.frames.clear()
+            if self.anim is not None:
+                self.anim.clear()
             if self.checkpoint_path.exists():
                 self.checkpoint_path.unlink()
         t_end, max_steps = nu["t_end"], nu["max_steps"]
@@ -289,6 +302,8 @@ class ImpactRun:
                     self.save_checkpoint()
                     raise
                 self.hist.append(h)
+                if self.anim is not None:
+                    self.anim.offer(st.step, st.time, st.x, st.eps_p, s.body.state, bool(np.any(h[:, _CONTACTS] > 0)))
                 if st.time >= next_frame - 1e-15:
                     self._store()
                     next_frame += frame_dt
@@ -351,11 +366,13 @@ def write_results(run: ImpactRun) -> dict:
     if s.case["output"]["gif"] is not None:
         from . import plots
 
-        plots.impact_figures(out, s, run.frames, hist, prof, summary, gif=s.case["output"]["gif"])
+        plots.impact_figures(out, s, run.frames, hist, prof, summary, gif=s.case["output"]["gif"], anim=run.anim)
     if run.checkpoint_path.exists():
         run.checkpoint_path.unlink()
     if isinstance(run.frames, io.FrameStore):
         run.frames.clear()
+    if run.anim is not None:
+        run.anim.clear()
     return summary
 
 

@@ -128,7 +128,85 @@ def _outline(ax, verts, s=1e3, **kw):
     ax.plot(v[:, 0] * s, v[:, 1] * s, **kw)
 
 
-def impact_figures(out, s, frames, hist, prof, summary, gif=True):
+_NICE = (1, 2, 5)
+
+
+def nice_exaggeration(x_span: float, y_span: float, ratio: float = 0.4) -> int:
+    """A round vertical exaggeration (1, 2, 5, 10, 20, ...) that draws y_span at about
+    ratio x x_span, never above it (and at least 1)."""
+    if y_span <= 0 or x_span <= 0:
+        return 1
+    raw = ratio * x_span / y_span
+    if raw <= 1:
+        return 1
+    e = 10 ** np.floor(np.log10(raw))
+    best = 1
+    for k in range(-1, 2):
+        for n in _NICE:
+            v = n * e * 10.0 ** k
+            if v <= raw * (1 + 1e-9) and v > best:
+                best = v
+    return int(round(best))
+
+
+def crater_window(xc, ys, d: float, margin: float = 0.5) -> tuple:
+    """(x0, x1) of the crater: the bins below -d/4, or else those off the surface by more
+    than d/4, widened by margin x their span (at least 4 d) on each side; the whole
+    profile when it is flat."""
+    y = np.nan_to_num(np.asarray(ys, dtype=float), nan=0.0)
+    sel = y < -d / 4
+    if not np.any(sel):
+        sel = np.abs(y) > d / 4
+    if not np.any(sel):
+        return float(xc[0] - d / 2), float(xc[-1] + d / 2)
+    a, b = float(xc[sel].min() - d / 2), float(xc[sel].max() + d / 2)
+    m = max(margin * (b - a), 4 * d)
+    return max(a - m, float(xc[0] - d / 2)), min(b + m, float(xc[-1] + d / 2))
+
+
+def _length_unit(span_m: float):
+    return (1e6, "um") if span_m < 2e-3 else (1e3, "mm")
+
+
+def crater_figure(path, xc, ys, d: float, x_nodes, summary: dict):
+    """The final crater: the whole profile at true scale above, and below a zoom on the
+    crater with a stated vertical exaggeration (nodes as dots, the profile y_s as the line)."""
+    fig, (ax0, ax1) = plt.subplots(2, 1, figsize=(9, 6.2), gridspec_kw={"height_ratios": [1, 2.6]})
+    ax0.plot(xc * 1e3, ys * 1e3, "k-", lw=1.0)
+    ax0.axhline(0.0, color="0.6", ls="--", lw=0.8)
+    ax0.set_aspect("equal", adjustable="datalim")
+    ax0.set_xlabel("x (mm)", fontsize=8)
+    ax0.set_ylabel("y (mm)", fontsize=8)
+    ax0.tick_params(labelsize=7)
+    x0, x1 = crater_window(xc, ys, d)
+    ax0.axvspan(x0 * 1e3, x1 * 1e3, color="C0", alpha=0.15, lw=0)
+    ax0.set_title("whole surface, true scale (shaded: the zoom below)", fontsize=8)
+    w = (xc >= x0) & (xc <= x1) & np.isfinite(ys)
+    lo = min(float(np.min(ys[w])) if np.any(w) else 0.0, 0.0)
+    hi = max(float(np.max(ys[w])) if np.any(w) else 0.0, 0.0)
+    pad = max(0.15 * (hi - lo), 1.5 * d)
+    lo, hi = lo - pad, hi + pad
+    ve = nice_exaggeration(x1 - x0, hi - lo)
+    sc, unit = _length_unit(x1 - x0)
+    xn = np.asarray(x_nodes)
+    inside = (xn[0] >= x0) & (xn[0] <= x1) & (xn[1] >= lo) & (xn[1] <= hi)
+    ax1.plot(xn[0][inside] * sc, xn[1][inside] * sc, ".", color="0.55", ms=2.5, label="nodes")
+    ax1.plot(xc[w] * sc, ys[w] * sc, "k-", lw=1.3, label="final surface y$_s$")
+    ax1.axhline(0.0, color="0.6", ls="--", lw=0.8, label="initial surface")
+    ax1.set_xlim(x0 * sc, x1 * sc)
+    ax1.set_ylim(lo * sc, hi * sc)
+    ax1.set_aspect(ve)
+    ax1.set_xlabel(f"x ({unit})")
+    ax1.set_ylabel(f"y ({unit})")
+    ax1.legend(fontsize=7, loc="lower right")
+    ax1.set_title(f"crater: depth {summary['crater_depth'] * 1e6:.1f} um, length {summary['crater_length'] * 1e6:.0f} um,"
+                  f" area {summary['crater_area'] * 1e12:.0f} um^2, lip {summary['lip_height'] * 1e6:.1f} um;"
+                  f" vertical exaggeration {ve}x", fontsize=9)
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def impact_figures(out, s, frames, hist, prof, summary, gif=True, anim=None):
     """The figures of one impact: crater, trajectory, omega(t), plastic strain, GIF."""
     from pathlib import Path
 
@@ -136,18 +214,7 @@ def impact_figures(out, s, frames, hist, prof, summary, gif=True):
 
     out = Path(out)
     xc, ys = prof
-    # crater profile
-    fig, ax = plt.subplots(figsize=(9, 3.6))
-    ax.plot(xc * 1e3, ys * 1e3, "k-", lw=1.2, label="final surface")
-    ax.axhline(0.0, color="0.6", ls="--", lw=0.8, label="initial surface")
-    ax.set_xlabel("x (mm)")
-    ax.set_ylabel("y (mm)")
-    ax.set_title(f"crater: depth {summary['crater_depth'] * 1e3:.3f} mm, length {summary['crater_length'] * 1e3:.2f} mm,"
-                 f" area {summary['crater_area'] * 1e6:.3f} mm^2")
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    _save(fig, out / "crater_profile.png")
+    crater_figure(out / "crater_profile.png", xc, ys, s.d, frames[-1][2]["x"], summary)
     # trajectory (paper Fig. 13)
     fig, ax = plt.subplots(figsize=(9, 5))
     ax.plot(xc * 1e3, ys * 1e3, "k-", lw=1.2)
@@ -181,39 +248,77 @@ def impact_figures(out, s, frames, hist, prof, summary, gif=True):
     target_field(out / "plastic_strain.png", f["x"], f["eps_p"], "equivalent plastic strain",
                  f"t = {t * 1e6:.1f} us", outline=body_vertices(s, b).T, cmap="inferno", vmin=0)
     if gif:
-        impact_gif(out / "impact.gif", s, frames)
+        impact_gif(out / "impact.gif", s, frames, anim)
 
 
-def impact_gif(path, s, frames, fps=8):
+def contact_window(s, frames) -> tuple:
+    """(x0, x1, y0, y1) [m] of the contact zone: the target nodes the particle touched
+    (their initial x), widened by half their span (at least 10 d) on each side; the
+    height is half the width, two thirds of it below the initial surface."""
+    x0 = np.asarray(frames[0][2]["x"])
+    touched = np.asarray(s.state.tcon[0]) >= 0.0
+    if np.any(touched):
+        a, b = float(x0[0][touched].min()), float(x0[0][touched].max())
+    else:
+        a = b = float(s.case["impact"]["x_mm"]) * 1e-3
+    m = max(0.5 * (b - a), 10 * s.d)
+    a, b = a - m, b + m
+    return a, b, -(b - a) / 3, (b - a) / 6
+
+
+def impact_gif(path, s, frames, anim=None, fps=12, n_before=10):
+    """The impact, zoomed on the contact zone at true scale: up to n_before of the stored
+    frames before the first contact, then the animation's frames over the contact (anim:
+    animation.ContactFrames); the stored frames alone without it."""
     from matplotlib.animation import FuncAnimation, PillowWriter
 
     from .impact import body_vertices
 
-    fig, ax = plt.subplots(figsize=(8, 4.2))
-    allx = np.concatenate([f["x"][0] for _, _, f, _ in frames[:1]])
+    seq = []
+    if anim is not None and len(anim):
+        first = anim.steps[0]
+        before = [k for k in range(len(frames)) if frames[k][0] < first]
+        for k in before[-n_before:]:
+            seq.append(("store", k))
+        seq += [("anim", k) for k in range(len(anim))]
+    else:
+        seq = [("store", k) for k in range(len(frames))]
+    a, b, lo, hi = contact_window(s, frames)
+    sc_, unit = _length_unit(b - a)
+    fig, ax = plt.subplots(figsize=(8, 4.6))
     vmax = max(float(frames[-1][2]["eps_p"].max()), 1e-6)
-    f0 = frames[0][2]
-    sc = ax.scatter(f0["x"][0] * 1e3, f0["x"][1] * 1e3, c=f0["eps_p"], s=1.2, cmap="inferno", vmin=0, vmax=vmax,
-                    linewidths=0)
+    sc = ax.scatter([], [], c=[], s=2.0, cmap="inferno", vmin=0, vmax=vmax, linewidths=0)
     (line,) = ax.plot([], [], "c-", lw=1.2)
+    ax.axhline(0.0, color="0.6", ls="--", lw=0.6)
     title = ax.set_title("")
-    verts_all = np.vstack([body_vertices(s, b) for *_, b in frames])
-    ax.set_xlim(min(allx.min(), verts_all[:, 0].min()) * 1e3, max(allx.max(), verts_all[:, 0].max()) * 1e3)
-    ax.set_ylim(-s.case["target"]["depth_mm"] * 0.6, max(verts_all[:, 1].max() * 1e3, 1.0))
+    ax.set_xlim(a * sc_, b * sc_)
+    ax.set_ylim(lo * sc_, hi * sc_)
     ax.set_aspect("equal")
-    fig.colorbar(sc, ax=ax, label="plastic strain")
+    ax.set_xlabel(f"x ({unit})")
+    ax.set_ylabel(f"y ({unit})")
+    fig.colorbar(sc, ax=ax, label="plastic strain", shrink=0.8)
+    npt = max(1.0, (s.d / (b - a)) * 6.0 * 72.0)  # a node's spacing in points on the axis
+    sc.set_sizes([float(np.clip(npt ** 2, 0.5, 40.0))])
+    n_anim = sum(1 for kind, _ in seq if kind == "anim")
 
-    def update(k):
-        _, t, f, b = frames[k]
-        sc.set_offsets(np.c_[f["x"][0] * 1e3, f["x"][1] * 1e3])
-        sc.set_array(f["eps_p"])
-        v = body_vertices(s, b)
+    def update(j):
+        kind, k = seq[j]
+        if kind == "store":
+            _, t, f, bst = frames[k]
+            x, ep = np.asarray(f["x"]), np.asarray(f["eps_p"])
+        else:
+            _, t, f, bst = anim[k]
+            x, ep = f["x"], f["eps_p"]
+        w = (x[0] >= a) & (x[0] <= b) & (x[1] >= lo) & (x[1] <= hi)
+        sc.set_offsets(np.c_[x[0][w] * sc_, x[1][w] * sc_])
+        sc.set_array(ep[w])
+        v = body_vertices(s, bst)
         v = np.vstack([v, v[:1]])
-        line.set_data(v[:, 0] * 1e3, v[:, 1] * 1e3)
-        title.set_text(f"t = {t * 1e6:.1f} us")
+        line.set_data(v[:, 0] * sc_, v[:, 1] * sc_)
+        title.set_text(f"t = {t * 1e6:.2f} us" + (" (contact frames: %d)" % n_anim if n_anim else ""))
         return sc, line, title
 
-    anim = FuncAnimation(fig, update, frames=len(frames), blit=False)
+    anim_mpl = FuncAnimation(fig, update, frames=len(seq), blit=False, repeat=False)
     with io.atomic_path(path) as tmp:
-        anim.save(str(tmp), writer=PillowWriter(fps=fps))
+        anim_mpl.save(str(tmp), writer=PillowWriter(fps=fps), dpi=80)
     plt.close(fig)

@@ -433,14 +433,24 @@ def _marker_size(w_in, d, width_m) -> float:
 
 # ---------------------------------------------------------------- 1 morphology
 def morphology(out: Path, lay: Layout, data: dict):
+    """Every case's final surface, zoomed to its crater, all panels at one scale and one
+    vertical exaggeration (stated in the title)."""
+    from .plots import crater_window, nice_exaggeration
+
     grid, ncols = lay.grid()
     good = {k: v for k, v in data.items() if isinstance(v, CaseData)}
-    zones = {k: v.zone() for k, v in good.items()}
+    zones = {}
+    for k, cd in good.items():
+        if cd.crater_y.size:
+            a, b = crater_window(cd.crater_x, cd.crater_y - cd.y_surface, cd.d, margin=0.0)
+            zones[k] = (a, b) if b - a < 0.8 * cd.length else cd.zone()
+        else:
+            zones[k] = cd.zone()
     dmax = max([v.d for v in good.values()] or [1e-5])
     lmin = min([v.length for v in good.values()] or [1e-3])
     widths = np.array([b - a for a, b in zones.values()] or [1e-4])
-    marg = max(0.2 * float(np.median(widths)), 4 * dmax, 5e-5)
-    # one window width for all panels (same scale): the widest impact zone, but no more than 0.6 target
+    marg = max(0.25 * float(np.median(widths)), 4 * dmax)
+    # one window width for all panels (same scale): the widest crater, but no more than 0.6 target
     # lengths; a zone wider than that is shown from its start (where the particle strikes first)
     width = min(float(widths.max()) + 2 * marg, 0.6 * lmin)
     wins = {}
@@ -451,8 +461,17 @@ def morphology(out: Path, lay: Layout, data: dict):
             lo_x = a - marg if cd.direction_x >= 0 else b + marg - width
         lo_x = float(np.clip(lo_x, -cd.length / 2, cd.length / 2 - width))
         wins[k] = (lo_x, lo_x + width)
-    lo = min([good[k].depth_window(*wins[k])[0] for k in good] or [-1e-4])
-    hi = max([good[k].depth_window(*wins[k])[1] for k in good] or [1e-5])
+    lo, hi = 0.0, 0.0
+    for k, cd in good.items():
+        a, b = wins[k]
+        w = (cd.crater_x >= a) & (cd.crater_x <= b) & np.isfinite(cd.crater_y) if cd.crater_y.size else None
+        if w is not None and w.any():
+            lo = min(lo, float(cd.crater_y[w].min()) - cd.y_surface)
+            hi = max(hi, float(cd.crater_y[w].max()) - cd.y_surface)
+    lo, hi = lo - max(0.6 * (hi - lo), 3 * dmax), hi + 2 * dmax
+    ve = nice_exaggeration(width, hi - lo, ratio=0.45)
+    ys0 = float(np.median([cd.y_surface for cd in good.values()])) if good else 0.0
+    lo, hi = lo + ys0, hi + ys0
     vmax = 0.0
     for k, cd in good.items():
         a, b = wins[k]
@@ -461,9 +480,11 @@ def morphology(out: Path, lay: Layout, data: dict):
             vmax = max(vmax, float(np.percentile(cd.eps_p[m], 99.5)))
     vmax = vmax if vmax > 0 else 1.0
     nrows = len(grid)
-    fig, axs, cax, pw = _panel_grid(nrows, ncols, (hi - lo) / width,
-                                    _sup(lay, "Final surface morphology: nodes coloured by plastic strain; cyan: "
-                                         "crater below the initial surface (dashed)"))
+    sc, unit = (1e6, "um") if width < 2e-3 else (MM, "mm")
+    fig, axs, cax, pw = _panel_grid(nrows, ncols, (hi - lo) * ve / width,
+                                    _sup(lay, f"Final surface morphology, zoomed to the craters, vertical exaggeration "
+                                         f"{ve}x: nodes coloured by plastic strain; cyan: crater below the initial "
+                                         "surface (dashed)"))
     pending = []
     usable = {k for k, cd in data.items() if isinstance(cd, CaseData)}
     for ax, r, cd in _panels(axs, grid, lay, data, usable, nrows):
@@ -471,20 +492,25 @@ def morphology(out: Path, lay: Layout, data: dict):
         m = (cd.x[:, 0] >= a - cd.d) & (cd.x[:, 0] <= b + cd.d) & (cd.x[:, 1] >= lo - cd.d) & \
             (cd.x[:, 1] <= hi + cd.d)
         pending.append((ax, cd, m))
-        ax.set_xlim(a * MM, b * MM)
-        ax.set_ylim(lo * MM, hi * MM)
+        ax.set_aspect(ve)
+        ax.set_xlim(a * sc, b * sc)
+        ax.set_ylim(lo * sc, hi * sc)
         ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(4))
-        ax.axhline(cd.y_surface * MM, color="0.5", ls="--", lw=0.6, zorder=3)
+        ax.axhline(cd.y_surface * sc, color="0.5", ls="--", lw=0.6, zorder=3)
+        if ax.get_ylabel():
+            ax.set_ylabel(ax.get_ylabel().replace("(mm)", f"({unit})"), fontsize=7)
+        if ax.get_xlabel():
+            ax.set_xlabel(f"x ({unit})", fontsize=7)
         if cd.crater_y.size:
-            cx, cy = cd.crater_x * MM, cd.crater_y * MM
-            ys = cd.y_surface * MM
-            ax.fill_between(cx, cy, ys, where=cy < ys - cd.d / 4 * MM, color="tab:cyan", alpha=0.45, lw=0,
+            cx, cy = cd.crater_x * sc, cd.crater_y * sc
+            ys = cd.y_surface * sc
+            ax.fill_between(cx, cy, ys, where=cy < ys - cd.d / 4 * sc, color="tab:cyan", alpha=0.45, lw=0,
                             interpolate=True, step="mid", zorder=2)
             ax.step(cx, cy, where="mid", color="tab:cyan", lw=0.9, zorder=3)
     norm = matplotlib.colors.Normalize(0.0, vmax)
     fig.colorbar(matplotlib.cm.ScalarMappable(norm=norm, cmap=STRAIN_CMAP), cax=cax, label="equivalent plastic strain")
     for ax, cd, m in pending:
-        ax.scatter(cd.x[m, 0] * MM, cd.x[m, 1] * MM, c=cd.eps_p[m], s=_marker_size(pw, cd.d, width), marker="s",
+        ax.scatter(cd.x[m, 0] * sc, cd.x[m, 1] * sc, c=cd.eps_p[m], s=_marker_size(pw, cd.d, width), marker="s",
                    cmap=STRAIN_CMAP, norm=norm, linewidths=0, zorder=1)
     _save(fig, out / "sweep_morphology.png")
 
