@@ -187,20 +187,23 @@ def level_cases(base: dict, spacings: list) -> list:
 
 def remeasure(folder, smooth_bins: int) -> dict:
     """The crater measures of a finished run folder from its last frame, with a profile
-    median over 2 smooth_bins + 1 bins (0: the single-bin profile of the nodes' tops)."""
+    median over 2 smooth_bins + 1 bins (0: the single-bin profile of the nodes' tops).
+    A graded target's per-node spacing comes from the case's set-up (the same lattice)."""
     import h5py
 
-    from . import analysis
+    from . import analysis, impact
 
     with h5py.File(Path(folder) / "results.h5", "r") as f:
         c = json.loads(f.attrs["case_json"])
         last = f["frames"][sorted(f["frames"])[-1]]
         x = np.ascontiguousarray(last["x"][:, :2].T)
         itype = last["itype"][:]
-    d = c["target"]["spacing_mm"] * 1e-3
+    s = impact.setup(casemod.resolve(c))
+    d = s.d
     length = c["target"]["length_mm"] * 1e-3
-    body = analysis.main_body(x, itype, d)
-    xc, ys = analysis.crater_profile(x, body, d, -length / 2, length / 2, smooth=smooth_bins * d)
+    body = analysis.main_body(x, itype, s.node_spacing)
+    xc, ys = analysis.crater_profile(x, body, d, -length / 2, length / 2, spacing=s.spacing,
+                                     smooth=smooth_bins * d)
     return analysis.crater_measures(xc, ys, d)
 
 
