@@ -9,7 +9,7 @@ frame, written atomically), and halves them whenever it holds more than twice
 its target: it ends with between ``target`` and ``2 target`` frames evenly
 spaced in steps, whatever the length of the contact, with one frame's fields
 in memory at a time. A checkpoint keeps ``meta()``; resuming removes the
-frames written after it.
+frames written after it (and does without those thinned out after it).
 """
 
 from __future__ import annotations
@@ -31,13 +31,11 @@ class ContactFrames:
         self.steps: list[int] = []
         if meta is not None:
             self.started, self.stride, self.offers = bool(meta["started"]), int(meta["stride"]), int(meta["offers"])
-            self.steps = [int(k) for k in meta["steps"]]
+            # frames thinned out after the checkpoint are gone: the animation keeps the others
+            self.steps = [int(k) for k in meta["steps"] if self._path(int(k)).is_file()]
             for f in self.dir.glob("anim_*.npz"):
                 if int(f.stem.split("_")[1]) not in self.steps:
                     f.unlink()  # written after the checkpoint
-            missing = [k for k in self.steps if not self._path(k).is_file()]
-            if missing:
-                raise FileNotFoundError(f"{self._path(missing[0])}: an animation frame of the checkpoint is missing")
 
     def _path(self, step: int) -> Path:
         return self.dir / f"anim_{step:09d}.npz"

@@ -231,10 +231,7 @@ class ImpactRun:
             raise CaseError(f"{self.checkpoint_path}: {e}; run without --resume") from None
         self.hist, self.wall, self.frames = data["hist"], data["wall"], frames
         if self.anim is not None and data.get("anim"):
-            try:
-                self.anim = animation.ContactFrames(self.anim.dir, meta=data["anim"])
-            except FileNotFoundError as e:
-                raise CaseError(f"{self.checkpoint_path}: {e}; run without --resume") from None
+            self.anim = animation.ContactFrames(self.anim.dir, meta=data["anim"])
         self._main = data.get("main")
 
     def _handler(self, signum, frame):
