@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, analysis, checkpoint, core, geometry, io, materials, shapes, solid
+from . import __version__, analysis, animation, checkpoint, core, geometry, io, materials, shapes, solid
 from .case import CaseError
 from .progress import ImpactEnd, Progress
 from .solidrun import frame_fields
@@ -185,6 +185,8 @@ class ImpactRun:
         self._signal = None
         self.interrupt_after_steps = None  # testing: act as if SIGTERM arrived after this step
         self._main = None  # the target's connected body, cached by the stop check (checkpointed)
+        # the animation's frames over the contact (not in results.h5)
+        self.anim = animation.ContactFrames(self.out / "anim.partial") if s.case["output"]["gif"] else None
 
     # -- checkpoints (erosion.checkpoint: data only, checksummed, tied to the case)
     @property
@@ -200,7 +202,8 @@ class ImpactRun:
         fm = self.frames.meta()
         meta = {"erosion_version": __version__, "case": self.s.case, "wall": float(self.wall),
                 "frame_steps": [int(a) for a, _, _ in fm], "frame_times": [float(t) for _, t, _ in fm],
-                "frame_sha256": self.frames.digests(), "has_main": self._main is not None}
+                "frame_sha256": self.frames.digests(), "has_main": self._main is not None,
+                "anim": self.anim.meta() if self.anim is not None else None}
         hist = np.concatenate(self.hist, axis=0) if self.hist else np.zeros((0, len(solid.HIST_NAMES)))
         arrays = {**{f"state.{k}": a for k, a in st.arrays().items()}, "body": self.s.body.state,
                   "hist": hist, "frame_body": np.array([b for *_, b in fm]).reshape(len(fm), -1)}
@@ -231,6 +234,13 @@ class ImpactRun:
                                    digests=meta["frame_sha256"])
         except (OSError, ValueError) as e:
             raise CaseError(f"{path}: {e}; run without --resume") from None
+        anim = meta.get("anim")
+        if self.anim is not None and anim:
+            try:
+                self.anim = animation.ContactFrames(self.anim.dir, meta=anim)
+            except (KeyError, TypeError, ValueError, AttributeError):
+                raise CaseError(f"{path}: checkpoint field 'anim' is not an animation record; "
+                                "run without --resume") from None
         for k, a in st.arrays().items():
             a[...] = arrays[f"state.{k}"]
         self.s.body.state[...] = arrays["body"]
@@ -306,6 +316,8 @@ class ImpactRun:
             self.load_checkpoint()
         else:  # a fresh start: what an interrupted run left here is no longer valid
             self.frames.clear()
+            if self.anim is not None:
+                self.anim.clear()
             for name in (CHECKPOINT, LEGACY_CHECKPOINT):
                 if (self.out / name).exists():
                     (self.out / name).unlink()
@@ -335,6 +347,8 @@ class ImpactRun:
                     self.save_checkpoint()
                     raise
                 self.hist.append(h)
+                if self.anim is not None:
+                    self.anim.offer(st.step, st.time, st.x, st.eps_p, s.body.state, bool(np.any(h[:, _CONTACTS] > 0)))
                 if st.time >= next_frame - 1e-15:
                     self._store()
                     next_frame += frame_dt
@@ -400,11 +414,13 @@ def write_results(run: ImpactRun) -> dict:
     if s.case["output"]["gif"] is not None:
         from . import plots
 
-        plots.impact_figures(out, s, run.frames, hist, prof, summary, gif=s.case["output"]["gif"])
+        plots.impact_figures(out, s, run.frames, hist, prof, summary, gif=s.case["output"]["gif"], anim=run.anim)
     if run.checkpoint_path.exists():
         run.checkpoint_path.unlink()
     if isinstance(run.frames, io.FrameStore):
         run.frames.clear()
+    if run.anim is not None:
+        run.anim.clear()
     return summary
 
 
