@@ -111,6 +111,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", action="store_true", help="continue an impact run from the checkpoint in --out")
     p.add_argument("--post", default=None, metavar="DIR",
                    help="turn the files erosion-sph wrote for an impact deck in DIR into results.h5, summary and figures")
+    p.add_argument("--model", default="sph", choices=("sph", "rigid-plastic"),
+                   help="impact cases: the SPH (default) or the rigid-plastic model (docs/rigid-plastic.md)")
     p.add_argument("--quiet", action="store_true", help="no progress output")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--version", action="version", version=f"erosion {__version__}")
@@ -151,6 +153,17 @@ def main(argv=None) -> int:
             c = casemod.load(name)
             for k, v in overrides.items():
                 c = casemod.apply_set(c, k, v)
+            from . import rigidplastic
+
+            rigidplastic.check_keys(c, args.model, overrides)
+            if args.model == "rigid-plastic":
+                bad = [f for f, v in (("--max-steps", args.max_steps), ("--deck", args.deck), ("--resume", args.resume),
+                                      ("--threads", args.threads)) if v]
+                if bad:
+                    raise CaseError(f"{', '.join(bad)}: not used by the rigid-plastic model")
+                summary = rigidplastic.run_case(c, out, figures=not args.no_figures)
+                rigidplastic.print_summary(summary, out)
+                return 0
             if args.max_steps is not None:
                 c = casemod.apply_set(c, "numerics.max_steps", int(args.max_steps))
             if args.no_figures:
@@ -166,6 +179,8 @@ def main(argv=None) -> int:
                 return 130
             _print_impact(summary, out)
             return 0
+        if args.model != "sph":
+            raise CaseError(f"--model {args.model}: for impact cases only, not {name!r}")
         if name in VERIFICATION:
             if args.deck:
                 raise CaseError(f"--deck is available for the fluid cases ({', '.join(CASES)}), not {name!r}")

@@ -1,0 +1,226 @@
+"""The rigid-plastic model (erosion.rigidplastic) against exact solutions, and its place in the tools."""
+
+import functools
+import json
+import math
+
+import numpy as np
+import pytest
+
+from erosion import case as casemod
+from erosion import geometry, materials
+from erosion import rigidplastic as rp
+from erosion.case import CaseError
+
+P = 1.0e9
+RHO = 7850.0
+V = 50.0
+
+
+def _body(verts):
+    poly = geometry.Polygon(verts)
+    mp = geometry.mass_properties(poly, RHO, 1.0)
+    return np.asarray(poly.vertices) - poly.centroid, mp.mass, mp.moment_of_inertia
+
+
+def _run(verts, state0, mass, inertia, x_range, dx, **kw):
+    surf = rp.Surface(x_range[0], x_range[1], dx)
+    return rp.simulate(verts, np.asarray(state0, dtype=float), mass, inertia, P, surf, **kw), surf
+
+
+def _kinetic(mass, inertia, st):
+    rot = 0.0 if math.isinf(inertia) else 0.5 * inertia * st[5] ** 2
+    return 0.5 * mass * (st[2] ** 2 + st[3] ** 2) + rot
+
+
+def test_flat_face_normal_incidence_penetrates_m_v2_over_2_p_w():
+    w = 1.0e-3
+    verts, m, inertia = _body([[-w / 2, -w / 2], [w / 2, -w / 2], [w / 2, w / 2], [-w / 2, w / 2]])
+    r, surf = _run(verts, [0.0, w / 2 + 1e-6, 0.0, -V, 0.0, 0.0], m, inertia, (-2e-3, 2e-3), w / 2000)
+    exact = m * V**2 / (2 * P * w)
+    assert r.stop_reason == "the particle came to rest in the target"
+    # the integrator's position error is rtol x size per step (1.4e-10 m here)
+    assert -r.deepest == pytest.approx(exact, rel=1e-4)
+    assert abs(r.state[5]) * w < 1e-6 * V  # no rotation
+    e0 = 0.5 * m * V**2
+    assert e0 - _kinetic(m, inertia, r.state) == pytest.approx(P * r.cut_area, rel=1e-6)
+    # the grid puts the crater's vertical walls on nodes: the area is w + dx wide
+    assert P * surf.swept_area() == pytest.approx(e0, rel=2 * surf.dx / w)
+
+
+@pytest.mark.parametrize("beta_deg", [20.0, 45.0])
+def test_symmetric_wedge_corner_down(beta_deg):
+    beta = math.radians(beta_deg)
+    a = 1e-3
+    verts, m, inertia = _body([[0, -a], [a * math.tan(beta), 0], [0, a], [-a * math.tan(beta), 0]])
+    y0 = -verts[:, 1].min() + 1e-6
+    r, surf = _run(verts, [0.0, y0, 0.0, -V, 0.0, 0.0], m, inertia, (-3e-3, 3e-3), 2 * a / 2000)
+    exact = V * math.sqrt(m / (2 * P * math.tan(beta)))
+    assert -r.deepest == pytest.approx(exact, rel=1e-4)
+    assert abs(r.state[5]) * a < 1e-6 * V and abs(r.state[0]) < 1e-9 * a  # no rotation, no drift
+    # a symmetric crater: the profile mirrored about x = 0 is the profile
+    s = surf.s
+    assert np.abs(s - s[::-1]).max() < 1e-9 * exact
+    assert P * surf.swept_area() == pytest.approx(0.5 * m * V**2, rel=1e-3)
+    assert surf.swept_area() == pytest.approx(exact**2 * math.tan(beta), rel=1e-3)
+
+
+@functools.lru_cache(maxsize=None)
+def _oblique(mirror=1.0, dx_frac=2000, mu=0.0):
+    a = 1e-3
+    v = np.array([[0, -a], [0.5 * a, -0.1 * a], [0.3 * a, a], [-0.6 * a, 0.2 * a]])
+    if mirror < 0:
+        v = v[::-1] * np.array([-1.0, 1.0])
+    verts, m, inertia = _body(v)
+    y0 = -verts[:, 1].min() + 1e-6
+    st = [0.0, y0, mirror * 60.0, -30.0, 0.0, 0.0]
+    r, surf = _run(verts, st, m, inertia, (-4e-3, 4e-3), 2 * a / dx_frac, mu=mu)
+    return r, surf, m, inertia
+
+
+def test_energy_lost_equals_p_times_the_crater_area():
+    r, surf, m, inertia = _oblique()
+    assert r.stop_reason.startswith("the particle left the target")
+    lost = 0.5 * m * (60.0**2 + 30.0**2) - _kinetic(m, inertia, r.state)
+    assert abs(r.state[5]) > 1e3  # it rotates
+    assert lost == pytest.approx(P * r.cut_area, rel=1e-6)  # the integrator
+    assert lost == pytest.approx(P * surf.swept_area(), rel=1e-3)  # the swept region on the grid
+    # the grid's share of the difference falls when the grid is refined
+    r2, surf2, _, _ = _oblique(dx_frac=500)
+    lost2 = 0.5 * m * (60.0**2 + 30.0**2) - _kinetic(m, inertia, r2.state)
+    assert abs(lost2 / (P * surf2.swept_area()) - 1) > abs(lost / (P * surf.swept_area()) - 1)
+
+
+def test_friction_work_closes_the_balance():
+    r, surf, m, inertia = _oblique(mu=0.3)
+    lost = 0.5 * m * (60.0**2 + 30.0**2) - _kinetic(m, inertia, r.state)
+    assert r.friction_work > 0.05 * lost
+    assert lost == pytest.approx(P * r.cut_area + r.friction_work, rel=1e-6)
+    assert lost == pytest.approx(P * surf.swept_area() + r.friction_work, rel=2e-3)
+
+
+def test_mirrored_case_gives_the_mirrored_omega():
+    # the mirror image is exact but for round-off (summation order, the grid nodes' x), which the
+    # contact's switching amplifies up to the grid's error (the energy test's 1e-3)
+    r, surf, _, _ = _oblique()
+    rm, surfm, _, _ = _oblique(mirror=-1.0)
+    assert abs(r.state[5]) > 1e4
+    assert rm.state[5] == pytest.approx(-r.state[5], rel=1e-3)
+    assert rm.state[2] == pytest.approx(-r.state[2], rel=1e-3)
+    assert rm.state[3] == pytest.approx(r.state[3], rel=1e-3)
+    assert surfm.swept_area() == pytest.approx(surf.swept_area(), rel=1e-3)
+
+
+def _nonrotating(alpha_deg, beta_deg=45.0):
+    """A symmetric wedge (half-angle beta) corner down, I = inf, at alpha to the surface."""
+    beta, alpha = math.radians(beta_deg), math.radians(alpha_deg)
+    a = 1e-3
+    verts, m, _ = _body([[0, -a], [a * math.tan(beta), 0], [0, a], [-a * math.tan(beta), 0]])
+    y0 = -verts[:, 1].min() + 1e-7
+    st = [0.0, y0, V * math.cos(alpha), -V * math.sin(alpha), 0.0, 0.0]
+    r, surf = _run(verts, st, m, math.inf, (-1e-3, 8e-3), 2 * a / 2000)
+    r.tip_offset = float(verts[:, 1].min())  # the tip lies this far below the centroid
+    return r, surf, m, alpha, beta
+
+
+def _closed_form(m, alpha, beta):
+    """Only the front face cuts (alpha + beta < 90): m x'' = -P d, m y'' = P d tan(beta), d = tip depth.
+
+    d = A sin(w t), w^2 = P tan(beta) / m, A = V sin(alpha) / w;
+    x' = V cos(alpha) - V sin(alpha) (1 - cos w t) / tan(beta). The face pushes while
+    u . n > 0, i.e. until cos(w t) = c* = cos(beta) sin(alpha - beta) / sin(alpha), or the
+    tip surfaces (w t = pi) if c* < -1. Returns (exit velocity, deepest point, crater area).
+    """
+    k = math.tan(beta)
+    w = math.sqrt(P * k / m)
+    amp = V * math.sin(alpha) / w
+    cs = max(-1.0, math.cos(beta) * math.sin(alpha - beta) / math.sin(alpha))
+    vx = V * math.cos(alpha) - V * math.sin(alpha) * (1 - cs) / k
+    vy = -V * math.sin(alpha) * cs
+    c1, c2 = V * math.cos(alpha) - V * math.sin(alpha) / k, V * math.sin(alpha) / k
+    depth_exit = amp * math.sqrt(1 - cs**2)
+    # behind the tip: integral of d dx_tip; ahead of it: the triangle the face swept
+    area = amp / w * (c1 * (1 - cs) + c2 * (1 - cs**2) / 2) + 0.5 * depth_exit**2 * k
+    return np.array([vx, vy]), amp, area, cs
+
+
+@pytest.mark.parametrize("alpha_deg", [10.0, 20.0])
+def test_non_rotating_particle_follows_the_closed_form_path(alpha_deg):
+    r, surf, m, alpha, beta = _nonrotating(alpha_deg)
+    v_exit, deepest, area, cs = _closed_form(m, alpha, beta)
+    assert (cs == -1.0) == (alpha_deg == 10.0)  # 10 deg: the tip surfaces; 20 deg: the face lets go first
+    assert r.state[2:4] == pytest.approx(v_exit, rel=2e-4, abs=2e-4 * V)
+    assert -r.deepest == pytest.approx(deepest, rel=2e-4)
+    assert surf.swept_area() == pytest.approx(area, rel=2e-3)
+    assert r.state[5] == 0.0
+    # the tip path: d(t) = A sin(w t) while the face cuts
+    h = r.hist
+    w = math.sqrt(P * math.tan(beta) / m)
+    depth = -(h["yc"] + r.tip_offset)
+    on = depth > 0
+    t_on = (h["yc"][0] + r.tip_offset) / (V * math.sin(alpha))  # free flight to the surface
+    on &= h["contact_length"] > 0
+    d_exact = deepest * np.sin(w * (h["time"][on] - t_on))
+    assert np.abs(depth[on] - d_exact).max() < 1e-3 * deepest
+
+
+def test_finnie_without_rotation_agrees_where_the_tip_surfaces_first():
+    """Finnie (1960) with I -> inf: the same equations of motion (K = tan(beta), psi = 1), but the cut
+    lasts until the tip surfaces or stops moving forward: W = m V^2 / (P K) (sin 2a - (2/K) sin^2 a)
+    for tan(a) < K / 2, and the particle leaves at (V cos a - 2 V sin a / K, V sin a)."""
+    k = math.tan(math.radians(45.0))
+    for alpha_deg in (10.0, 20.0):
+        r, surf, m, alpha, beta = _nonrotating(alpha_deg)
+        finnie_w = m * V**2 / (P * k) * (math.sin(2 * alpha) - 2 / k * math.sin(alpha) ** 2)
+        finnie_v = np.array([V * math.cos(alpha) - 2 * V * math.sin(alpha) / k, V * math.sin(alpha)])
+        if alpha_deg == 10.0:  # the tip surfaces while the face still pushes: Finnie's cut exactly
+            assert surf.swept_area() == pytest.approx(finnie_w, rel=2e-3)
+            assert r.state[2:4] == pytest.approx(finnie_v, rel=2e-4, abs=2e-4 * V)
+        else:  # the velocity turns parallel to the face first: contact ends, the particle slides out
+            _, _, area, cs = _closed_form(m, alpha, beta)
+            assert r.state[3] == pytest.approx(-V * math.sin(alpha) * cs, rel=2e-4)
+            assert r.state[3] < 0.9 * finnie_v[1] and r.state[2] > finnie_v[0] + 0.03 * V
+            assert surf.swept_area() == pytest.approx(area, rel=2e-3)
+
+
+def test_flow_pressure_is_tabor_3_times_the_johnson_cook_stress():
+    m = materials.target("ofhc-copper")
+    sigma = (m["jc_a"] + m["jc_b"] * 0.08 ** m["jc_n"]) * (1 + m["jc_c"] * math.log(1e5 / m["eps_rate_0"]))
+    assert rp.flow_pressure_estimate("ofhc-copper") == pytest.approx(3 * sigma, rel=1e-12)
+    c = casemod.load("default")
+    assert rp.setup(c).P == pytest.approx(3 * sigma, rel=1e-12)
+    c = casemod.apply_set(c, "rigid_plastic.flow_pressure", 1.2e9)
+    assert rp.setup(c).P == 1.2e9
+
+
+def test_keys_of_the_other_model_are_errors():
+    c = casemod.apply_set(casemod.load("default"), "rigid_plastic.flow_pressure", 1.2e9)
+    with pytest.raises(CaseError, match="rigid_plastic.flow_pressure"):
+        rp.check_keys(c, "sph")
+    rp.check_keys(c, "rigid-plastic", ["rigid_plastic.flow_pressure"])
+    rp.check_keys(c, "both")
+    with pytest.raises(CaseError, match="numerics.cfl"):
+        rp.check_keys(c, "rigid-plastic", ["numerics.cfl"])
+    with pytest.raises(CaseError, match="boundary_spacing_mm"):
+        rp.check_keys(c, "rigid-plastic", ["particle.boundary_spacing_mm"])
+
+
+def test_run_cli_rigid_plastic(tmp_path):
+    from erosion.run import main
+
+    out = tmp_path / "rp"
+    assert main(["study", "--model", "rigid-plastic", "--out", str(out), "--set", "impact.orientation_deg=30",
+                 "--set", "particle.shape=particle_B", "--set", "particle.material=sic"]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["model"] == "rigid-plastic"
+    assert s["flow_pressure"] == pytest.approx(rp.flow_pressure_estimate("ofhc-copper"))
+    for k in ("rebound_speed", "rebound_angle_deg", "rebound_omega", "energy_loss", "crater_depth", "crater_length",
+              "crater_area", "contact_episodes", "mechanism"):
+        assert k in s
+    assert abs(s["energy_balance_error"]) < 1e-3
+    assert s["crater_depth"] > 0 and s["crater_area"] > 0 and 0 < s["energy_loss"] < 1
+    for f in ("crater_profile.png", "trajectory.png", "rigid_plastic.npz"):
+        assert (out / f).is_file()
+    assert main(["default", "--model", "rigid-plastic", "--set", "numerics.cfl=0.2", "--out", str(out)]) == 2
+    assert main(["default", "--set", "rigid_plastic.grid_mm=0.01", "--out", str(out)]) == 2
+    assert main(["default", "--model", "rigid-plastic", "--max-steps", "3", "--out", str(out)]) == 2
