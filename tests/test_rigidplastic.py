@@ -224,3 +224,29 @@ def test_run_cli_rigid_plastic(tmp_path):
     assert main(["default", "--model", "rigid-plastic", "--set", "numerics.cfl=0.2", "--out", str(out)]) == 2
     assert main(["default", "--set", "rigid_plastic.grid_mm=0.01", "--out", str(out)]) == 2
     assert main(["default", "--model", "rigid-plastic", "--max-steps", "3", "--out", str(out)]) == 2
+
+
+def test_sweep_both_models_two_rows_per_case(tmp_path):
+    from erosion import sweep
+
+    base = casemod.apply_set(casemod.load("study"), "target.spacing_mm", 0.05)
+    base = casemod.apply_set(base, "rigid_plastic.rtol", 1e-4)
+    cases = sweep.build_cases(base, {"impact.orientation_deg": [0, 90]})
+    rows = sweep.run_study(cases, tmp_path, workers=1, quiet=True, figures=True, model="both")
+    assert [(r["case_id"], r["model"]) for r in rows] == [(0, "sph"), (0, "rigid-plastic"), (1, "sph"),
+                                                          (1, "rigid-plastic")]
+    table = sweep.read_table(tmp_path / "sweep.csv")
+    assert [r["model"] for r in table] == ["sph", "rigid-plastic"] * 2
+    rp_rows = [r for r in table if r["model"] == "rigid-plastic"]
+    assert all(r["flow_pressure"] == pytest.approx(rp.flow_pressure_estimate("ofhc-copper")) for r in rp_rows)
+    assert rp_rows[0]["rake_angle_deg"] == pytest.approx(table[0]["rake_angle_deg"])  # the same placement
+    assert (tmp_path / "sweep_models.png").is_file() and (tmp_path / "sweep_energy_rake.png").is_file()
+    # a rigid-plastic key does not redo the SPH cases; a changed one redoes the rigid-plastic ones
+    stamp = (tmp_path / "cases" / cases[0].label / "summary.json").stat().st_mtime_ns
+    again = sweep.build_cases(casemod.apply_set(base, "rigid_plastic.rtol", 1e-5), {"impact.orientation_deg": [0, 90]})
+    assert sweep.finished(again[0], tmp_path / "cases" / again[0].label) is not None
+    assert sweep.finished(again[0], tmp_path / "cases" / (again[0].label + "_rp"), again[0].digest_rp) is None
+    assert (tmp_path / "cases" / cases[0].label / "summary.json").stat().st_mtime_ns == stamp
+    assert sweep.main(["--orientation", "0", "--model", "rigid-plastic", "--set", "numerics.cfl=0.2",
+                       "--out", str(tmp_path / "x")]) == 2
+    assert sweep.main(["--orientation", "0", "--set", "rigid_plastic.rtol=1e-5", "--out", str(tmp_path / "x")]) == 2

@@ -92,7 +92,7 @@ SCHEMA = {
         "flow_pressure": (float, 0.0, _NONNEG, "flow pressure P of the target [Pa]; 0 = 3 x its Johnson-Cook "
                           "flow stress at strain 0.08 and 1e5/s"),
         "grid_mm": (float, 0.0, _NONNEG, "spacing of the surface grid [mm]; 0 = particle size / 2000"),
-        "rtol": (float, 1.0e-7, ("in (0, 0.01]", lambda v: 0 < v <= 0.01), "relative tolerance of the integrator"),
+        "rtol": (float, 1.0e-6, ("in (0, 0.01]", lambda v: 0 < v <= 0.01), "relative tolerance of the integrator"),
     },
 }
 TOP_KEYS = {"name": (str, "case", None, "case name"), "description": (str, "", None, "free text")}

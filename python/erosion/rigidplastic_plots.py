@@ -133,3 +133,24 @@ def overlay(path, rows, xkey="orientation_deg", title=""):
     axs[0, 0].legend(fontsize=8)
     fig.suptitle(title or "SPH and rigid-plastic model against orientation", fontsize=10)
     _save(fig, Path(path))
+
+
+def sweep_figures(out, table) -> list:
+    """The figures of a sweep with rigid-plastic rows: the overlay (sweep_models.png) and, when
+    there are no SPH rows, the table's energy/rake and mechanism figures of the rigid-plastic rows."""
+    import sys
+
+    from . import sweep_plots
+
+    out = Path(out)
+    rows = [r for r in table if r.get("status") == "done"]
+    if not rows:
+        print("sweep figures: no finished case, nothing drawn", file=sys.stderr)
+        return []
+    lay = sweep_plots.Layout([r for r in table if r.get("model") == "rigid-plastic"])
+    xkey = lay.xkey
+    jobs = [("sweep_models.png", lambda: overlay(out / "sweep_models.png", rows, xkey=xkey))]
+    if all(r.get("model") == "rigid-plastic" for r in table):
+        jobs += [("sweep_energy_rake.png", lambda: sweep_plots.energy_rake(out, lay)),
+                 ("sweep_mechanisms.png", lambda: sweep_plots.mechanisms(out, lay))]
+    return sweep_plots.draw(out, jobs)

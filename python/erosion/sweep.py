@@ -45,6 +45,7 @@ COLUMNS = [
     ("case_id", "", "index of the case in the study"),
     ("label", "", "folder name under cases/"),
     ("status", "", "done | failed"),
+    ("model", "", "sph | rigid-plastic (--model; docs/rigid-plastic.md)"),
     ("particle", "", "shape of the particle"),
     ("material", "", "particle material"),
     ("orientation_deg", "deg", "initial orientation theta_i"),
@@ -72,6 +73,7 @@ COLUMNS = [
     ("n_steps", "", "time steps"),
     ("wall_time_s", "s", "wall time of the case"),
     ("threads", "", "OpenMP threads of the case"),
+    ("flow_pressure", "Pa", "flow pressure P of the rigid-plastic model"),
     ("error", "", "the failure, for a failed case"),
 ]
 
@@ -138,7 +140,11 @@ class StudyCase:
     digest: str = ""
 
     def __post_init__(self):
-        self.digest = hashlib.sha256(json.dumps(self.case, sort_keys=True).encode()).hexdigest()[:16]
+        # the SPH's digest leaves out what only the rigid-plastic model reads (a study made before
+        # that table existed resumes; --set rigid_plastic.* does not redo the SPH cases)
+        sph = {k: v for k, v in self.case.items() if k != "rigid_plastic"}
+        self.digest = hashlib.sha256(json.dumps(sph, sort_keys=True).encode()).hexdigest()[:16]
+        self.digest_rp = hashlib.sha256(json.dumps(self.case, sort_keys=True).encode()).hexdigest()[:16] + "-rp"
 
 
 def build_cases(base: dict, vary: dict, sets: dict | None = None) -> list:
@@ -174,7 +180,7 @@ def build_cases(base: dict, vary: dict, sets: dict | None = None) -> list:
 
 
 # ---------------------------------------------------------------- one case (runs in a worker)
-def run_one(case: dict, folder: str, threads: int, digest: str) -> dict:
+def run_one(case: dict, folder: str, threads: int, digest: str, model: str = "sph") -> dict:
     """Run one impact into folder; never raises: a failure comes back as a row."""
     t0 = time.perf_counter()
     try:
@@ -185,6 +191,12 @@ def run_one(case: dict, folder: str, threads: int, digest: str) -> dict:
         d.mkdir(parents=True, exist_ok=True)
         io.write_json(d / "case.json", {"digest": digest, "case": case})
         c = json.loads(json.dumps(case))
+        if model == "rigid-plastic":
+            from . import rigidplastic
+
+            summary = rigidplastic.run_case(c, d, figures=False)
+            summary["status"] = "done"
+            return summary
         c["output"]["gif"] = None  # the study draws its own figures
         resume = (d / "checkpoint.pkl").exists()
         summary = impact.run_impact(c, d, quiet=True, resume=resume)
@@ -205,11 +217,11 @@ def run_one(case: dict, folder: str, threads: int, digest: str) -> dict:
         return {"status": "failed", "error": msg, "wall_time_s": time.perf_counter() - t0}
 
 
-def finished(sc: StudyCase, folder: Path) -> dict | None:
+def finished(sc: StudyCase, folder: Path, digest: str | None = None) -> dict | None:
     """The summary of a case already done for the same resolved case, else None."""
     try:
         meta = json.loads((folder / "case.json").read_text())
-        if meta.get("digest") != sc.digest:
+        if meta.get("digest") != (digest or sc.digest):
             return None
         s = json.loads((folder / "summary.json").read_text())
     except (OSError, ValueError):
@@ -218,9 +230,10 @@ def finished(sc: StudyCase, folder: Path) -> dict | None:
     return s
 
 
-def row(sc: StudyCase, s: dict) -> dict:
+def row(sc: StudyCase, s: dict, model: str = "sph") -> dict:
     c = sc.case
-    r = {"case_id": sc.case_id, "label": sc.label, "status": s.get("status", "failed"),
+    r = {"case_id": sc.case_id, "label": sc.label if model == "sph" else sc.label + RP_SUFFIX,
+         "status": s.get("status", "failed"), "model": model,
          "particle": c["particle"]["shape"], "material": c["particle"]["material"],
          "orientation_deg": c["impact"]["orientation_deg"], "angle_deg": c["impact"]["angle_deg"],
          "speed": c["impact"]["speed"], "spacing_mm": c["target"]["spacing_mm"], "error": s.get("error", "")}
@@ -236,7 +249,7 @@ def row(sc: StudyCase, s: dict) -> dict:
 # ---------------------------------------------------------------- the table
 def write_table(out: Path, rows: list) -> None:
     cols = [c for c, _, _ in COLUMNS] + sorted({k for r in rows for k in r} - {c for c, _, _ in COLUMNS})
-    rows = sorted(rows, key=lambda r: r["case_id"])
+    rows = sorted(rows, key=lambda r: (r["case_id"], r.get("model", "sph") != "sph"))
     buf = _io.StringIO()
     w = csv.writer(buf)
     w.writerow(cols)
@@ -313,16 +326,51 @@ class StudyProgress:
 
 
 def run_study(cases: list, out, workers: int | None = None, threads: int = 1, scheduler: str | None = None,
-              quiet: bool = False, figures: bool = True, stop_after: int | None = None) -> list:
+              quiet: bool = False, figures: bool = True, stop_after: int | None = None, model: str = "sph") -> list:
     """Run (or resume) the study; returns the table rows. stop_after: run at most
-    this many new cases, then stop (for tests of resuming)."""
+    this many new cases, then stop (for tests of resuming). model: sph, rigid-plastic
+    or both (a row per case and model)."""
     out = Path(out)
     (out / "cases").mkdir(parents=True, exist_ok=True)
     with _StudyLock(out):
-        return _run_study(cases, out, workers, threads, scheduler, quiet, figures, stop_after)
+        rp_rows = _run_rigid_plastic(cases, out, quiet) if model in ("rigid-plastic", "both") else []
+        if model == "rigid-plastic":
+            write_table(out, rp_rows)
+            if figures:
+                from . import rigidplastic_plots
+
+                rigidplastic_plots.sweep_figures(out, rp_rows)
+            return rp_rows
+        table = _run_study(cases, out, workers, threads, scheduler, quiet, figures, stop_after, rp_rows)
+        if figures and rp_rows:
+            from . import rigidplastic_plots
+
+            rigidplastic_plots.sweep_figures(out, table)
+        return table
 
 
-def _run_study(cases, out, workers, threads, scheduler, quiet, figures, stop_after):
+RP_SUFFIX = "_rp"
+
+
+def _run_rigid_plastic(cases, out, quiet) -> list:
+    """The rigid-plastic rows, run here one after the other (a fraction of a second each)."""
+    rows = []
+    t0 = time.perf_counter()
+    for sc in cases:
+        folder = out / "cases" / (sc.label + RP_SUFFIX)
+        digest = sc.digest_rp
+        s = finished(sc, folder, digest)
+        if s is None:
+            s = run_one(sc.case, str(folder), 1, digest, model="rigid-plastic")
+        rows.append(row(sc, s, "rigid-plastic"))
+    if not quiet:
+        nf = sum(r["status"] != "done" for r in rows)
+        print(f"sweep: {len(rows)} rigid-plastic case(s) ({nf} failed) in {time.perf_counter() - t0:.1f} s",
+              file=sys.stderr)
+    return rows
+
+
+def _run_study(cases, out, workers, threads, scheduler, quiet, figures, stop_after, extra_rows=()):
     io.write_json(out / "study.json", {"cases": [{"case_id": sc.case_id, "label": sc.label, "values": sc.values,
                                                   "digest": sc.digest} for sc in cases]})
     prog = StudyProgress(len(cases), quiet)
@@ -350,7 +398,7 @@ def _run_study(cases, out, workers, threads, scheduler, quiet, figures, stop_aft
         else:
             prog.failed += 1
         prog.update(sc.label, s.get("status", "?") if s.get("status") == "done" else s.get("error", "failed"))
-        write_table(out, list(rows.values()))
+        write_table(out, list(rows.values()) + list(extra_rows))
 
     if todo:
         args = [(sc.case, str(out / "cases" / sc.label), threads, sc.digest) for sc in todo]
@@ -361,13 +409,13 @@ def _run_study(cases, out, workers, threads, scheduler, quiet, figures, stop_aft
                 collect(sc, run_one(*a))
         else:
             _run_pool(todo, args, collect, workers)
-    write_table(out, list(rows.values()))
+    write_table(out, list(rows.values()) + list(extra_rows))
     table = [rows[k] for k in sorted(rows)]
     if figures and any(r["status"] == "done" for r in table):
         from . import sweep_plots
 
         sweep_plots.study_figures(out, table)
-    return table
+    return sorted(table + list(extra_rows), key=lambda r: (r["case_id"], r.get("model", "sph") != "sph"))
 
 
 def _run_pool(todo, args, collect, workers):
@@ -486,6 +534,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--threads", type=int, default=1, help="OpenMP threads per case (default 1)")
     p.add_argument("--scheduler", default=None,
                    help="Dask scheduler address (tcp://host:8786), or 'local[:N]' for a local Dask cluster")
+    p.add_argument("--model", default="sph", choices=("sph", "rigid-plastic", "both"),
+                   help="the SPH (default), the rigid-plastic model, or both (two rows per case)")
     p.add_argument("--list", action="store_true", help="print the cases and exit")
     p.add_argument("--figures-only", action="store_true", help="redraw the figures from OUT and exit")
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
@@ -541,7 +591,12 @@ def main(argv=None) -> int:
             vary[k] = parse_values(k, spec)
         if not any(k != "particle" for k in vary):  # the paper's orientation sweep by default
             vary["impact.orientation_deg"] = parse_values("orientation", "-180:180:30")
-        cases = build_cases(base, vary, _parse_sets(args.set))
+        sets = _parse_sets(args.set)
+        cases = build_cases(base, vary, sets)
+        from . import rigidplastic
+
+        for sc in cases[:1]:
+            rigidplastic.check_keys(sc.case, args.model, [*sets, *(k for k in vary if k != "particle")])
         out = Path(args.out or os.path.join("runs", f"sweep-{base['name']}"))
         if args.list:
             for sc in cases:
@@ -551,12 +606,18 @@ def main(argv=None) -> int:
             from . import sweep_plots
 
             table = read_table(out / "sweep.csv")
-            sweep_plots.study_figures(out, table)
+            sph = [r for r in table if r.get("model", "sph") in ("sph", "")]
+            if sph:
+                sweep_plots.study_figures(out, sph)
+            if len(sph) < len(table):
+                from . import rigidplastic_plots
+
+                rigidplastic_plots.sweep_figures(out, table)
             print(f"figures in {out}")
             return 0
         t0 = time.perf_counter()
         table = run_study(cases, out, workers=args.workers, threads=args.threads, scheduler=args.scheduler,
-                          quiet=args.quiet, figures=not args.no_figures)
+                          quiet=args.quiet, figures=not args.no_figures, model=args.model)
     except (SweepError, casemod.CaseError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -568,10 +629,10 @@ def main(argv=None) -> int:
           f"table {out / 'sweep.csv'} and {out / 'sweep.h5'}")
     for r in table:
         if r["status"] == "done":
-            print(f"  {r['label']:28s} rake {r['rake_angle_deg']:7.2f}  omega {r['rebound_omega']:10.0f}  "
+            print(f"  {r['label']:31s} rake {r['rake_angle_deg']:7.2f}  omega {r['rebound_omega']:10.0f}  "
                   f"loss {r['energy_loss']:.3f}  depth {r['crater_depth'] * 1e6:6.1f} um  {r['mechanism']}")
         else:
-            print(f"  {r['label']:28s} FAILED: {r['error']}")
+            print(f"  {r['label']:31s} FAILED: {r['error']}")
     return 1 if nf else 0
 
 

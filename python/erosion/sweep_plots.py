@@ -718,6 +718,11 @@ def study_figures(out, table) -> list:
             ("sweep_mechanisms.png", lambda: mechanisms(out, lay)),
             ("sweep_trajectories.png", lambda: trajectories(out, lay, data)),
             ("sweep_omega.png", lambda: omega(out, lay, data))]
+    return draw(out, jobs)
+
+
+def draw(out: Path, jobs) -> list:
+    """Run the figure jobs [(file name, callable), ...]; a failure is reported and the rest drawn."""
     written = []
     for name, job in jobs:
         try:
