@@ -124,6 +124,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="print the estimate of an impact case (nodes, memory, steps, time) and exit without running")
     p.add_argument("--max-memory-gib", type=float, default=None, metavar="GIB",
                    help="memory limit of an impact case (the key limits.memory_gib, default 4)")
+    p.add_argument("--model", default="sph", choices=("sph", "rigid-plastic"),
+                   help="impact cases: the SPH (default) or the rigid-plastic model (docs/rigid-plastic.md)")
     p.add_argument("--quiet", action="store_true", help="no progress output")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--version", action="version", version=f"erosion {__version__}")
@@ -168,9 +170,23 @@ def main(argv=None) -> int:
             from .impact import Interrupted, run_impact, write_deck as write_impact_deck
 
             c = casemod.load(name)
+            from . import rigidplastic
+
+            if args.model == "rigid-plastic":
+                bad = [f for f, v in (("--max-steps", args.max_steps), ("--deck", args.deck), ("--resume", args.resume),
+                                      ("--threads", args.threads), ("--dry-run", args.dry_run),
+                                      ("--max-memory-gib", args.max_memory_gib)) if v]
+                if bad:
+                    raise CaseError(f"{', '.join(bad)}: not used by the rigid-plastic model")
+                c = casemod.apply_sets(c, overrides)
+                rigidplastic.check_keys(c, args.model, overrides)
+                summary = rigidplastic.run_case(c, out, figures=not args.no_figures)
+                rigidplastic.print_summary(summary, out)
+                return 0
             if args.max_steps is not None:
                 overrides["numerics.max_steps"] = int(args.max_steps)
             c = casemod.apply_sets(c, overrides)
+            rigidplastic.check_keys(c, args.model, overrides)
             if args.no_figures:
                 c["output"]["gif"] = None
             if args.dry_run:
@@ -191,6 +207,8 @@ def main(argv=None) -> int:
             return 0
         if args.dry_run or args.max_memory_gib is not None:
             raise CaseError(f"--dry-run and --max-memory-gib are options of the impact cases, not of {name!r}")
+        if args.model != "sph":
+            raise CaseError(f"--model {args.model}: for impact cases only, not {name!r}")
         if name in VERIFICATION:
             if args.deck:
                 raise CaseError(f"--deck is available for the fluid cases ({', '.join(CASES)}), not {name!r}")
