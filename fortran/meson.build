@@ -10,6 +10,7 @@ core_sources = files(
   'sph_integrator.f90',
   'sph_eos.f90',
   'sph_strength.f90',
+  'sph_damage.f90',
   'sph_solid.f90',
   'sph_contact.f90',
   'sph_solid_integrator.f90',

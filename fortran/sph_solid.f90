@@ -17,6 +17,10 @@
 !>   normal n_i of a target node used by the contact (paper Eq. 8).
 !> Particle types: itype > 0 material that moves; itype = 0 material held
 !> fixed (the boundary layers: v = 0, but rho, e, tau evolve).
+!> With damage (cfg%damage = DAMAGE_JOHNSON_COOK, sph_damage) a failed node
+!> (D >= 1) has p >= 0 and no deviator, and a pair with a failed node carries
+!> only the compressive pressures (no shear, no tension, no artificial stress)
+!> and the viscosity.
 module sph_solid
   use sph_kinds, only: rk, pi
   use sph_status, only: status_t, status_set, status_ok, SPH_ERR_INPUT
@@ -27,13 +31,16 @@ module sph_solid
   implicit none
   private
   public :: solid_config_t, solid_work_t, solid_check, solid_rates, solid_energy_rate, solid_yield_stress, &
-            EOS_KIND_MG, EOS_KIND_LINEAR, STRENGTH_ELASTIC, STRENGTH_JOHNSON_COOK, STRENGTH_PERFECT
+            EOS_KIND_MG, EOS_KIND_LINEAR, STRENGTH_ELASTIC, STRENGTH_JOHNSON_COOK, STRENGTH_PERFECT, &
+            DAMAGE_NONE, DAMAGE_JOHNSON_COOK
 
   integer, parameter :: EOS_KIND_MG = 1 !< Hugoniot polynomial form (PHYSICS.md sec. 1)
   integer, parameter :: EOS_KIND_LINEAR = 2        !< p = rho0 c0^2 (rho/rho0 - 1) (GMS 2001 rings)
   integer, parameter :: STRENGTH_ELASTIC = 0  !< no yield
   integer, parameter :: STRENGTH_JOHNSON_COOK = 1
   integer, parameter :: STRENGTH_PERFECT = 2  !< perfectly plastic, sigma_y = jc_a
+  integer, parameter :: DAMAGE_NONE = 0
+  integer, parameter :: DAMAGE_JOHNSON_COOK = 1 !< Johnson-Cook 1985 failure strain (sph_damage)
 
   !> Material and numerics of a solid run.
   type :: solid_config_t
@@ -53,6 +60,8 @@ module sph_solid
     real(rk) :: t_ref = 298.0_rk, t_melt = 1356.0_rk, eps_rate_0 = 1.0_rk
     real(rk) :: cv = 383.0_rk, beta_tq = 0.9_rk
     real(rk) :: cfl = 0.3_rk
+    integer :: damage = DAMAGE_NONE
+    real(rk) :: jc_d1 = 0.54_rk, jc_d2 = 4.89_rk, jc_d3 = -3.03_rk, jc_d4 = 0.014_rk, jc_d5 = 1.12_rk
   end type solid_config_t
 
   !> Scratch of the solid rates, kept between steps of one advance call.
@@ -79,6 +88,8 @@ module sph_solid
     integer, allocatable :: blo(:), bhi(:), bjmax(:), boff(:), bfirst(:)
     real(rk), allocatable :: pool(:)      !< the windows of nc components: block b's at nc*boff(b)
     real(rk), allocatable :: x2(:, :), v2(:, :) !< (2, n) x and v with y = 0, for the pair loops in 1D
+    logical, allocatable :: failed(:)     !< (n) D >= 1 (set from the damage in solid_rates)
+    logical :: any_failed = .false.
   end type solid_work_t
 
   !> Blocks of the pair sums (results are the same for any thread count up to this)
@@ -106,6 +117,12 @@ contains
       'solid: art_stress needs as_dp (the initial particle spacing) > 0')
     if (cfg%strength /= STRENGTH_ELASTIC .and. .not. cfg%cv > 0.0_rk) call status_set(st, SPH_ERR_INPUT, &
       'solid: cv must be > 0')
+    if (cfg%damage /= DAMAGE_NONE .and. cfg%damage /= DAMAGE_JOHNSON_COOK) call status_set(st, SPH_ERR_INPUT, &
+      'solid: damage must be 0 (none) or 1 (Johnson-Cook)')
+    if (cfg%damage /= DAMAGE_NONE .and. cfg%strength == STRENGTH_ELASTIC) call status_set(st, SPH_ERR_INPUT, &
+      'solid: damage needs a plastic strength (strength 1 or 2)')
+    if (cfg%damage /= DAMAGE_NONE .and. .not. (cfg%t_melt > cfg%t_ref .and. cfg%eps_rate_0 > 0.0_rk)) &
+      call status_set(st, SPH_ERR_INPUT, 'solid: damage needs t_melt > t_ref and eps_rate_0 > 0')
   end subroutine solid_check
 
   !> Current flow stress of one particle.
@@ -127,10 +144,11 @@ contains
     type(solid_work_t), intent(inout) :: ws
     integer, intent(in) :: n, npairs
     if (allocated(ws%lgrad)) then
-      if (size(ws%lgrad, 2) /= n) deallocate (ws%lgrad, ws%normal, ws%sig, ws%rart, ws%xsph, ws%rinv, ws%s2, ws%vol)
+      if (size(ws%lgrad, 2) /= n) deallocate (ws%lgrad, ws%normal, ws%sig, ws%rart, ws%xsph, ws%rinv, ws%s2, ws%vol, &
+                                              ws%failed)
     end if
     if (.not. allocated(ws%lgrad)) allocate (ws%lgrad(4, n), ws%normal(2, n), ws%sig(3, n), ws%rart(3, n), &
-                                              ws%xsph(2, n), ws%rinv(n), ws%s2(3, n), ws%vol(n))
+                                              ws%xsph(2, n), ws%rinv(n), ws%s2(3, n), ws%vol(n), ws%failed(n))
     if (allocated(ws%kw)) then
       if (size(ws%kw, 2) < npairs) deallocate (ws%kw, ws%fpair)
     end if
@@ -217,7 +235,9 @@ contains
   !> the viscosity), and ws%normal for the contact. The energy rate is
   !> solid_energy_rate's, once the time-centred velocity is known; it reuses
   !> the pair forces A_ij . grad_i W kept here (ws%fpair).
-  subroutine solid_rates(cfg, n, x, v, mass, rho, e, tau, h, itype, dv, drho, dtau, p, c, ws, st)
+  !> dmg (optional, with cfg%damage /= 0): the damage; nodes with dmg >= 1
+  !> are failed (their tau must be zero on entry).
+  subroutine solid_rates(cfg, n, x, v, mass, rho, e, tau, h, itype, dv, drho, dtau, p, c, ws, st, dmg)
     type(solid_config_t), intent(in) :: cfg
     integer, intent(in) :: n
     real(rk), intent(in) :: x(cfg%dim, n), v(cfg%dim, n), mass(n), rho(n), e(n), tau(4, n), h(n)
@@ -226,6 +246,7 @@ contains
     real(rk), intent(inout) :: p(n), c(n)
     type(solid_work_t), intent(inout) :: ws
     type(status_t), intent(inout) :: st
+    real(rk), intent(in), optional :: dmg(n)
     integer :: i, dim, as_ni
     real(rk) :: hmean, wdp_inv
     logical :: rebuilt
@@ -237,6 +258,11 @@ contains
     if (.not. status_ok(st)) return
     if (rebuilt) call blocks_setup(ws, n)
     call work_setup(ws, n, ws%nl%npairs)
+    ws%any_failed = .false.
+    if (cfg%damage /= DAMAGE_NONE .and. present(dmg)) then
+      ws%failed(:) = dmg >= 1.0_rk
+      ws%any_failed = any(ws%failed)
+    end if
     as_ni = 0
     wdp_inv = 0.0_rk
     if (cfg%art_stress) then
@@ -329,6 +355,9 @@ contains
     do i = 1, n
       drho(i) = -rho(i)*(ws%lgrad(1, i) + ws%lgrad(4, i))
       call solid_eos(cfg, rho(i), e(i), p(i), c(i))
+      if (ws%any_failed) then
+        if (ws%failed(i)) p(i) = max(p(i), 0.0_rk)  ! a failed node carries no tension
+      end if
       c(i) = sqrt(c(i)**2 + 4.0_rk*cfg%shear_modulus/(3.0_rk*rho(i)))
       lmat(1, 1) = ws%lgrad(1, i)
       lmat(1, 2) = ws%lgrad(2, i)
@@ -358,7 +387,7 @@ contains
     do b = 1, ws%nblk
       call pass2_block(ws%blo(b), ws%bhi(b), ws%bjmax(b), n, cfg, as_ni, wdp_inv, x, v, h, rho, mass, c, &
                        ws%sig, ws%rinv, ws%s2, ws%rart, ws%nl%start, ws%nl%nbr, ws%kw, ws%fpair, &
-                       ws%pool(2*ws%boff(b) + 1:2*ws%boff(b + 1)))
+                       ws%pool(2*ws%boff(b) + 1:2*ws%boff(b + 1)), ws%any_failed, ws%failed, p)
     end do
     !$omp end do
     !$omp do schedule(static)
@@ -469,8 +498,10 @@ contains
 
   !> Pass 2 over the particles ilo..ihi of one block: A_ij of each pair (kept
   !> for the energy) and the momentum sums into the block's window win(:, ilo:jhi).
+  !> With anyf, a pair with a failed node (failed(i) or failed(j)) carries only
+  !> the compressive parts max(p, 0) of both pressures, and the viscosity.
   subroutine pass2_block(ilo, ihi, jhi, n, cfg, as_ni, wdp_inv, x, v, h, rho, mass, c, sig, rinv, s2, rart, &
-                         start, nbr, kw, fpair, win)
+                         start, nbr, kw, fpair, win, anyf, failed, p)
     integer, intent(in) :: ilo, ihi, jhi, n, as_ni
     type(solid_config_t), intent(in) :: cfg
     real(rk), intent(in) :: wdp_inv, x(2, n), v(2, n), h(n), rho(n), mass(n), c(n)
@@ -479,8 +510,11 @@ contains
     real(rk), intent(in) :: kw(2, *)
     real(rk), intent(inout) :: fpair(2, *)
     real(rk), intent(out) :: win(2, ilo:jhi)
+    logical, intent(in) :: anyf, failed(n)
+    real(rk), intent(in) :: p(n)
     integer :: i, j, k
-    real(rk) :: dx(2), dw(2), dvv(2), vi(2), fi(2), fij(2), aij(3), fn, vr, rr, mh, rbar, hinv, muv, piv
+    real(rk) :: dx(2), dw(2), dvv(2), vi(2), fi(2), fij(2), aij(3), fn, vr, rr, mh, rbar, hinv, muv, piv, pc
+    logical :: broken
 
     win = 0.0_rk
     do i = ilo, ihi
@@ -491,12 +525,22 @@ contains
         dx = x(:, i) - x(:, j)
         dw = kw(1, k)*dx
         dvv = v(:, j) - vi
-        if (cfg%form == 1) then
+        broken = .false.
+        if (anyf) broken = failed(i) .or. failed(j)
+        if (broken) then
+          ! across a failed pair: compression only, isotropic
+          if (cfg%form == 1) then
+            pc = -(max(p(i), 0.0_rk) + max(p(j), 0.0_rk))*(rinv(i)*rinv(j))
+          else
+            pc = -(max(p(i), 0.0_rk)*rinv(i)**2 + max(p(j), 0.0_rk)*rinv(j)**2)
+          end if
+          aij = [pc, pc, 0.0_rk]
+        else if (cfg%form == 1) then
           aij = (sig(:, i) + sig(:, j))*(rinv(i)*rinv(j))
         else
           aij = s2(:, i) + s2(:, j)
         end if
-        if (cfg%art_stress) then
+        if (cfg%art_stress .and. .not. broken) then
           fn = kw(2, k)*wdp_inv
           if (as_ni == 4) then
             fn = fn*fn

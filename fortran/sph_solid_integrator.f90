@@ -9,12 +9,17 @@
 !> After each stress update the radial return (von Mises, Johnson-Cook flow
 !> stress) brings tau back to the yield surface; the plastic strain, its rate
 !> and the temperature (plastic work, Taylor-Quinney factor) follow.
+!> With damage (cfg%damage = DAMAGE_JOHNSON_COOK) each plastic increment adds
+!> deps_p / eps_f to the damage D (sph_damage, at the pressure of this step's
+!> rates and the returned von Mises stress); at D >= 1 the node has failed:
+!> D is held at 1, tau = 0 and the plastic strain stops growing.
 module sph_solid_integrator
   use sph_kinds, only: rk
   use sph_status, only: status_t, status_set, status_ok, SPH_ERR_INPUT, SPH_ERR_NONFINITE, SPH_ERR_RUNAWAY
   use sph_solid, only: solid_config_t, solid_work_t, solid_check, solid_rates, solid_energy_rate, solid_yield_stress, &
-                       STRENGTH_ELASTIC
-  use sph_strength, only: radial_return, plastic_heating
+                       STRENGTH_ELASTIC, DAMAGE_NONE
+  use sph_strength, only: radial_return, plastic_heating, von_mises
+  use sph_damage, only: jc_damage_increment
   use sph_contact, only: body_t, contact_forces, BODY_NONE, BODY_FREE, BODY_PRESCRIBED
   implicit none
   private
@@ -30,10 +35,11 @@ contains
   !> step s: time, dt, body xc, yc, vx, vy, theta, omega, fx, fy, torque,
   !> contact count, target kinetic energy, target internal energy, force on
   !> the fixed layers (x, y), largest contact penetration, and the bit mask of
-  !> the polygon vertices in contact (bit v: vertex v + 1).
+  !> the polygon vertices in contact (bit v: vertex v + 1). dmg: the damage D
+  !> of each node, needed when cfg%damage /= DAMAGE_NONE (not touched otherwise).
   subroutine solid_advance(cfg, n, x, v, mass, rho, e, p, c, h, itype, tau, eps_p, eps_rate, temp, &
                            dv, drho, de, dtau, tcon, body, istep, time, dt_prev, nsteps, dt_fixed, dt_max, &
-                           box, hist, st)
+                           box, hist, st, dmg)
     type(solid_config_t), intent(in) :: cfg
     integer, intent(in) :: n, itype(n), nsteps
     real(rk), intent(inout) :: x(cfg%dim, n), v(cfg%dim, n), mass(n), rho(n), e(n), p(n), c(n), h(n)
@@ -46,6 +52,7 @@ contains
     real(rk), intent(in) :: dt_fixed, dt_max, box(4)
     real(rk), intent(out) :: hist(NHIST, nsteps)
     type(status_t), intent(inout) :: st
+    real(rk), intent(inout), optional :: dmg(n)
     type(solid_work_t) :: ws
     real(rk), allocatable :: vp(:, :), rhop(:), ep(:), taup(:, :), fnode(:, :), vbar(:, :), bsum(:, :)
     integer, allocatable :: idxbuf(:), bbad(:, :)
@@ -53,6 +60,7 @@ contains
     integer :: s, i, m, dim, ibad, b, nb
     real(rk) :: ekin, eint
     character(len=200) :: buf
+    logical :: dmgon, failed
 
     dim = cfg%dim
     hist = 0.0_rk
@@ -62,6 +70,8 @@ contains
     if (body%mode /= BODY_NONE .and. dim /= 2) call status_set(st, SPH_ERR_INPUT, 'a rigid body needs dim = 2')
     if (body%mode == BODY_FREE .and. .not. (body%mass > 0.0_rk .and. body%inertia > 0.0_rk)) &
       call status_set(st, SPH_ERR_INPUT, 'body mass and inertia must be > 0')
+    dmgon = cfg%damage /= DAMAGE_NONE
+    if (dmgon .and. .not. present(dmg)) call status_set(st, SPH_ERR_INPUT, 'damage: the damage array is missing')
     if (.not. status_ok(st)) return
     allocate (vp(dim, n), rhop(n), ep(n), taup(4, n), fnode(2, n), vbar(dim, n), idxbuf(256))
     ! The sums of the history and the state check go by fixed blocks of particles, added
@@ -87,6 +97,9 @@ contains
           rhop(i) = rho(i) + half*drho(i)
           ep(i) = e(i) + half*de(i)
           taup(:, i) = tau(:, i) + half*dtau(:, i)
+          if (dmgon) then
+            if (dmg(i) >= 1.0_rk) taup(:, i) = 0.0_rk
+          end if
           if (cfg%strength /= STRENGTH_ELASTIC) then
             sy = solid_yield_stress(cfg, eps_p(i), eps_rate(i), temp(i))
             call radial_return(taup(1, i), taup(2, i), taup(3, i), taup(4, i), sy, cfg%shear_modulus, deps)
@@ -106,7 +119,11 @@ contains
         body%omega = body%omega + half*body%torque/body%inertia
       end if
 
-      call solid_rates(cfg, n, x, vp, mass, rhop, ep, taup, h, itype, dv, drho, dtau, p, c, ws, st)
+      if (dmgon) then
+        call solid_rates(cfg, n, x, vp, mass, rhop, ep, taup, h, itype, dv, drho, dtau, p, c, ws, st, dmg)
+      else
+        call solid_rates(cfg, n, x, vp, mass, rhop, ep, taup, h, itype, dv, drho, dtau, p, c, ws, st)
+      end if
       if (.not. status_ok(st)) return
 
       ! Time step.
@@ -158,7 +175,7 @@ contains
       call solid_energy_rate(cfg, n, mass, vbar, de, ws)
 
       ! Corrector and plasticity; the energies of the history and the state check.
-      !$omp parallel do default(shared) private(b, i, sy, deps, ekin, eint) schedule(static)
+      !$omp parallel do default(shared) private(b, i, sy, deps, ekin, eint, failed) schedule(static)
       do b = 1, nb
         ekin = 0.0_rk
         eint = 0.0_rk
@@ -167,11 +184,27 @@ contains
           rho(i) = rho(i) + dtbar*drho(i)
           e(i) = e(i) + dtbar*de(i)
           tau(:, i) = tau(:, i) + dtbar*dtau(:, i)
-          if (cfg%strength /= STRENGTH_ELASTIC) then
+          failed = .false.
+          if (dmgon) failed = dmg(i) >= 1.0_rk
+          if (failed) then
+            tau(:, i) = 0.0_rk
+            eps_rate(i) = 0.0_rk
+          else if (cfg%strength /= STRENGTH_ELASTIC) then
             sy = solid_yield_stress(cfg, eps_p(i), eps_rate(i), temp(i))
             call radial_return(tau(1, i), tau(2, i), tau(3, i), tau(4, i), sy, cfg%shear_modulus, deps)
             eps_p(i) = eps_p(i) + deps
             eps_rate(i) = deps/dtbar
+            if (dmgon) then
+              ! at this step's pressure (the rates' EOS) and the returned von Mises stress
+              dmg(i) = dmg(i) + jc_damage_increment(deps, p(i), von_mises(tau(1, i), tau(2, i), tau(3, i), &
+                                                    tau(4, i)), eps_rate(i), temp(i), cfg%jc_d1, cfg%jc_d2, &
+                                                    cfg%jc_d3, cfg%jc_d4, cfg%jc_d5, cfg%t_ref, cfg%t_melt, &
+                                                    cfg%eps_rate_0)
+              if (dmg(i) >= 1.0_rk) then
+                dmg(i) = 1.0_rk
+                tau(:, i) = 0.0_rk
+              end if
+            end if
             temp(i) = temp(i) + plastic_heating(sy, deps, rho(i), cfg%cv, cfg%beta_tq)
           end if
           if (itype(i) > 0) then

@@ -20,7 +20,7 @@ def program(tmp_path_factory):
     if fc is None:
         pytest.skip("gfortran is not installed")
     d = tmp_path_factory.mktemp("mlaws")
-    srcs = [FORTRAN / f for f in ("sph_kinds.f90", "sph_eos.f90", "sph_strength.f90")]
+    srcs = [FORTRAN / f for f in ("sph_kinds.f90", "sph_eos.f90", "sph_strength.f90", "sph_damage.f90")]
     srcs.append(FORTRAN / "tests" / "test_material_laws.f90")
     exe = d / "test_material_laws"
     r = subprocess.run([fc, "-std=f2008", "-O2", "-fimplicit-none", *map(str, srcs), "-o", str(exe)],
@@ -40,5 +40,7 @@ def test_material_laws_program(program):
     names = " ".join(lines)
     for check in ("mg_p_compression", "mg_p_tension", "jc_eps0.1_rate1e4", "jc_T1400_melted",
                   "uniaxial_sigma_xx_first_yield", "pure_shear_tau_xy_first_yield", "uniaxial_max_vm",
-                  "uniaxial_heating"):
+                  "uniaxial_heating", "damage_tension_eps_f_third", "damage_shear_eps_f_d1_d2",
+                  "damage_shear_rate_factor", "damage_shear_temperature_factor", "damage_elastic_zero",
+                  "damage_compression_zero"):
         assert check in names, f"check {check} missing from the program's output"

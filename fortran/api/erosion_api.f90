@@ -193,13 +193,15 @@ end subroutine api_fluid_advance
 !> clock = [steps done, time, dt of the last step]; bstate = [xc, yc, vx, vy,
 !> theta, omega, fx, fy, torque, contacts] of the body; hist(18, nsteps) as
 !> in sph_solid_integrator. Integers: body_mode 0 none, 1 free, 2 prescribed.
+!> damage 0 none, 1 Johnson-Cook (constants jc_d1..jc_d5, per-node damage dmg(n);
+!> dmg is not touched with damage 0).
 subroutine api_solid_advance(dim, n, nb, x, v, mass, rho, e, p, c, h, itype, tau, eps_p, eps_rate, temp, &
                              dv, drho, de, dtau, tcon, clock, nsteps, dt_fixed, dt_max, box, &
                              skf, form, alpha, beta, etq, art_stress, as_eps, as_n, as_dp, xsph, xsph_eps, &
                              eos, rho0, c0, s, gamma0, shear_modulus, strength, jc_a, jc_b, jc_n, jc_c, jc_m, &
                              t_ref, t_melt, eps_rate_0, cv, beta_tq, cfl, &
                              body_mode, pb, nbf, corner, hb, body_mass, body_inertia, chi, mu, contact_model, bstate, &
-                             hist, ierr, errmsg)
+                             hist, ierr, errmsg, damage, jc_d1, jc_d2, jc_d3, jc_d4, jc_d5, dmg)
   use iso_c_binding, only: c_double
   use sph_status, only: status_t
   use sph_solid, only: solid_config_t
@@ -224,6 +226,9 @@ subroutine api_solid_advance(dim, n, nb, x, v, mass, rho, e, p, c, h, itype, tau
   real(c_double), intent(out) :: hist(18, nsteps)
   integer, intent(out) :: ierr
   character(len=512), intent(out) :: errmsg
+  integer, intent(in) :: damage
+  real(c_double), intent(in) :: jc_d1, jc_d2, jc_d3, jc_d4, jc_d5
+  real(c_double), intent(inout) :: dmg(n)
   !f2py threadsafe
   type(solid_config_t) :: cfg
   type(body_t) :: body
@@ -235,7 +240,8 @@ subroutine api_solid_advance(dim, n, nb, x, v, mass, rho, e, p, c, h, itype, tau
                        eos=eos, rho0=rho0, c0=c0, s=s, gamma0=gamma0, &
                        shear_modulus=shear_modulus, strength=strength, jc_a=jc_a, jc_b=jc_b, jc_n=jc_n, &
                        jc_c=jc_c, jc_m=jc_m, t_ref=t_ref, t_melt=t_melt, eps_rate_0=eps_rate_0, cv=cv, &
-                       beta_tq=beta_tq, cfl=cfl)
+                       beta_tq=beta_tq, cfl=cfl, damage=damage, jc_d1=jc_d1, jc_d2=jc_d2, jc_d3=jc_d3, &
+                       jc_d4=jc_d4, jc_d5=jc_d5)
   body%mode = body_mode
   body%nb = nb
   allocate (body%pb(2, nb), body%nbf(2, nb), body%corner(nb))
@@ -263,7 +269,7 @@ subroutine api_solid_advance(dim, n, nb, x, v, mass, rho, e, p, c, h, itype, tau
     return
   end if
   call solid_advance(cfg, n, x, v, mass, rho, e, p, c, h, itype, tau, eps_p, eps_rate, temp, dv, drho, de, &
-                     dtau, tcon, body, istep, time, dt_prev, nsteps, dt_fixed, dt_max, box, hist, st)
+                     dtau, tcon, body, istep, time, dt_prev, nsteps, dt_fixed, dt_max, box, hist, st, dmg)
   clock = [real(istep, c_double), time, dt_prev]
   bstate = [body%xc, body%vc, body%theta, body%omega, body%force, body%torque, real(body%ncontact, c_double)]
   ierr = st%code

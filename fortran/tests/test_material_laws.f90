@@ -11,6 +11,7 @@ program test_material_laws
                      eos_weakly_compressible, eos_mie_gruneisen, mg_c2_floor_fraction
   use sph_strength, only: johnson_cook_flow_stress, jaumann_rate, radial_return, von_mises, &
                           plastic_heating, artificial_stress
+  use sph_damage, only: jc_failure_strain, jc_damage_increment
   implicit none
 
   ! OFHC copper (PHYSICS.md section 3)
@@ -20,6 +21,9 @@ program test_material_laws
   real(rk), parameter :: t_ref = 298.0_rk, t_melt = 1356.0_rk, rate0 = 1.0_rk
   real(rk), parameter :: shear_g = 46.0e9_rk, cv = 383.0_rk, beta_tq = 0.9_rk
   real(rk), parameter :: bulk_k = 139.0e9_rk
+  ! Johnson-Cook 1985 failure constants of OFHC copper
+  real(rk), parameter :: jc_d1 = 0.54_rk, jc_d2 = 4.89_rk, jc_d3 = -3.03_rk, jc_d4 = 0.014_rk, jc_d5 = 1.12_rk
+  integer, parameter :: LOAD_TENSION = 1, LOAD_SHEAR = 2, LOAD_UNIAXIAL_STRAIN = 3
 
   integer :: n_pass, n_fail
 
@@ -35,6 +39,7 @@ program test_material_laws
   call test_rigid_spin()
   call test_radial_return_melt()
   call test_artificial_stress()
+  call test_damage_points()
 
   write (*, '(i0,a,i0,a)') n_pass, ' passed, ', n_fail, ' failed'
   if (n_fail > 0) error stop 1
@@ -447,5 +452,149 @@ contains
     call check('art_stress_isotropic_xx', r(1), -eps*3.0e6_rk/rho**2, 1.0e-15_rk, 0.0_rk)
     call check('art_stress_isotropic_xy', r(3), 0.0_rk, 0.0_rk, 0.0_rk)
   end subroutine test_artificial_stress
+
+  !> Johnson-Cook damage of single material points (no SPH) with copper's
+  !> Johnson-Cook flow stress (hardening, no heating: the temperature is
+  !> held at its value), driven at a constant equivalent strain rate:
+  !> * uniaxial tension (3D, lateral stresses held at zero by bisection on the
+  !>   lateral strain rate each step): the triaxiality that comes out is 1/3
+  !>   and the node fails at eps_f(1/3) = D1 + D2 exp(D3/3);
+  !> * pure shear (plane, p = 0): fails at D1 + D2;
+  !> * pure shear at 1e3 /s: the ratio to the quasi-static failure strain is
+  !>   1 + D4 ln(eps_dot*) (eps_dot* the plastic rate at failure);
+  !> * pure shear at T* = 1/2: the ratio is 1 + D5/2;
+  !> * elastic tension (half the yield strain): D = 0;
+  !> * uniaxial strain compression (sigma* < -1/3, below the cut-off): D = 0.
+  subroutine test_damage_points()
+    real(rk) :: eps_fail, triax, rate_p, d_end, ref_shear, t_half
+    ! pointwise values (hand: 30-digit arithmetic)
+    call check('jc_eps_f_triax_third', jc_failure_strain(1.0_rk/3.0_rk, 1.0_rk, t_ref, jc_d1, jc_d2, jc_d3, jc_d4, &
+               jc_d5, t_ref, t_melt, rate0), 2.32103081010474903361195638567_rk, 1.0e-14_rk, 0.0_rk)
+    call check('jc_eps_f_rate1e3_T_half', jc_failure_strain(0.0_rk, 1.0e3_rk, t_ref + 0.5_rk*(t_melt - t_ref), &
+               jc_d1, jc_d2, jc_d3, jc_d4, jc_d5, t_ref, t_melt, rate0), 9.2899989878408264115675432846_rk, &
+               1.0e-14_rk, 0.0_rk)
+    call check('jc_eps_f_slow_rate_floor', jc_failure_strain(0.0_rk, 1.0e-3_rk, t_ref, jc_d1, jc_d2, jc_d3, jc_d4, &
+               jc_d5, t_ref, t_melt, rate0), jc_d1 + jc_d2, 1.0e-15_rk, 0.0_rk)
+    call check('jc_damage_below_cutoff', jc_damage_increment(0.1_rk, 2.0e8_rk, 1.0e8_rk, 1.0_rk, t_ref, jc_d1, &
+               jc_d2, jc_d3, jc_d4, jc_d5, t_ref, t_melt, rate0), 0.0_rk, 0.0_rk, 0.0_rk)
+
+    call damage_point(LOAD_TENSION, 0.5_rk, t_ref, 10.0_rk, eps_fail, triax, rate_p, d_end)
+    call check('damage_tension_triaxiality', triax, 1.0_rk/3.0_rk, 1.0e-6_rk, 0.0_rk)
+    call check('damage_tension_eps_f_third', eps_fail, jc_d1 + jc_d2*exp(jc_d3/3.0_rk), 1.0e-2_rk, 0.0_rk)
+    call check('damage_tension_eps_f_third_tight', eps_fail, jc_d1 + jc_d2*exp(jc_d3/3.0_rk), 2.0e-4_rk, 0.0_rk)
+
+    call damage_point(LOAD_SHEAR, 0.5_rk, t_ref, 10.0_rk, eps_fail, triax, rate_p, d_end)
+    ref_shear = eps_fail
+    call check('damage_shear_triaxiality', triax, 0.0_rk, 0.0_rk, 1.0e-12_rk)
+    call check('damage_shear_eps_f_d1_d2', eps_fail, jc_d1 + jc_d2, 2.0e-4_rk, 0.0_rk)
+
+    call damage_point(LOAD_SHEAR, 1.0e3_rk, t_ref, 10.0_rk, eps_fail, triax, rate_p, d_end)
+    call check('damage_shear_rate_plastic_rate', rate_p, 1.0e3_rk, 1.0e-2_rk, 0.0_rk)
+    call check('damage_shear_rate_factor', eps_fail/ref_shear, 1.0_rk + jc_d4*log(rate_p), 3.0e-4_rk, 0.0_rk)
+
+    t_half = t_ref + 0.5_rk*(t_melt - t_ref)
+    call damage_point(LOAD_SHEAR, 0.5_rk, t_half, 20.0_rk, eps_fail, triax, rate_p, d_end)
+    call check('damage_shear_temperature_factor', eps_fail/ref_shear, 1.0_rk + 0.5_rk*jc_d5, 3.0e-4_rk, 0.0_rk)
+
+    ! elastic: half the yield strain in tension (sigma = E eps, E = 9 K G/(3 K + G))
+    call damage_point(LOAD_TENSION, 0.5_rk, t_ref, 0.5_rk*jc_a*(3.0_rk*bulk_k + shear_g)/(9.0_rk*bulk_k*shear_g), &
+                      eps_fail, triax, rate_p, d_end)
+    call check('damage_elastic_zero', d_end, 0.0_rk, 0.0_rk, 0.0_rk)
+    call check('damage_elastic_no_failure', eps_fail, -1.0_rk, 0.0_rk, 0.0_rk)
+    ! uniaxial strain compression to 10 % strain: triaxiality far below -1/3, no damage
+    call damage_point(LOAD_UNIAXIAL_STRAIN, 0.5_rk, t_ref, 0.1_rk, eps_fail, triax, rate_p, d_end)
+    call check_le('damage_compression_triaxiality_below_cutoff', triax, -1.0_rk/3.0_rk - 0.5_rk)
+    call check('damage_compression_zero', d_end, 0.0_rk, 0.0_rk, 0.0_rk)
+  end subroutine test_damage_points
+
+  !> One material point loaded at the equivalent strain rate `rate` up to
+  !> the equivalent strain eps_stop, or to failure (D >= 1), at the fixed
+  !> temperature temp. Returns the plastic strain at failure (-1: none), the
+  !> triaxiality and the plastic strain rate of the last step, and D.
+  subroutine damage_point(load, rate, temp, eps_stop, eps_fail, triax, rate_p, d_end)
+    integer, intent(in) :: load
+    real(rk), intent(in) :: rate, temp, eps_stop
+    real(rk), intent(out) :: eps_fail, triax, rate_p, d_end
+    real(rk), parameter :: deq = 2.0e-4_rk   ! equivalent strain per step
+    real(rk) :: dt, tau(4), trial(4), eps_v, p, y, deps, eps_p, dmg, g, dvdx(2, 2), lo, hi, b, sig_yy, a
+    real(rk) :: dtau(4), eps_eq, sy_eq
+    integer :: it, step
+    dt = deq/rate
+    tau = 0.0_rk
+    eps_v = 0.0_rk
+    eps_p = 0.0_rk
+    dmg = 0.0_rk
+    eps_fail = -1.0_rk
+    triax = 0.0_rk
+    rate_p = 0.0_rk
+    eps_eq = 0.0_rk
+    g = rate*sqrt(3.0_rk)/2.0_rk   ! pure shear: D12 = g gives sqrt(2/3 D:D) = rate
+    a = rate                       ! tension: eps_dot_xx (the equivalent rate once plastic)
+    step = 0
+    do while (eps_eq < eps_stop - 0.5_rk*deq)
+      step = step + 1
+      eps_eq = eps_eq + deq
+      ! the flow stress at the imposed rate (the plastic rate of the last step would
+      ! alternate between 0 and twice the rate in this explicit update)
+      y = johnson_cook_flow_stress(eps_p, rate, temp, jc_a, jc_b, jc_n, jc_c, jc_m, t_ref, t_melt, rate0)
+      select case (load)
+      case (LOAD_TENSION)
+        ! lateral strain rate b (y and z) with sigma_yy = sigma_zz = 0 after the return
+        lo = -2.0_rk*a
+        hi = 2.0_rk*a
+        do it = 1, 200
+          b = 0.5_rk*(lo + hi)
+          call tension_trial(a, b, dt, tau, eps_v, y, trial, p, deps)
+          sig_yy = -p + trial(2)
+          if (sig_yy > 0.0_rk) then
+            hi = b
+          else
+            lo = b
+          end if
+          if (hi - lo <= 1.0e-15_rk*a) exit
+        end do
+        call tension_trial(a, 0.5_rk*(lo + hi), dt, tau, eps_v, y, trial, p, deps)
+        eps_v = eps_v + dt*(a + 2.0_rk*0.5_rk*(lo + hi))
+        tau = trial
+      case (LOAD_SHEAR)
+        dvdx = reshape([0.0_rk, g, g, 0.0_rk], [2, 2])
+        call point_step(tau, dvdx, dt, y, deps)
+        p = 0.0_rk
+      case default  ! uniaxial strain compression at the rate: eps_dot_xx = -rate
+        dvdx = reshape([-rate, 0.0_rk, 0.0_rk, 0.0_rk], [2, 2])
+        call jaumann_rate(tau(1), tau(2), tau(3), dvdx, shear_g, dtau(1), dtau(2), dtau(3), dtau(4))
+        tau = tau + dt*dtau
+        call radial_return(tau(1), tau(2), tau(3), tau(4), y, shear_g, deps)
+        eps_v = eps_v - dt*rate
+        p = -bulk_k*eps_v
+      end select
+      eps_p = eps_p + deps
+      rate_p = deps/dt
+      sy_eq = von_mises(tau(1), tau(2), tau(3), tau(4))
+      if (sy_eq > 0.0_rk) triax = -p/sy_eq
+      dmg = dmg + jc_damage_increment(deps, p, sy_eq, rate_p, temp, jc_d1, jc_d2, jc_d3, jc_d4, jc_d5, &
+                                      t_ref, t_melt, rate0)
+      if (dmg >= 1.0_rk) then
+        eps_fail = eps_p
+        exit
+      end if
+    end do
+    d_end = dmg
+  end subroutine damage_point
+
+  !> One step of the 3D axisymmetric tension point: strain rates diag(a, b, b),
+  !> trial deviator, return, pressure p = -K eps_v of the step's end.
+  subroutine tension_trial(a, b, dt, tau, eps_v, y, trial, p, deps)
+    real(rk), intent(in) :: a, b, dt, tau(4), eps_v, y
+    real(rk), intent(out) :: trial(4), p, deps
+    real(rk) :: m
+    m = (a + 2.0_rk*b)/3.0_rk
+    trial(1) = tau(1) + 2.0_rk*shear_g*(a - m)*dt
+    trial(2) = tau(2) + 2.0_rk*shear_g*(b - m)*dt
+    trial(3) = 0.0_rk
+    trial(4) = tau(4) + 2.0_rk*shear_g*(b - m)*dt
+    call radial_return(trial(1), trial(2), trial(3), trial(4), y, shear_g, deps)
+    p = -bulk_k*(eps_v + dt*(a + 2.0_rk*b))
+  end subroutine tension_trial
 
 end program test_material_laws

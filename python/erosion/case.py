@@ -61,6 +61,7 @@ SCHEMA = {
         "fixed_layers": (int, 3, (">= 1", lambda v: v >= 1), "fixed node layers at the bottom (and sides)"),
         "fixed_sides": (bool, True, None, "hold the side layers fixed (else free sides)"),
         "strength": (str, "johnson-cook", None, "johnson-cook | perfectly-plastic | elastic"),
+        "damage": (str, "none", None, "none | johnson-cook (Johnson-Cook 1985 failure; docs/model.md)"),
     },
     "numerics": {
         "kernel": (str, "cubic", None, "cubic | gauss | quintic"),
@@ -170,6 +171,7 @@ def _check_choices(c: dict) -> None:
         raise CaseError(f"target.material = {c['target']['material']!r}: allowed values are "
                         f"{', '.join(materials.target_names())}")
     for key, allowed in (("target.strength", ("johnson-cook", "perfectly-plastic", "elastic")),
+                         ("target.damage", ("none", "johnson-cook")),
                          ("numerics.kernel", ("cubic", "gauss", "quintic")),
                          ("contact.model", ("radial", "paper"))):
         t, k = key.split(".")

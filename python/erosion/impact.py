@@ -91,11 +91,19 @@ def setup(case: dict) -> ImpactSetup:
     d = t["spacing_mm"] * MM
     h = t["h_factor"] * d
     strength = {"johnson-cook": 1, "perfectly-plastic": 2, "elastic": 0}[t["strength"]]
-    cfg = solid.SolidConfig.from_material(t["material"], dim=2, skf={"cubic": 1, "gauss": 2, "quintic": 3}[nu["kernel"]],
-                                          form=nu["form"], alpha=nu["alpha"], beta=nu["beta"], etq=nu["etq"],
-                                          art_stress=nu["art_stress"], as_eps=nu["art_stress_eps"], as_dp=d,
-                                          xsph=nu["xsph"], xsph_eps=nu["xsph_eps"],
-                                          cfl=nu["cfl"], strength=strength)
+    damage = solid.DAMAGE[t.get("damage", "none")]
+    if damage and strength == 0:
+        raise CaseError("target.damage = 'johnson-cook' needs a plastic target: target.strength = 'elastic' "
+                        "has no plastic strain (use johnson-cook or perfectly-plastic)")
+    try:
+        cfg = solid.SolidConfig.from_material(t["material"], dim=2,
+                                              skf={"cubic": 1, "gauss": 2, "quintic": 3}[nu["kernel"]],
+                                              form=nu["form"], alpha=nu["alpha"], beta=nu["beta"], etq=nu["etq"],
+                                              art_stress=nu["art_stress"], as_eps=nu["art_stress_eps"], as_dp=d,
+                                              xsph=nu["xsph"], xsph_eps=nu["xsph_eps"],
+                                              cfl=nu["cfl"], strength=strength, damage=damage)
+    except ValueError as exc:
+        raise CaseError(f"target.damage = {t['damage']!r}: {exc}") from None
     length, depth = t["length_mm"] * MM, t["depth_mm"] * MM
     st = target_block(cfg, length, depth, d, h_over_d=t["h_factor"], fixed_layers=t["fixed_layers"],
                       fixed_sides=t["fixed_sides"])
@@ -400,7 +408,10 @@ def write_deck(case: dict, deck_dir) -> Path:
     nu = case["numerics"]
     run = {"mode": "solid", "t_end": nu["t_end"], "max_steps": nu["max_steps"], "n_frames": case["output"]["frames"],
            "chunk": 50}
-    cfg = {k: v for k, v in s.cfg.as_dict().items() if k != "dim"}
+    if s.cfg.damage:
+        raise CaseError("--deck: target.damage = 'johnson-cook' is not supported by erosion-sph decks yet "
+                        "(run the case with python -m erosion.run)")
+    cfg = {k: v for k, v in s.cfg.as_dict().items() if k != "dim" and k != "damage" and k not in solid.DAMAGE_KEYS}
     body = {"bmode": int(b.mode), "hb": b.h, "mass_b": b.mass, "inertia": b.inertia, "chi": b.chi, "mu": b.mu,
             "model": int(b.model), "xc": b.state[0], "yc": b.state[1], "vx": b.state[2], "vy": b.state[3],
             "theta": b.state[4], "omega": b.state[5]}

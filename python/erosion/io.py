@@ -8,7 +8,7 @@ results.h5 layout (see docs/results.md):
   ``time``; datasets per particle: ``x`` (n, 3) positions padded with zeros
   to 3D for ParaView, ``v`` (n, 3), ``rho``, ``p``, ``u``, ``mass``, ``h``,
   ``itype`` and, for solids, ``stress`` (n, 4: xx, yy, xy, zz), ``eps_p``,
-  ``temperature``.
+  ``temperature``, ``damage`` (Johnson-Cook D, 1 = failed; 0 without a damage model).
 * ``/body`` (impact runs): the rigid body's history.
 """
 

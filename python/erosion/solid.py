@@ -17,6 +17,8 @@ from . import core, materials
 
 EOS = {"mie-gruneisen": 1, "linear": 2}
 STRENGTH = {"elastic": 0, "johnson-cook": 1, "perfectly-plastic": 2}
+DAMAGE = {"none": 0, "johnson-cook": 1}
+DAMAGE_KEYS = ("jc_d1", "jc_d2", "jc_d3", "jc_d4", "jc_d5")
 HIST_NAMES = ("time", "dt", "xc", "yc", "vx", "vy", "theta", "omega", "fx", "fy", "torque", "contacts",
               "target_kinetic", "target_internal", "reaction_x", "reaction_y", "max_penetration", "corners")
 
@@ -55,13 +57,22 @@ class SolidConfig:
     cv: float = 383.0
     beta_tq: float = 0.9
     cfl: float = 0.3
+    damage: int = 0          # 0 none, 1 Johnson-Cook 1985 failure (fortran/sph_damage.f90)
+    jc_d1: float = 0.54      # Johnson-Cook 1985 failure strain constants (OFHC copper)
+    jc_d2: float = 4.89
+    jc_d3: float = -3.03
+    jc_d4: float = 0.014
+    jc_d5: float = 1.12
 
     @classmethod
     def from_material(cls, name: str, **kw) -> "SolidConfig":
         m = materials.target(name)
         keys = {"rho0", "c0", "s", "gamma0", "shear_modulus", "jc_a", "jc_b", "jc_n", "jc_c", "jc_m", "t_ref",
-                "t_melt", "eps_rate_0", "cv"}
+                "t_melt", "eps_rate_0", "cv", *DAMAGE_KEYS}
         args = {k: float(m[k]) for k in keys if k in m}
+        if kw.get("damage", 0) and not all(k in m for k in DAMAGE_KEYS):
+            raise ValueError(f"target material {name!r} has no Johnson-Cook failure constants "
+                             f"({', '.join(DAMAGE_KEYS)}) in the library: damage is not available for it")
         args["beta_tq"] = float(m.get("taylor_quinney", 0.9))
         args["eos"] = EOS[m.get("eos", "mie-gruneisen")]
         args["strength"] = STRENGTH[m.get("strength", "johnson-cook")]
@@ -160,6 +171,7 @@ class SolidState:
     tcon: np.ndarray = None    # (3, n): first, last time of contact (-1: never); deepest penetration / h_ik
     clock: np.ndarray = None   # [steps, time, dt of the last step]
     t_ref: float = 298.0
+    damage: np.ndarray = None  # (n,) Johnson-Cook damage D (1: failed); stays 0 without a damage model
 
     def __post_init__(self):
         dim, n = np.shape(self.x)
@@ -169,7 +181,7 @@ class SolidState:
             setattr(self, name, core.convert(np.asarray(getattr(self, name), dtype=float)))
         self.itype = np.ascontiguousarray(self.itype, dtype=np.intc)
         defaults = {"e": (n,), "p": (n,), "c": (n,), "tau": (4, n), "eps_p": (n,), "eps_rate": (n,),
-                    "dv": (dim, n), "drho": (n,), "de": (n,), "dtau": (4, n)}
+                    "dv": (dim, n), "drho": (n,), "de": (n,), "dtau": (4, n), "damage": (n,)}
         for name, shape in defaults.items():
             a = getattr(self, name)
             setattr(self, name, core.state_array(shape) if a is None else core.convert(np.asarray(a, float)))
@@ -213,6 +225,10 @@ class SolidState:
     def internal_energy(self) -> float:
         return float(np.sum(self.mass * self.e))
 
+    def failed(self) -> np.ndarray:
+        """Mask of the failed nodes (damage D >= 1)."""
+        return self.damage >= 1.0
+
 
 _NO_BODY = None
 
@@ -226,7 +242,7 @@ def advance(cfg: SolidConfig, state: SolidState, nsteps: int, body: Body | None 
         raise ValueError(f"dim = {cfg.dim} in the configuration but the positions have dim {dim}")
     for name in ("x", "v", "dv"):
         core.require(name, getattr(s, name), (dim, n))
-    for name in ("mass", "rho", "e", "p", "c", "h", "eps_p", "eps_rate", "temp", "drho", "de"):
+    for name in ("mass", "rho", "e", "p", "c", "h", "eps_p", "eps_rate", "temp", "drho", "de", "damage"):
         core.require(name, getattr(s, name), (n,))
     for name in ("tau", "dtau"):
         core.require(name, getattr(s, name), (4, n))
@@ -248,7 +264,7 @@ def advance(cfg: SolidConfig, state: SolidState, nsteps: int, body: Body | None 
         s.dv, s.drho, s.de, s.dtau, s.tcon, s.clock, int(nsteps), float(dt_fixed), float(dt_max), box,
         body_mode=mode, pb=b.points, nbf=b.normals, corner=b.corners, hb=float(b.h), body_mass=float(b.mass),
         body_inertia=float(b.inertia), chi=float(b.chi), mu=float(b.mu), contact_model=int(b.model),
-        bstate=b.state,
+        bstate=b.state, dmg=s.damage,
         **cfg.core_kwargs())
     core.check(ierr, msg)
     return np.asarray(hist).T.copy()

@@ -14,7 +14,7 @@ from .progress import Progress
 def frame_fields(st: solid.SolidState) -> dict:
     return {"x": st.x, "v": st.v, "rho": st.rho, "p": st.p, "e": st.e, "mass": st.mass, "h": st.h,
             "itype": st.itype, "stress": np.ascontiguousarray(st.tau.T), "von_mises": st.von_mises(),
-            "eps_p": st.eps_p, "eps_rate": st.eps_rate, "temperature": st.temp}
+            "eps_p": st.eps_p, "eps_rate": st.eps_rate, "temperature": st.temp, "damage": st.damage}
 
 
 class SolidRun:
