@@ -112,3 +112,87 @@ def test_a_material_without_failure_constants_refuses_damage(monkeypatch):
     with pytest.raises(ValueError, match="no Johnson-Cook failure constants"):
         solid.SolidConfig.from_material("ofhc-copper", damage=1)
     solid.SolidConfig.from_material("ofhc-copper")  # without damage: fine
+
+
+@pytest.fixture(scope="module")
+def bar():
+    from erosion import tensile
+
+    return tensile.run_bar(d=0.05e-3)  # 1320 nodes, about 13,000 steps (8 s of CPU)
+
+
+@pytest.mark.slow
+def test_tensile_bar_fails_in_the_neck(bar):
+    print({k: bar[k] for k in ("failed_row", "mid_row", "section_strain", "failed_eps_p", "triaxiality", "eps_f")})
+    assert bar["failed"]
+    # the first failure is in the neck: the rows of the warmer band at mid length, not at a grip
+    assert abs(bar["failed_row"] - bar["mid_row"]) <= 4
+    # the section has thinned: a neck
+    assert bar["section_width"] < 0.85 * bar["section_width0"]
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=False, reason="at 0.05 mm the triaxiality of single SPH nodes in the neck is dominated by "
+                   "pressure noise (instantaneous -p/sigma_eq from about -4 to 8 across the section), so the "
+                   "strain-weighted mean (1.66) is far above plane-strain values and the first node fails in a "
+                   "surface band at a section strain of 0.44 against eps_f = 0.67 (ratio 0.66); docs/model.md")
+def test_section_strain_at_failure_is_eps_f_at_the_measured_triaxiality(bar):
+    assert bar["ratio"] == pytest.approx(1.0, abs=0.10)
+
+
+def test_removed_material_is_what_failed_nodes_no_longer_hold():
+    from erosion import analysis, removal
+
+    d = 0.1e-3
+    x = solid.lattice(0.0, 2e-3, -1e-3, 0.0, d)
+    n = x.shape[1]
+    itype = np.where(x[1] < -0.7e-3, 0, 1)
+    v = np.zeros((2, n))
+    dmg = np.zeros(n)
+    np.testing.assert_array_equal(removal.target_body(x, v, itype, dmg, d, 1.0), analysis.main_body(x, itype, d))
+    # a failed row and a failed column cut off the top two rows over x < 1 mm
+    cut = ((x[0] < 1.1e-3) & np.isclose(x[1], -0.25e-3)) | (np.isclose(x[0], 1.05e-3) & (x[1] > -0.3e-3))
+    top = (x[0] < 1e-3) & (x[1] > -0.2e-3)
+    dmg[cut] = 1.0
+    # the failed nodes at rest still lie on the body; the intact piece they held is cut off
+    body = removal.target_body(x, v, itype, dmg, d, 1.0)
+    np.testing.assert_array_equal(~body, top)
+    # failed nodes moving up faster than v_away are removed too
+    v[1, cut] = 5.0
+    body2 = removal.target_body(x, v, itype, dmg, d, 1.0)
+    np.testing.assert_array_equal(~body2, top | cut)
+    ch = removal.chips(x, x, ~body, np.ones(n), np.full((3, n), -1.0), d, [], 1.0)
+    assert len(ch) == 1 and ch[0]["nodes"] == int((~body).sum()) and ch[0]["impact"] == 0
+
+
+def test_impact_with_damage_writes_the_damage_and_keeps_the_energy_balance(tmp_path):
+    import json
+
+    import h5py
+
+    from test_impact import small_case
+
+    # a 1 mm rhombus with the default case's positive rake, fast, into the less ductile 6061-T6: it cuts
+    c = small_case(**{"particle.shape": "rhombus", "target.material": "al6061-t6", "target.damage": "johnson-cook",
+                      "impact.speed": 150.0,
+                      "impact.x_mm": -1.0})
+    s = impact.setup(c)
+    r = impact.ImpactRun(s, tmp_path, quiet=True).run()
+    summary = impact.write_results(r)
+    h = r.history()
+    print({k: summary[k] for k in ("failed_nodes", "removed_mass", "chip_mass", "removed_nodes", "mechanism")})
+    assert summary["failed_nodes"] > 0
+    assert summary["failed_nodes"] == int((s.state.damage >= 1).sum())
+    assert 0 <= summary["chip_mass"] <= summary["removed_mass"]
+    # what the particle lost is in the target: the body and the removed material
+    lost = (summary["particle_energy_initial_per_thickness"] - summary["particle_energy_final_per_thickness"])
+    assert summary["target_energy_gain_per_thickness"] == pytest.approx(lost, rel=0.05)
+    split = (summary["body_energy_gain"] + summary["removed_energy_gain"]) / summary["thickness"]
+    e_t = h["target_kinetic"] + h["target_internal"]
+    assert split == pytest.approx(e_t[-1] - e_t[0], rel=0.02)
+    with h5py.File(tmp_path / "results.h5") as f:
+        last = sorted(f["frames"])[-1]
+        np.testing.assert_array_equal(f["frames"][last]["damage"][:], s.state.damage)
+    assert "damage" in (tmp_path / "results.xdmf").read_text()
+    assert (tmp_path / "chip.png").stat().st_size > 10000
+    assert json.loads((tmp_path / "summary.json").read_text())["failed_nodes"] == summary["failed_nodes"]

@@ -184,8 +184,11 @@ def vertex_impacts(corners: np.ndarray, time: np.ndarray, min_gap: float = 5.0e-
 def impact_summary(s, frames, hist) -> dict:
     """The impact's results (PHYSICS.md sec. 2; DESIGN.md summary keys, SI units)."""
     step, t, f, b = frames[-1]
+    from . import removal
+
     x, itype = f["x"], f["itype"]
-    body = main_body(x, itype, s.d)
+    # without failed nodes the body is main_body's; with damage see erosion.removal
+    body = removal.target_body(x, f["v"], itype, f.get("damage"), s.d, removal.V_AWAY * s.case["impact"]["speed"])
     length = s.case["target"]["length_mm"] * 1e-3
     xc, ys = crater_profile(x, body, s.d, -length / 2, length / 2)
     m = crater_measures(xc, ys, s.d)
@@ -228,6 +231,8 @@ def impact_summary(s, frames, hist) -> dict:
         "max_plastic_strain": float(f["eps_p"].max()), "max_temperature": float(f["temperature"].max()),
         "_profile": (xc, ys),
     }
+    spans = [(e["t_from"], e["t_to"]) for e in hits] or [(e[2], e[3]) for e in feet]
+    summary.update(removal.removal_summary(s, frames, hist, body, spans, direction))
     summary["mechanism"] = classify(summary)
     return summary
 
@@ -236,15 +241,20 @@ def classify(r: dict) -> str:
     """A first mechanism label from the run's own evidence (rules documented in docs/mechanisms.md).
 
     * prying-off: backward rotation and rebound angle above 90 deg (the particle levers back);
-    * cutting-II (machining): backward rotation and material removed (a chip);
-    * cutting-I: forward rotation and a front lip at least a third of the crater depth;
+    * cutting-II (machining): backward rotation and a chip formed by the particle
+      (chip_mass > 0: removed material that the particle touched, erosion.removal);
+    * cutting-I: forward rotation and a front lip at least a third of the crater depth,
+      or a chip formed in front of the impact that cut it;
     * ploughing: otherwise (material displaced to the lips, no chip).
+    Summaries without chip_mass (older runs) use removed_mass.
     """
     backward = r["rebound_omega"] > 0
+    chip = r.get("chip_mass", r["removed_mass"]) > 0
     if backward and r["rebound_angle_deg"] > 90:
         return "prying-off"
-    if backward and r["removed_mass"] > 0:
+    if backward and chip:
         return "cutting-II"
-    if not backward and r["lip_front"] > r["crater_depth"] / 3 and r["crater_depth"] > 0:
+    if not backward and ((r["lip_front"] > r["crater_depth"] / 3 and r["crater_depth"] > 0)
+                         or (chip and r.get("chip_side") == "front")):
         return "cutting-I"
     return "ploughing"

@@ -360,6 +360,10 @@ def write_results(run: ImpactRun) -> dict:
         from . import plots
 
         plots.impact_figures(out, s, run.frames, hist, prof, summary, gif=s.case["output"]["gif"])
+        if s.cfg.damage:
+            from .chipfig import chip_figure
+
+            chip_figure(out / "chip.png", s, run.frames, summary)
     if run.checkpoint_path.exists():
         run.checkpoint_path.unlink()
     if isinstance(run.frames, io.FrameStore):

@@ -1,0 +1,127 @@
+"""Removed material and chips of an impact (docs/model.md, "Removed mass and chips").
+
+* The target body: the nodes linked to the fixed layers by links between
+  *intact* nodes closer than 1.5 d (a failed node, D >= 1, carries no
+  tension, so it holds nothing to the body), plus the failed nodes that lie
+  on it (linked to it through any nodes within 1.5 d) and are not moving
+  away (upward speed below v_away).
+* Removed: every other node: intact material cut off from the body
+  (through a gap or through failed nodes), and failed nodes that are
+  detached or moving away.
+* Chips: the connected groups (1.5 d) of removed nodes. A chip *formed by
+  the particle* has at least one node the particle touched; it belongs to
+  the impact during which its first node was touched, and lies in front of
+  or behind that impact's touched nodes (initial positions, along the
+  direction of travel).
+
+Without failed nodes the body is the connected group of the fixed layers, as
+in analysis.main_body, and the removed mass is what it was before damage.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import analysis
+
+LINK = 1.5  # link length / d
+V_AWAY = 0.05  # a failed node moving up faster than this fraction of the impact speed is moving away
+
+
+def _labels(x: np.ndarray, mask: np.ndarray, d: float) -> np.ndarray:
+    """Connected-group labels (1.5 d links) of the nodes in mask; -1 outside it."""
+    lab = np.full(mask.size, -1)
+    idx = np.flatnonzero(mask)
+    if idx.size:
+        sub = analysis.connected_components(np.asfortranarray(x[:, idx]), LINK * d)
+        lab[idx] = idx[sub]
+    return lab
+
+
+def _group_of_fixed(lab: np.ndarray, itype: np.ndarray) -> np.ndarray:
+    ok = lab >= 0
+    fixed = ok & (itype <= 0)
+    pick = lab[fixed] if np.any(fixed) else lab[ok]
+    if pick.size == 0:
+        return np.zeros(lab.size, dtype=bool)
+    vals, counts = np.unique(pick, return_counts=True)
+    return lab == vals[np.argmax(counts)]
+
+
+def target_body(x: np.ndarray, v: np.ndarray, itype: np.ndarray, damage, d: float, v_away: float) -> np.ndarray:
+    """Mask of the target body (module docstring); damage None or all < 1: analysis.main_body."""
+    failed = np.zeros(x.shape[1], dtype=bool) if damage is None else np.asarray(damage) >= 1.0
+    if not np.any(failed):
+        return analysis.main_body(x, itype, d)
+    intact = _group_of_fixed(_labels(x, ~failed, d), itype)
+    attached = _group_of_fixed(_labels(x, np.ones(failed.size, dtype=bool), d), itype)
+    resting = failed & attached & (v[1] <= v_away)
+    # failed nodes resting on the body only through removed intact nodes (a chip) are not on the body
+    lab = _labels(x, intact | resting, d)
+    return _group_of_fixed(lab, itype)
+
+
+def chips(x0: np.ndarray, x: np.ndarray, removed: np.ndarray, mass: np.ndarray, tcon: np.ndarray, d: float,
+          impacts: list, direction: float) -> list:
+    """The chips (connected groups of removed nodes), largest first.
+
+    Each: mass (per unit thickness), nodes, x0/y0 (initial centroid), touched
+    (nodes the particle touched), impact (1-based, the impact during which its
+    first node was touched; 0: never touched), side ("front"/"back" of that
+    impact's touched nodes along the direction of travel; "" if untouched).
+    """
+    lab = _labels(x, removed, d)
+    out = []
+    for g in np.unique(lab[lab >= 0]):
+        m = lab == g
+        w = mass[m]
+        c0 = (x0[:, m] * w).sum(axis=1) / w.sum()
+        t_first = tcon[0][m]
+        hit = t_first >= 0.0
+        impact, side = 0, ""
+        if np.any(hit):
+            t = float(t_first[hit].min())
+            k = 0
+            for j, imp in enumerate(impacts):
+                if imp[0] <= t + 1e-12:
+                    k = j
+            impact = k + 1
+            a, b = impacts[k]
+            touched = (tcon[0] >= a - 1e-12) & (tcon[0] <= b + 1e-12)
+            xt = x0[0][touched].mean() if np.any(touched) else c0[0]
+            side = "front" if direction * (c0[0] - xt) > 0 else "back"
+        out.append({"mass": float(w.sum()), "nodes": int(m.sum()), "x0": float(c0[0]), "y0": float(c0[1]),
+                    "touched": int(hit.sum()), "impact": impact, "side": side})
+    out.sort(key=lambda c: -c["mass"])
+    return out
+
+
+def removal_summary(s, frames, hist, body: np.ndarray, impacts: list, direction: float) -> dict:
+    """Summary entries of the damage and the removed material (SI; masses and energies in kg and J)."""
+    _, _, f, _ = frames[-1]
+    bt = s.thickness
+    dmg = f.get("damage")
+    failed = np.zeros(body.size, dtype=bool) if dmg is None else np.asarray(dmg) >= 1.0
+    removed = ~body
+    x0 = frames[0][2]["x"]
+    ch = chips(x0, f["x"], removed, f["mass"], s.state.tcon, s.d, impacts, direction)
+    formed = [c for c in ch if c["impact"] > 0]
+    m = f["mass"]
+    ke = 0.5 * m * np.sum(np.asarray(f["v"]) ** 2, axis=0)
+    ie = m * np.asarray(f["e"])
+    e0 = frames[0][2]
+    ke0 = 0.5 * m * np.sum(np.asarray(e0["v"]) ** 2, axis=0)
+    ie0 = m * np.asarray(e0["e"])
+    out = {
+        "failed_nodes": int(failed.sum()),
+        "removed_failed_nodes": int((failed & removed).sum()),
+        "chip_mass": float(sum(c["mass"] for c in formed) * bt),
+        "chip_impact": int(formed[0]["impact"]) if formed else 0,
+        "chip_side": formed[0]["side"] if formed else "",
+        "chips": [{**c, "mass": c["mass"] * bt} for c in ch[:10]],
+        "removed_kinetic_energy": float(ke[removed].sum() * bt),
+        "removed_energy_gain": float((ke + ie - ke0 - ie0)[removed].sum() * bt),
+        "body_energy_gain": float((ke + ie - ke0 - ie0)[~removed].sum() * bt),
+    }
+    return out
+
