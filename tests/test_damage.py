@@ -133,7 +133,7 @@ def test_tensile_bar_fails_in_the_neck(bar):
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=False, reason="at 0.05 mm the triaxiality of single SPH nodes in the neck is dominated by "
-                   "pressure noise (instantaneous -p/sigma_eq from about -4 to 8 across the section), so the "
+                   "pressure noise (instantaneous -p/sigma_eq from about -3 to 9 across the section), so the "
                    "strain-weighted mean (1.66) is far above plane-strain values and the first node fails in a "
                    "surface band at a section strain of 0.44 against eps_f = 0.67 (ratio 0.66); docs/model.md")
 def test_section_strain_at_failure_is_eps_f_at_the_measured_triaxiality(bar):
