@@ -72,6 +72,7 @@ SCHEMA = {
                    "coarsest <= min(L, H)/6 (at most 6)"),
         "band_layers": (int, 6, (">= 2", lambda v: v >= 2), "graded: each level's band is more than this many "
                         "of its own spacings thick"),
+        "damage": (str, "none", None, "none | johnson-cook (Johnson-Cook 1985 failure; docs/model.md)"),
     },
     "numerics": {
         "kernel": (str, "cubic", None, "cubic | gauss | quintic"),
@@ -200,6 +201,7 @@ def _check_choices(c: dict) -> None:
         raise CaseError(f"target.material = {c['target']['material']!r}: allowed values are "
                         f"{', '.join(materials.target_names())}")
     for key, allowed in (("target.strength", ("johnson-cook", "perfectly-plastic", "elastic")),
+                         ("target.damage", ("none", "johnson-cook")),
                          ("numerics.kernel", ("cubic", "gauss", "quintic")),
                          ("contact.model", ("radial", "paper")), ("contact.range", ("h", "spacing"))):
         t, k = key.split(".")

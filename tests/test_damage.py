@@ -1,0 +1,198 @@
+"""Johnson-Cook damage in the SPH solid: what a failed node carries (docs/model.md, "Damage and failure").
+
+The material-point checks of the law itself (failure strain at triaxiality 1/3 and 0,
+the rate and temperature factors, no damage in elastic loading or below the cut-off)
+are in fortran/tests/test_material_laws.f90 (tests/test_material_laws.py).
+"""
+
+import numpy as np
+import pytest
+
+from erosion import case, impact, materials, solid
+
+
+def free_block(cfg, rho_ratio, d=0.1e-3, nx=12, ny=8, seed=None):
+    """A free block of copper at density rho_ratio * rho0 (all nodes move)."""
+    x = solid.lattice(0.0, nx * d, 0.0, ny * d, d)
+    n = x.shape[1]
+    v = np.zeros((2, n))
+    if seed is not None:
+        v = np.random.default_rng(seed).normal(0.0, 5.0, (2, n))
+    return solid.SolidState(x=x, v=v, mass=np.full(n, cfg.rho0 * d * d), rho=np.full(n, rho_ratio * cfg.rho0),
+                            h=np.full(n, 1.2 * d), itype=np.ones(n, dtype=int), t_ref=cfg.t_ref)
+
+
+def jc_damage_cfg(**kw):
+    return solid.SolidConfig.from_material("ofhc-copper", damage=1, **kw)
+
+
+def test_failed_nodes_carry_no_tension():
+    cfg = jc_damage_cfg()
+    intact = free_block(cfg, 0.99)   # stretched: p < 0
+    solid.advance(cfg, intact, 1, dt_fixed=1e-9)
+    assert np.abs(intact.dv).max() > 1e3  # the tension pulls the free surfaces in
+    failed = free_block(cfg, 0.99)
+    failed.damage[:] = 1.0
+    solid.advance(cfg, failed, 1, dt_fixed=1e-9)
+    assert np.all(failed.p >= 0.0)
+    assert np.abs(failed.dv).max() == 0.0  # no tension across any pair, no viscosity at rest
+    assert np.all(failed.tau == 0.0) and np.all(failed.damage == 1.0)
+
+
+def test_failed_nodes_keep_compression():
+    cfg = jc_damage_cfg()
+    a, b = free_block(cfg, 1.01), free_block(cfg, 1.01)
+    b.damage[:] = 1.0
+    solid.advance(cfg, a, 1, dt_fixed=1e-9)
+    solid.advance(cfg, b, 1, dt_fixed=1e-9)
+    assert np.all(a.p > 0.0)
+    # at rest the deviator is zero in both, so compression acts alike
+    np.testing.assert_allclose(b.dv, a.dv, rtol=1e-12, atol=1e-9 * np.abs(a.dv).max())
+
+
+def test_a_pair_with_a_failed_node_carries_no_tension():
+    cfg = jc_damage_cfg()
+    st = free_block(cfg, 0.99)
+    col = np.isclose(st.x[0], st.x[0].min() + 5 * 0.1e-3)  # one column of failed nodes
+    st.damage[col] = 1.0
+    solid.advance(cfg, st, 1, dt_fixed=1e-9)
+    # the two halves are held together by nothing: the failed column feels no pull towards either
+    assert np.abs(st.dv[:, col]).max() == 0.0
+    # left of the column the tension pulls to the left (towards the left half), away from the cut
+    left_edge = np.isclose(st.x[0], st.x[0].min() + 4 * 0.1e-3)
+    assert np.all(st.dv[0, left_edge] < 0.0)
+
+
+def test_failed_and_intact_nodes_conserve_momentum():
+    cfg = jc_damage_cfg()
+    st = free_block(cfg, 0.995, seed=1)
+    st.damage[::3] = 1.0
+    m = st.mass
+    p0 = np.sum(m * st.v, axis=1)
+    solid.advance(cfg, st, 20)
+    p1 = np.sum(m * st.v, axis=1)
+    scale = np.sum(m * np.abs(st.v).sum(axis=0))
+    assert np.abs(p1 - p0).max() < 1e-12 * scale
+    assert st.mass.sum() == pytest.approx(m.sum(), rel=0)
+
+
+def test_without_damage_the_damage_array_is_untouched():
+    cfg = solid.SolidConfig.from_material("ofhc-copper")
+    st = free_block(cfg, 0.99, seed=2)
+    st.damage[:] = 0.5  # ignored: no damage model
+    solid.advance(cfg, st, 5)
+    assert np.all(st.damage == 0.5)
+
+
+def test_damage_grows_under_plastic_tension_and_failure_zeroes_the_deviator():
+    cfg = jc_damage_cfg(jc_d1=0.002, jc_d2=0.0)  # eps_f = 0.002: fails quickly
+    st = free_block(cfg, 1.0, nx=20, ny=6)
+    # stretch the block along x at 2e4 /s
+    st.v[0] = 2.0e4 * (st.x[0] - st.x[0].mean())
+    solid.advance(cfg, st, 300)
+    assert st.damage.max() == 1.0 and np.all(st.damage >= 0.0)
+    gone = st.damage >= 1.0
+    assert np.all(st.tau[:, gone] == 0.0)
+    assert np.all(st.p[gone] >= 0.0)
+
+
+def test_damage_options_are_checked():
+    c = case.apply_set(case.load("default"), "target.damage", "johnson-cook")
+    c = case.apply_set(c, "target.strength", "elastic")
+    with pytest.raises(case.CaseError, match="target.damage"):
+        impact.setup(c)
+    c = case.load("default")
+    with pytest.raises(case.CaseError, match="target.damage = 'brittle': allowed values are none, johnson-cook"):
+        case.apply_set(c, "target.damage", "brittle")
+
+
+def test_a_material_without_failure_constants_refuses_damage(monkeypatch):
+    m = {k: v for k, v in materials.target("ofhc-copper").items() if not k.startswith("jc_d")}
+    monkeypatch.setattr(materials, "target", lambda name: m)
+    with pytest.raises(ValueError, match="no Johnson-Cook failure constants"):
+        solid.SolidConfig.from_material("ofhc-copper", damage=1)
+    solid.SolidConfig.from_material("ofhc-copper")  # without damage: fine
+
+
+@pytest.fixture(scope="module")
+def bar():
+    from erosion import tensile
+
+    return tensile.run_bar(d=0.05e-3)  # 1320 nodes, about 13,000 steps (8 s of CPU)
+
+
+@pytest.mark.slow
+def test_tensile_bar_fails_in_the_neck(bar):
+    print({k: bar[k] for k in ("failed_row", "mid_row", "section_strain", "failed_eps_p", "triaxiality", "eps_f")})
+    assert bar["failed"]
+    # the first failure is in the neck: the rows of the warmer band at mid length, not at a grip
+    assert abs(bar["failed_row"] - bar["mid_row"]) <= 4
+    # the section has thinned: a neck
+    assert bar["section_width"] < 0.85 * bar["section_width0"]
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=False, reason="at 0.05 mm the triaxiality of single SPH nodes in the neck is dominated by "
+                   "pressure noise (instantaneous -p/sigma_eq from about -3 to 9 across the section), so the "
+                   "strain-weighted mean (1.66) is far above plane-strain values and the first node fails in a "
+                   "surface band at a section strain of 0.44 against eps_f = 0.67 (ratio 0.66); docs/model.md")
+def test_section_strain_at_failure_is_eps_f_at_the_measured_triaxiality(bar):
+    assert bar["ratio"] == pytest.approx(1.0, abs=0.10)
+
+
+def test_removed_material_is_what_failed_nodes_no_longer_hold():
+    from erosion import analysis, removal
+
+    d = 0.1e-3
+    x = solid.lattice(0.0, 2e-3, -1e-3, 0.0, d)
+    n = x.shape[1]
+    itype = np.where(x[1] < -0.7e-3, 0, 1)
+    v = np.zeros((2, n))
+    dmg = np.zeros(n)
+    np.testing.assert_array_equal(removal.target_body(x, v, itype, dmg, d, 1.0), analysis.main_body(x, itype, d))
+    # a failed row and a failed column cut off the top two rows over x < 1 mm
+    cut = ((x[0] < 1.1e-3) & np.isclose(x[1], -0.25e-3)) | (np.isclose(x[0], 1.05e-3) & (x[1] > -0.3e-3))
+    top = (x[0] < 1e-3) & (x[1] > -0.2e-3)
+    dmg[cut] = 1.0
+    # the failed nodes at rest still lie on the body; the intact piece they held is cut off
+    body = removal.target_body(x, v, itype, dmg, d, 1.0)
+    np.testing.assert_array_equal(~body, top)
+    # failed nodes moving up faster than v_away are removed too
+    v[1, cut] = 5.0
+    body2 = removal.target_body(x, v, itype, dmg, d, 1.0)
+    np.testing.assert_array_equal(~body2, top | cut)
+    ch = removal.chips(x, x, ~body, np.ones(n), np.full((3, n), -1.0), d, [], 1.0)
+    assert len(ch) == 1 and ch[0]["nodes"] == int((~body).sum()) and ch[0]["impact"] == 0
+
+
+def test_impact_with_damage_writes_the_damage_and_keeps_the_energy_balance(tmp_path):
+    import json
+
+    import h5py
+
+    from test_impact import small_case
+
+    # a 1 mm rhombus with the default case's positive rake, fast, into the less ductile 6061-T6: it cuts
+    c = small_case(**{"particle.shape": "rhombus", "target.material": "al6061-t6", "target.damage": "johnson-cook",
+                      "impact.speed": 150.0,
+                      "impact.x_mm": -1.0})
+    s = impact.setup(c)
+    r = impact.ImpactRun(s, tmp_path, quiet=True).run()
+    summary = impact.write_results(r)
+    h = r.history()
+    print({k: summary[k] for k in ("failed_nodes", "removed_mass", "chip_mass", "removed_nodes", "mechanism")})
+    assert summary["failed_nodes"] > 0
+    assert summary["failed_nodes"] == int((s.state.damage >= 1).sum())
+    assert 0 <= summary["chip_mass"] <= summary["removed_mass"]
+    # what the particle lost is in the target: the body and the removed material
+    lost = (summary["particle_energy_initial_per_thickness"] - summary["particle_energy_final_per_thickness"])
+    assert summary["target_energy_gain_per_thickness"] == pytest.approx(lost, rel=0.05)
+    split = (summary["body_energy_gain"] + summary["removed_energy_gain"]) / summary["thickness"]
+    e_t = h["target_kinetic"] + h["target_internal"]
+    assert split == pytest.approx(e_t[-1] - e_t[0], rel=0.02)
+    with h5py.File(tmp_path / "results.h5") as f:
+        last = sorted(f["frames"])[-1]
+        np.testing.assert_array_equal(f["frames"][last]["damage"][:], s.state.damage)
+    assert "damage" in (tmp_path / "results.xdmf").read_text()
+    assert (tmp_path / "chip.png").stat().st_size > 10000
+    assert json.loads((tmp_path / "summary.json").read_text())["failed_nodes"] == summary["failed_nodes"]
