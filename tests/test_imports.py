@@ -1,0 +1,86 @@
+"""Imports point one way: no module of python/erosion imports, directly or through
+others, a module that imports it back, at the top or inside a function."""
+
+import ast
+from pathlib import Path
+
+import pytest
+
+PKG = Path(__file__).resolve().parents[1] / "python" / "erosion"
+
+
+def _graph() -> dict:
+    mods = {".".join(p.relative_to(PKG).with_suffix("").parts): p for p in PKG.rglob("*.py")}
+    mods = {m.removesuffix(".__init__"): p for m, p in mods.items()}
+    graph = {}
+    for name, path in mods.items():
+        pkg = name.split(".")[:-1] if not path.name == "__init__.py" else name.split(".")
+        deps = set()
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom):
+                if node.level:
+                    base = pkg[: len(pkg) - (node.level - 1)] if node.level > 1 else pkg
+                    target = ".".join(base + ([node.module] if node.module else []))
+                elif node.module and node.module.split(".")[0] == "erosion":
+                    target = node.module[len("erosion."):] if node.module != "erosion" else ""
+                else:
+                    continue
+                cands = [target] if node.module else [f"{target}.{a.name}".strip(".") for a in node.names]
+                for t in cands:
+                    for a in ([f"{t}.{al.name}".strip(".") for al in node.names] + [t]):
+                        if a in mods and a != name:
+                            deps.add(a)
+                            break
+            elif isinstance(node, ast.Import):
+                for a in node.names:
+                    if a.name.startswith("erosion."):
+                        t = a.name[len("erosion."):]
+                        if t in mods and t != name:
+                            deps.add(t)
+        graph[name] = deps
+    return graph
+
+
+def _cycles(graph: dict) -> list:
+    """Strongly connected components with more than one module (Tarjan)."""
+    index, low, stack, on, out, counter = {}, {}, [], set(), [], [0]
+
+    def visit(v):
+        index[v] = low[v] = counter[0]
+        counter[0] += 1
+        stack.append(v)
+        on.add(v)
+        for w in graph[v]:
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(comp))
+
+    for v in graph:
+        if v not in index:
+            visit(v)
+    return out
+
+
+def test_the_cycle_finder_finds_a_cycle():
+    assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+    assert _cycles({"a": {"b"}, "b": set()}) == []
+
+
+@pytest.mark.xfail(strict=True, reason="known cycles (issue 13): analysis<->removal; case, checkpoint, chipfig, "
+                   "guards, impact, plots, readers, verification; api, rigidplastic(_plots), run, sweep, sweep_plots")
+def test_no_import_cycle():
+    graph = _graph()
+    assert "impact" in graph and "case" in graph["impact"]  # the graph is read
+    assert _cycles(graph) == []
