@@ -155,6 +155,8 @@ def test_checkpoint_of_another_case_or_shape_is_refused(interrupted, tmp_path):
     d = _copy(d, tmp_path / "r")
     with pytest.raises(case.CaseError, match="another case"):
         _resume(case.apply_set(c, "impact.speed", 50.0), d)
+    # a raised memory limit is not another case
+    _resume(case.apply_set(c, "limits.memory_gib", 8.0), _copy(d, tmp_path / "raised"))
     # the same case but arrays of another size (a doctored case record) are refused by name
     meta, arrays = checkpoint.read(d / "checkpoint.ckpt")
     arrays["state.rho"] = arrays["state.rho"][:-1]

@@ -181,7 +181,10 @@ class ImpactRun:
         checkpoint.require(meta, arrays, path, {"case": dict, "wall": float, "frame_steps": list,
                                                 "frame_times": list, "frame_sha256": list, "has_main": bool},
                            {**{f"state.{k}": a for k, a in st.arrays().items()}, "body": self.s.body.state})
-        if json.dumps(meta["case"], sort_keys=True) != json.dumps(io._jsonable(self.s.case), sort_keys=True):
+        def results_part(c):  # the limits do not change the results: a raised limit may resume
+            return json.dumps({k: v for k, v in c.items() if k != "limits"}, sort_keys=True)
+
+        if results_part(meta["case"]) != results_part(io._jsonable(self.s.case)):
             raise CaseError(f"{path}: the checkpoint is of another case; run without --resume "
                             "or into another --out directory")
         nf = len(meta["frame_steps"])

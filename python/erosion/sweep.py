@@ -608,6 +608,7 @@ def main(argv=None) -> int:
                 print(f"{len(cases)} cases (nothing is run); the largest:\n{describe(big)}\n"
                       f"all cases: at most about {total / 3600:.3g} h of 1-case time")
                 return 0
+        if args.list:
             for sc in cases:
                 print(f"{sc.case_id:4d}  {sc.label}")
             return 0
