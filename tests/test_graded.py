@@ -306,3 +306,18 @@ def test_contact_range_tied_to_the_spacing(tmp_path):
     assert e_t[-1] - e_t[0] == pytest.approx(e_b[0] - e_b[-1], rel=0.05)
     with pytest.raises(casemod.CaseError, match="contact.range_spacings"):
         casemod.apply_set(_graded_study(0.01), "contact.range_spacings", 0.4)
+
+
+def test_cell_search_with_varying_h_matches_the_direct_search():
+    """Where h varies the cell list is sized for min(h) and finds each pair from its larger-h side:
+    the same pair list as the O(N^2) search, on a graded lattice and on random h."""
+    from erosion import core
+
+    st, _ = _block(5e-6)
+    rng = np.random.default_rng(3)
+    x = st.x + rng.normal(0.0, 1e-7, st.x.shape)
+    np.testing.assert_array_equal(core.neighbour_pairs(x, st.h, 2.0, "cells"),
+                                  core.neighbour_pairs(x, st.h, 2.0, "direct"))
+    xr, hr = rng.uniform(0.0, 1.0, (2, 2000)), rng.uniform(0.005, 0.05, 2000)
+    np.testing.assert_array_equal(core.neighbour_pairs(xr, hr, 2.0, "cells"),
+                                  core.neighbour_pairs(xr, hr, 2.0, "direct"))
