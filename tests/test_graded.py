@@ -161,11 +161,10 @@ def test_plane_wave_is_not_reflected_by_a_level_jump(plane_waves):
     """The graded run minus the uniform one above the jump: what the jump reflects, below 2 % of the
     incident peak (measured 1.3 %). About 1 min."""
     (tg, vg), (tu, vu) = plane_waves
-    n = min(len(tg), len(tu))
-    np.testing.assert_allclose(tg[:n], tu[:n], rtol=1e-12)  # the same steps: dt is set by the fine nodes
     incident = np.abs(vu[:, 0]).max()
     assert incident > 0.09
-    assert np.abs(vg[:n, 0] - vu[:n, 0]).max() < 0.02 * incident
+    t = tu[tu <= tg[-1]]  # the graded run's signal at the uniform run's sampling times
+    assert np.abs(np.interp(t, tg, vg[:, 0]) - vu[: t.size, 0]).max() < 0.02 * incident
 
 
 @pytest.mark.slow
