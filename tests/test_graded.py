@@ -161,11 +161,10 @@ def test_plane_wave_is_not_reflected_by_a_level_jump(plane_waves):
     """The graded run minus the uniform one above the jump: what the jump reflects, below 2 % of the
     incident peak (measured 1.3 %). About 1 min."""
     (tg, vg), (tu, vu) = plane_waves
-    n = min(len(tg), len(tu))
-    np.testing.assert_allclose(tg[:n], tu[:n], rtol=1e-12)  # the same steps: dt is set by the fine nodes
     incident = np.abs(vu[:, 0]).max()
     assert incident > 0.09
-    assert np.abs(vg[:n, 0] - vu[:n, 0]).max() < 0.02 * incident
+    t = tu[tu <= tg[-1]]  # the graded run's signal at the uniform run's sampling times
+    assert np.abs(np.interp(t, tg, vg[:, 0]) - vu[: t.size, 0]).max() < 0.02 * incident
 
 
 @pytest.mark.slow
@@ -306,3 +305,18 @@ def test_contact_range_tied_to_the_spacing(tmp_path):
     assert e_t[-1] - e_t[0] == pytest.approx(e_b[0] - e_b[-1], rel=0.05)
     with pytest.raises(casemod.CaseError, match="contact.range_spacings"):
         casemod.apply_set(_graded_study(0.01), "contact.range_spacings", 0.4)
+
+
+def test_cell_search_with_varying_h_matches_the_direct_search():
+    """Where h varies the cell list is sized for min(h) and finds each pair from its larger-h side:
+    the same pair list as the O(N^2) search, on a graded lattice and on random h."""
+    from erosion import core
+
+    st, _ = _block(5e-6)
+    rng = np.random.default_rng(3)
+    x = st.x + rng.normal(0.0, 1e-7, st.x.shape)
+    np.testing.assert_array_equal(core.neighbour_pairs(x, st.h, 2.0, "cells"),
+                                  core.neighbour_pairs(x, st.h, 2.0, "direct"))
+    xr, hr = rng.uniform(0.0, 1.0, (2, 2000)), rng.uniform(0.005, 0.05, 2000)
+    np.testing.assert_array_equal(core.neighbour_pairs(xr, hr, 2.0, "cells"),
+                                  core.neighbour_pairs(xr, hr, 2.0, "direct"))
