@@ -109,7 +109,8 @@ def test_running_median_skips_gaps_and_edges():
 
 
 # ---------------------------------------------------------------- the command
-TINY = ["study", "--set", "target.length_mm=1.0", "--set", "target.depth_mm=0.25", "--set", "impact.x_mm=-0.2"]
+TINY = ["study", "--set", "target.length_mm=1.0", "--set", "target.depth_mm=0.25", "--set", "impact.x_mm=-0.2",
+        "--set", "target.grading=uniform"]
 
 
 def test_converge_runs_the_levels_writes_the_report_and_keeps_finished_levels(tmp_path, capsys):

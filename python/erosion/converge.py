@@ -198,6 +198,7 @@ def remeasure(folder, smooth_bins: int) -> dict:
         last = f["frames"][sorted(f["frames"])[-1]]
         x = np.ascontiguousarray(last["x"][:, :2].T)
         itype = last["itype"][:]
+    c["output"]["gif"] = bool(c["output"].get("gif"))  # a sweep's run stores None (no figures)
     s = impact.setup(casemod.resolve(c))
     d = s.d
     length = c["target"]["length_mm"] * 1e-3
