@@ -199,8 +199,9 @@ def crater_figure(path, xc, ys, d: float, x_nodes, summary: dict):
     ax1.set_xlabel(f"x ({unit})")
     ax1.set_ylabel(f"y ({unit})")
     ax1.legend(fontsize=7, loc="lower right")
-    ax1.set_title(f"crater: depth {summary['crater_depth'] * 1e6:.1f} um, length {summary['crater_length'] * 1e6:.0f} um,"
-                  f" area {summary['crater_area'] * 1e12:.0f} um^2, lip {summary['lip_height'] * 1e6:.1f} um;"
+    k, u = (1e3, "mm") if unit == "mm" else (1e6, "um")
+    ax1.set_title(f"crater: depth {summary['crater_depth'] * k:.3g} {u}, length {summary['crater_length'] * k:.3g} {u},"
+                  f" area {summary['crater_area'] * k * k:.3g} {u}^2, lip {summary['lip_height'] * k:.3g} {u};"
                   f" vertical exaggeration {ve}x", fontsize=9)
     fig.tight_layout()
     _save(fig, path)
