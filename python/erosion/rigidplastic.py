@@ -8,15 +8,16 @@ docs/rigid-plastic.md.
   m = rho A, moment of inertia I = rho J about the centroid, from
   :mod:`erosion.geometry`), state (x, y, vx, vy, theta, omega).
 * The target is rigid-perfectly plastic with flow pressure P (the dynamic
-  hardness). Its surface is a profile y = s(x) on a uniform grid (no material
-  beyond the target's length); the material the outline sweeps through is
-  removed: after every accepted step s(x) = min(s(x), lowest point of the
-  particle's swept outline at x).
-* An element ds of the outline that lies in the material (at or below the
-  surface of the step's start) and moves into it (u . n > 0, u = v +
-  omega x r, n the outward normal) carries the traction -P n ds, and, with
-  a friction coefficient mu, -mu P t ds against the slip (t the tangent in
-  the direction of the slip). Per edge these integrals are exact: u . n is
+  hardness), held by columns on a uniform grid (no material beyond the
+  target's length): column x has been swept from lo(x) to hi(x), material is
+  y < 0 outside that interval (:class:`Surface`). After every accepted step
+  the region the outline swept (its end position and its vertices' paths) is
+  removed.
+* An element ds of the outline that lies in the material (as the step's
+  start left it) and moves into it (u . n > 0, u = v + omega x r, n the
+  outward normal) carries the traction -P n ds, and, with a friction
+  coefficient mu, -mu P t ds against the slip (t the tangent in the
+  direction of the slip). Per edge these integrals are exact: u . n is
   linear along an edge, u . t is constant, the surface is piecewise linear.
 * m dv/dt = sum of the tractions, I domega/dt = sum of r x traction; an
   embedded Runge-Kutta 5(4) pair (Dormand & Prince 1980) with error control
@@ -363,8 +364,8 @@ def simulate(verts, state0, mass: float, inertia: float, P: float, surf: Surface
 
     verts: (N, 2) CCW body-frame vertices (centroid at the origin); mass and
     inertia per unit thickness (inertia = inf: the particle cannot rotate).
-    surf is lowered in place. n_sub: sub-samples of each step's vertex paths
-    (cubic Hermite) when the swept region is added to the surface.
+    surf is swept in place. n_sub: sub-samples of each step's vertex paths
+    (cubic Hermite) when the swept region is removed from the target.
     """
     t0 = _time.perf_counter()
     verts = np.ascontiguousarray(verts, dtype=float)
@@ -406,7 +407,7 @@ def simulate(verts, state0, mass: float, inertia: float, P: float, surf: Surface
         ks = [k1]
         for st in range(1, 7):
             yi = y + dt * sum(a * kk for a, kk in zip(_A[st], ks))
-            ki, tri = deriv(yi)
+            ki, _ = deriv(yi)
             ks.append(ki)
         y5 = y + dt * sum(b * kk for b, kk in zip(_B5, ks) if b != 0.0)
         err = dt * sum(e_ * kk for e_, kk in zip(_E, ks) if e_ != 0.0)
@@ -426,7 +427,7 @@ def simulate(verts, state0, mass: float, inertia: float, P: float, surf: Surface
         y = ynew
         vlast = wnew
         n_acc += 1
-        k1, tr = deriv(y)  # against the lowered surface
+        k1, tr = deriv(y)  # against the swept target
         rows.append((t, *y[:6], *tr.force, tr.torque, tr.length, tr.corners))
         dt *= min(5.0, 0.9 * max(en, 1e-10) ** -0.2)
         if float(np.hypot(y[2], y[3]) + abs(y[5]) * radius) < 1e-4 * speed0:
