@@ -141,6 +141,8 @@ def main(argv=None) -> int:
         overrides = _parse_sets(args.set)
         out = args.out or os.path.join("runs", name)
         if args.post:
+            if args.model != "sph":
+                raise CaseError(f"--post reads an erosion-sph deck: not with --model {args.model}")
             from .impact import post
 
             summary = post(args.post, args.out, figures=not args.no_figures)
