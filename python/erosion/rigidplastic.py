@@ -348,7 +348,7 @@ HIST = ("time", "xc", "yc", "vx", "vy", "theta", "omega", "fx", "fy", "torque", 
 class Result:
     hist: dict
     surface: Surface
-    deepest: float               # lowest y any vertex reached [m]
+    deepest: float               # lowest y any vertex reached over the target [m]
     cut_area: float              # integral of the cut rate [m^2]
     friction_work: float         # [J/m]
     n_steps: int
@@ -391,7 +391,7 @@ def simulate(verts, state0, mass: float, inertia: float, P: float, surf: Surface
     dt = 1e-4 * size / speed0
     k1, tr = deriv(y)
     rows = [(t, *y[:6], *tr.force, tr.torque, tr.length, tr.corners)]
-    deepest = float(world_vertices(verts, y)[:, 1].min())
+    deepest = np.inf
     n_acc = n_rej = 0
     reason = ""
     vlast = world_vertices(verts, y)
@@ -422,7 +422,7 @@ def simulate(verts, state0, mass: float, inertia: float, P: float, surf: Surface
         ynew = y5
         _sweep(surf, verts, y, ynew, dt, n_sub)
         wnew = world_vertices(verts, ynew)
-        deepest = min(deepest, _deepest(verts, y, ynew, dt, n_sub))
+        deepest = min(deepest, _deepest(verts, y, ynew, dt, n_sub, surf))
         t += dt
         y = ynew
         vlast = wnew
@@ -465,8 +465,12 @@ def _path_vertices(verts, y0, y1, dt, n_sub):
     return np.stack([x, yv], axis=2)
 
 
-def _deepest(verts, y0, y1, dt, n_sub):
-    return float(_path_vertices(verts, y0, y1, dt, 4 * n_sub)[:, :, 1].min())
+def _deepest(verts, y0, y1, dt, n_sub, surf: Surface):
+    """The lowest point a vertex reached in the step over the target (beyond its ends there is none)."""
+    pv = _path_vertices(verts, y0, y1, dt, 4 * n_sub)
+    x_end = surf.x0 + (surf.n - 1) * surf.dx
+    over = (pv[:, :, 0] >= surf.x0) & (pv[:, :, 0] <= x_end)
+    return float(np.minimum.reduce(np.where(over, pv[:, :, 1], np.inf).ravel()))
 
 
 def _sweep(surf: Surface, verts, y0, y1, dt, n_sub):
