@@ -160,6 +160,8 @@ def main(argv=None) -> int:
         if not args.dry_run:  # before any work: the folders can be made and written
             check_output_dir(args.deck, "--deck") if args.deck else check_output_dir(args.out or args.post or out)
         if args.post:
+            if args.model != "sph":
+                raise CaseError(f"--post reads an erosion-sph deck: not with --model {args.model}")
             from .impact import post
 
             summary = post(args.post, args.out, figures=not args.no_figures)
