@@ -109,7 +109,7 @@ def test_running_median_skips_gaps_and_edges():
 
 
 # ---------------------------------------------------------------- the command
-TINY = ["study", "--set", "target.length_mm=1.0", "--set", "target.depth_mm=0.5", "--set", "impact.x_mm=-0.2",
+TINY = ["study", "--set", "target.length_mm=1.0", "--set", "target.depth_mm=0.6", "--set", "impact.x_mm=-0.2",
         "--set", "target.grading=uniform"]
 
 
