@@ -40,7 +40,8 @@ def test_four_levels_give_the_order_of_each_triple():
 
 def test_oscillating_diverging_and_two_levels_give_no_order():
     d = (0.04, 0.02, 0.01)
-    for f in ([1.0, 1.2, 1.1], [1.0, 1.1, 1.3], [5.0, 5.0, 4.0]):  # oscillating, diverging, a flat pair
+    for f in ([1.0, 1.2, 1.1], [1.0, 1.1, 1.3], [5.0, 5.0, 4.0], [30e-6, 35e-6, 40e-6]):
+        # oscillating, diverging, a flat pair, equal steps (order ~0 from round-off)
         q = converge.analyse(f, d)
         assert q["order"] is None and q["extrapolated"] is None
         # Roache's two-grid form: safety 3, assumed formal order 1, ratio 2

@@ -59,6 +59,10 @@ LEVEL_KEYS = ("spacing_mm", "n_particles", "n_steps", "wall_time_s")
 SPACING = "target.spacing_mm"
 
 
+#: an observed order below this is taken for none (equal steps: no convergence, no extrapolation)
+MIN_ORDER = 0.05
+
+
 class ConvergeError(ValueError):
     """A bad argument of erosion.converge (exit status 2)."""
 
@@ -94,12 +98,12 @@ def observed_order(f, d, tol: float = 1e-12, max_iter: int = 200):
     target = math.log(1.0 / ratio)  # ln(eps32 / eps21) > 0
     if abs(r21 - r32) < 1e-12 * r21:
         p = target / math.log(r21)
-        return p if p > 0 else None  # p <= 0: diverging
+        return p if p > MIN_ORDER else None  # p <= 0: diverging; ~0: equal steps, no convergence
 
     def g(p):  # ln of the model's eps32/eps21 for f = a + C d^p, minus the data's; increases with p
         return p * math.log(r21) + math.log(math.expm1(p * math.log(r32)) / math.expm1(p * math.log(r21))) - target
 
-    lo, hi = 1e-9, 1.0
+    lo, hi = MIN_ORDER, 1.0
     if g(lo) >= 0:
         return None  # the data's ratio is below what any positive order gives
     while g(hi) < 0:
