@@ -116,9 +116,14 @@ def test_a_material_without_failure_constants_refuses_damage(monkeypatch):
 
 @pytest.fixture(scope="module")
 def bar():
-    from erosion import tensile
+    from erosion import core, tensile
 
-    return tensile.run_bar(d=0.05e-3)  # 1320 nodes, about 13,000 steps (8 s of CPU)
+    n0 = core.threads()
+    core.set_threads(1)  # 1320 nodes: a second thread gains little and suffers on a busy machine
+    try:
+        return tensile.run_bar(d=0.05e-3)  # about 13,000 steps (8 s of CPU)
+    finally:
+        core.set_threads(n0)
 
 
 @pytest.mark.slow
@@ -196,3 +201,18 @@ def test_impact_with_damage_writes_the_damage_and_keeps_the_energy_balance(tmp_p
     assert "damage" in (tmp_path / "results.xdmf").read_text()
     assert (tmp_path / "chip.png").stat().st_size > 10000
     assert json.loads((tmp_path / "summary.json").read_text())["failed_nodes"] == summary["failed_nodes"]
+
+
+def test_the_damage_is_state_that_the_checkpoint_carries(tmp_path):
+    from test_impact import small_case
+
+    c = small_case(**{"target.damage": "johnson-cook"})
+    s = impact.setup(c)
+    run = impact.ImpactRun(s, tmp_path, quiet=True)
+    s.state.damage[:7] = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 1.0]
+    run.save_checkpoint()
+    s2 = impact.setup(c)
+    r2 = impact.ImpactRun(s2, tmp_path, quiet=True)
+    r2.load_checkpoint()
+    np.testing.assert_array_equal(s2.state.damage, s.state.damage)
+    assert "damage" in s.state.arrays()
