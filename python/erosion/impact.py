@@ -214,7 +214,7 @@ class ImpactRun:
                 "anim": self.anim.meta() if self.anim is not None else None}
         hist = np.concatenate(self.hist, axis=0) if self.hist else np.zeros((0, len(solid.HIST_NAMES)))
         arrays = {**{f"state.{k}": a for k, a in st.arrays().items()}, "body": self.s.body.state,
-                  "hist": hist, "frame_body": np.array([b for *_, b in fm]).reshape(len(fm), -1)}
+                  "hist": hist, "frame_body": np.array([b for *_, b in fm]).reshape(len(fm), self.s.body.state.size)}
         if self._main is not None:
             arrays["main"] = self._main
         checkpoint.write(self.checkpoint_path, io._jsonable(meta), arrays)
