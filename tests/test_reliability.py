@@ -201,7 +201,9 @@ def test_resume_after_sigkill_from_a_periodic_checkpoint_is_bitwise(tmp_path):
     """Kill -9 a run that writes a checkpoint every chunk; --resume gives the uninterrupted results."""
     import h5py
 
-    c = tiny_case(**{"numerics.t_end": 1.0, "numerics.max_steps": 1500, "output.frames": 6,
+    # 6000 steps take over a second even on a quiet machine: the kill, 0.1 s after the first
+    # checkpoint, lands in the middle of the run (1500 steps ended before a 0.5 s wait there)
+    c = tiny_case(**{"numerics.t_end": 1.0, "numerics.max_steps": 6000, "output.frames": 6,
                      "output.checkpoint_s": 1e-9})
     toml = tmp_path / "c.toml"
     toml.write_text(_toml(c))
@@ -213,12 +215,12 @@ def test_resume_after_sigkill_from_a_periodic_checkpoint_is_bitwise(tmp_path):
     t0 = time.time()
     while not ck.exists() and p.poll() is None and time.time() - t0 < 60:
         time.sleep(0.02)
-    time.sleep(0.5)
+    time.sleep(0.1)
     p.send_signal(signal.SIGKILL)
     p.wait()
     assert ck.exists() and not (tmp_path / "cut" / "results.h5").exists(), "the run ended before the kill"
     step = checkpoint.read(ck)[1]["state.clock"][0]
-    assert 0 < step < 1500
+    assert 0 < step < 6000
     r = subprocess.run([*cmd, "--out", str(tmp_path / "cut"), "--resume"], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     with h5py.File(tmp_path / "full" / "results.h5") as a, h5py.File(tmp_path / "cut" / "results.h5") as b:
@@ -228,7 +230,7 @@ def test_resume_after_sigkill_from_a_periodic_checkpoint_is_bitwise(tmp_path):
                 np.testing.assert_array_equal(a["frames"][g][k][()], b["frames"][g][k][()], err_msg=f"{g}/{k}")
         for k in a["body"]:
             np.testing.assert_array_equal(a["body"][k][()], b["body"][k][()], err_msg=k)
-    print(f"killed at step {int(step)} of 1500, resumed bitwise")
+    print(f"killed at step {int(step)} of 6000, resumed bitwise")
 
 
 # ---------------------------------------------------------------- files read
