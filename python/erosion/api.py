@@ -122,12 +122,11 @@ class _Frames(Sequence):
         return len(self._names)
 
     def __getitem__(self, k):
+        from .io import sequence_index
+
         if isinstance(k, slice):
             return [self[i] for i in range(*k.indices(len(self)))]
-        if k < 0:
-            k += len(self)
-        if not 0 <= k < len(self):
-            raise IndexError(k)
+        k = sequence_index(k, len(self))
         if k not in self._frames:
             self._frames[k] = Frame(self._path, f"frames/{self._names[k]}")
         return self._frames[k]

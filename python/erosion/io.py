@@ -191,6 +191,15 @@ class _FrameFields(Mapping):
         return len(self._load())
 
 
+def sequence_index(k: int, n: int) -> int:
+    """k as an index into a sequence of n items (negative from the end); IndexError outside."""
+    if k < 0:
+        k += n
+    if not 0 <= k < n:
+        raise IndexError(k)
+    return k
+
+
 class FrameStore(Sequence):
     """The output frames of a run as a sequence of (step, time, fields, body_state), kept
     on disk: one .npz file per frame in ``directory`` (each written atomically), with
@@ -267,10 +276,7 @@ class FrameStore(Sequence):
     def __getitem__(self, k):
         if isinstance(k, slice):
             return [self[i] for i in range(*k.indices(len(self)))]
-        if k < 0:
-            k += len(self)
-        if not 0 <= k < len(self):
-            raise IndexError(k)
+        k = sequence_index(k, len(self))
         step, t, body = self._meta[k]
         return step, t, _FrameFields(self._path(k)), body
 
