@@ -10,13 +10,17 @@ default ("quiet_ratio"), and per number of hogs the time over the fair share
 ("fair_ratio": the quiet time of the same variant x max(1, (threads + hogs) /
 cores), what the run would take if the cores were shared out evenly).
 
-Variants: "libgomp" (neither OMP_WAIT_POLICY nor GOMP_SPINCOUNT set, and the
-program's own default switched off with EROSION_OMP_DEFAULTS=0), "program" (the
-default that erosion sets when the user sets neither, erosion/__init__.py),
-"passive" (OMP_WAIT_POLICY=passive), "active" (OMP_WAIT_POLICY=active) and
-"spin=N" (GOMP_SPINCOUNT=N).
+Variants (tokens joined by commas, e.g. "spin=300000,fixed"): "libgomp" (neither
+OMP_WAIT_POLICY nor GOMP_SPINCOUNT set, and the program's own defaults switched
+off with EROSION_OMP_DEFAULTS=0: libgomp's spin count and a fixed team),
+"program" (what erosion does when the user sets nothing: erosion/__init__.py and
+erosion/sharing.py), "passive" (OMP_WAIT_POLICY=passive), "active"
+(OMP_WAIT_POLICY=active), "spin=N" (GOMP_SPINCOUNT=N) and "fixed" (the team
+does not follow the load: EROSION_ADAPT_THREADS=0).
 
-The steps timed start at the first contact of the default case's rhombus.
+The steps timed start at the first contact of the default case's rhombus; they
+run in calls of 50 steps, as the impact driver makes them (erosion/impact.py),
+so that the team can follow the load between calls.
 Usage: python benchmarks/bench_contention.py [--spacing 0.1] [--steps 300] [--hogs 0 1 2]
        [--variants libgomp program passive spin=10000] [--repeats 2]
 """
@@ -31,25 +35,49 @@ import subprocess
 import sys
 import time
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bench_impact import CHILD  # noqa: E402  (the same timed steps from the first contact)
+CHILD = r"""
+import json, sys, time
+from erosion import case, impact, sharing, solid
+sp, steps, repeats = float(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3])
+c = case.apply_set(case.load("default"), "target.spacing_mm", sp)
+walls, teams = [], []
+for r in range(repeats):
+    s = impact.setup(c)
+    while True:  # fly to the first contact, untimed
+        h = solid.advance(s.cfg, s.state, 20, body=s.body, box=s.box)
+        if h[-1, 11] > 0:
+            break
+    t0 = time.perf_counter()
+    done = 0
+    while done < steps:
+        k = min(50, steps - done)
+        solid.advance(s.cfg, s.state, k, body=s.body, box=s.box)
+        done += k
+    walls.append(time.perf_counter() - t0)
+    g = sharing.governor()
+    teams.append(None if g is None or g.team is None else g.team)
+print(json.dumps({"n": s.state.n, "walls": walls, "teams": teams}))
+"""
 
 HOG = "while True:\n    pass\n"
-WAIT_VARS = ("OMP_WAIT_POLICY", "GOMP_SPINCOUNT", "EROSION_OMP_DEFAULTS")
+WAIT_VARS = ("OMP_WAIT_POLICY", "GOMP_SPINCOUNT", "EROSION_OMP_DEFAULTS", "EROSION_ADAPT_THREADS")
 
 
 def variant_env(name: str) -> dict:
     env = {k: v for k, v in os.environ.items() if k not in WAIT_VARS}
-    if name == "libgomp":
-        env["EROSION_OMP_DEFAULTS"] = "0"
-    elif name == "passive":
-        env["OMP_WAIT_POLICY"] = "passive"
-    elif name == "active":
-        env["OMP_WAIT_POLICY"] = "active"
-    elif name.startswith("spin="):
-        env["GOMP_SPINCOUNT"] = name.split("=", 1)[1]
-    elif name != "program":
-        raise SystemExit(f"unknown variant {name!r}")
+    for tok in name.split(","):
+        if tok == "libgomp":
+            env["EROSION_OMP_DEFAULTS"] = "0"
+        elif tok == "passive":
+            env["OMP_WAIT_POLICY"] = "passive"
+        elif tok == "active":
+            env["OMP_WAIT_POLICY"] = "active"
+        elif tok.startswith("spin="):
+            env["GOMP_SPINCOUNT"] = tok.split("=", 1)[1]
+        elif tok == "fixed":
+            env["EROSION_ADAPT_THREADS"] = "0"
+        elif tok != "program":
+            raise SystemExit(f"unknown variant {name!r} (tokens: libgomp, program, passive, active, spin=N, fixed)")
     return env
 
 
@@ -68,7 +96,7 @@ def measure(variant, hogs, args):
     med = statistics.median(r["walls"])
     env = {k: v for k, v in variant_env(variant).items() if k in WAIT_VARS}
     return {"bench": "contention", "variant": variant, "env": env, "hogs": hogs, "threads": args.threads,
-            "n": r["n"], "steps": args.steps, "wall_s": r["walls"], "median_s": med,
+            "n": r["n"], "steps": args.steps, "wall_s": r["walls"], "median_s": med, "teams": r["teams"],
             "particle_steps_per_s": r["n"] * args.steps / med}
 
 

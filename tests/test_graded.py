@@ -270,8 +270,10 @@ def test_graded_impact_energy_balance(tmp_path):
     assert gained == pytest.approx(lost, rel=0.05)
 
 
-def test_graded_impact_is_the_same_on_one_and_two_threads(tmp_path):
+def test_graded_impact_is_the_same_on_one_and_two_threads(tmp_path, monkeypatch):
     from erosion import core
+
+    monkeypatch.setenv("EROSION_ADAPT_THREADS", "0")  # the team is what is set (erosion.sharing)
 
     c = casemod.apply_set(_graded_study(0.02), "numerics.max_steps", 3000)
     old = core.threads()

@@ -223,10 +223,12 @@ def test_target_top_is_at_zero_when_depth_is_not_a_multiple_of_the_spacing():
 
 
 @pytest.mark.slow
-def test_one_and_two_threads_give_the_same_impact(tmp_path):
+def test_one_and_two_threads_give_the_same_impact(tmp_path, monkeypatch):
     """The default case at 0.2 mm on 1 and on 2 OpenMP threads: the pair sums go
     to fixed blocks added in block order, so the whole run is the same bit for bit."""
     from erosion import core
+
+    monkeypatch.setenv("EROSION_ADAPT_THREADS", "0")  # the team is what is set (erosion.sharing)
 
     c = case.apply_set(case.apply_set(case.load("default"), "target.spacing_mm", 0.2), "output.gif", False)
     old = core.threads()
@@ -245,9 +247,11 @@ def test_one_and_two_threads_give_the_same_impact(tmp_path):
     assert b["rebound_velocity"] == a["rebound_velocity"]
 
 
-def test_the_rates_do_not_depend_on_the_thread_count():
+def test_the_rates_do_not_depend_on_the_thread_count(monkeypatch):
     """600 steps of the default set-up (0.1 mm, in contact), 1 and 2 threads: bitwise equal."""
     from erosion import core
+
+    monkeypatch.setenv("EROSION_ADAPT_THREADS", "0")  # the team is what is set (erosion.sharing)
 
     c = case.load("default")
     old = core.threads()

@@ -564,10 +564,10 @@ def test_any_set_loads_or_is_a_case_error(key, text):
 
 
 # ---------------------------------------------------------------- sharing the machine
-@pytest.mark.parametrize("env, want", [({}, "1000"), ({"GOMP_SPINCOUNT": "7"}, "7"),
-                                       ({"OMP_WAIT_POLICY": "active"}, "None"),
-                                       ({"EROSION_OMP_DEFAULTS": "0"}, "None")])
-def test_wait_policy_default_is_set_only_when_the_user_sets_none(env, want):
+@pytest.mark.parametrize("env, want", [({}, "None"), ({"GOMP_SPINCOUNT": "7"}, "7"),
+                                       ({"OMP_WAIT_POLICY": "active"}, "None")])
+def test_the_wait_policy_is_left_as_the_user_has_it(env, want):
+    """erosion shares the cores by the size of its team (erosion.sharing), not by libgomp's spin count."""
     base = {k: v for k, v in os.environ.items()
             if k not in ("GOMP_SPINCOUNT", "OMP_WAIT_POLICY", "EROSION_OMP_DEFAULTS")}
     r = subprocess.run([sys.executable, "-c", "import os, erosion; print(os.environ.get('GOMP_SPINCOUNT'))"],

@@ -14,19 +14,12 @@ through :mod:`erosion.core`; everything else is plain Python. Nothing heavy
 is imported until it is used.
 """
 
-import os as _os
-
 __version__ = "0.1.0"
 
-#: GOMP_SPINCOUNT set for libgomp (the OpenMP runtime of the core) when the user has set
-#: neither OMP_WAIT_POLICY nor GOMP_SPINCOUNT: threads that wait at a barrier spin this
-#: many times, then sleep, so that a run beside other CPU-bound jobs does not burn its
-#: share spinning (docs/performance.md, benchmarks/bench_contention.py). libgomp reads it
-#: once, when the core is loaded; EROSION_OMP_DEFAULTS=0 leaves libgomp's own default.
-SPINCOUNT = "1000"
-if (_os.environ.get("EROSION_OMP_DEFAULTS", "1") != "0" and "OMP_WAIT_POLICY" not in _os.environ
-        and "GOMP_SPINCOUNT" not in _os.environ):
-    _os.environ["GOMP_SPINCOUNT"] = SPINCOUNT
+# Sharing the cores with other jobs: erosion leaves libgomp's wait policy and spin count as
+# they are (a short spin count costs 25-30 % on a quiet machine) and instead runs the core's
+# calls with fewer threads while other jobs hold the cores (erosion/sharing.py,
+# docs/performance.md). EROSION_OMP_DEFAULTS=0 or EROSION_ADAPT_THREADS=0 switches that off.
 
 _API = ("load_case", "open_results", "open_study", "Results", "Study", "Frame")
 __all__ = ["load_case", "run", "open_results", "sweep", "open_study", "Results", "Study", "Frame", "__version__"]

@@ -19,7 +19,12 @@ import os
 
 import numpy as np
 
-from . import _core
+from . import ompenv
+
+if ompenv.choice is None:  # before libgomp is loaded, which reads the variables once
+    ompenv.choose()
+
+from . import _core  # noqa: E402
 
 #: Status codes of fortran/sph_status.f90.
 OK, ERR_INPUT, ERR_SIZE, ERR_NONFINITE, ERR_RUNAWAY, ERR_IO, ERR_ALLOC = range(7)

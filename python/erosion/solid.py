@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import core, materials
+from . import core, materials, sharing
 
 EOS = {"mie-gruneisen": 1, "linear": 2}
 STRENGTH = {"elastic": 0, "johnson-cook": 1, "perfectly-plastic": 2}
@@ -260,14 +260,15 @@ def advance(cfg: SolidConfig, state: SolidState, nsteps: int, body: Body | None 
         b, mode = _NO_BODY, 0
     else:
         b, mode = body, int(body.mode)
-    hist, ierr, msg = core._core.api_solid_advance(
-        s.x, s.v, s.mass, s.rho, s.e, s.p, s.c, s.h, s.itype, s.tau, s.eps_p, s.eps_rate, s.temp,
-        s.dv, s.drho, s.de, s.dtau, s.tcon, s.clock, int(nsteps), float(dt_fixed), float(dt_max), box,
-        body_mode=mode, pb=b.points, nbf=b.normals, corner=b.corners, hb=float(b.h), body_mass=float(b.mass),
-        body_inertia=float(b.inertia), chi=float(b.chi), mu=float(b.mu), contact_model=int(b.model),
-        contact_range=float(b.range),
-        bstate=b.state, dmg=s.damage,
-        **cfg.core_kwargs())
+    with sharing.shared_cores():  # fewer threads while other jobs hold the cores (same result)
+        hist, ierr, msg = core._core.api_solid_advance(
+            s.x, s.v, s.mass, s.rho, s.e, s.p, s.c, s.h, s.itype, s.tau, s.eps_p, s.eps_rate, s.temp,
+            s.dv, s.drho, s.de, s.dtau, s.tcon, s.clock, int(nsteps), float(dt_fixed), float(dt_max), box,
+            body_mode=mode, pb=b.points, nbf=b.normals, corner=b.corners, hb=float(b.h), body_mass=float(b.mass),
+            body_inertia=float(b.inertia), chi=float(b.chi), mu=float(b.mu), contact_model=int(b.model),
+            contact_range=float(b.range),
+            bstate=b.state, dmg=s.damage,
+            **cfg.core_kwargs())
     core.check(ierr, msg)
     return np.asarray(hist).T.copy()
 

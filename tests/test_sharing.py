@@ -1,0 +1,157 @@
+"""Sharing the cores: the spin count chosen at start (erosion.ompenv) and the team of threads
+that follows the load of the machine during a run (erosion.sharing)."""
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from erosion import case, core, impact, ompenv, sharing, solid
+
+
+class FakeMachine:
+    """A clock, this process's CPU time and the machine's busy time, advanced by hand."""
+
+    def __init__(self):
+        self.t = 0.0
+        self.own = 0.0
+        self.busy = 0.0
+
+    def run(self, wall, own_cores, other_cores):
+        self.t += wall
+        self.own += wall * own_cores
+        self.busy += wall * (own_cores + other_cores)
+
+    def governor(self, ncores=2):
+        return sharing.Governor(ncores=ncores, window_s=0.5, busy=lambda: self.busy, clock=lambda: self.t,
+                                cpu=lambda: self.own)
+
+
+@pytest.mark.parametrize("asked, ncores, others, want", [
+    (2, 2, 0.0, 2), (2, 2, 0.3, 2), (2, 2, 0.67, 1), (2, 2, 1.0, 1), (2, 2, 2.0, 1),
+    (4, 16, 3.0, 4), (8, 8, 2.2, 6), (1, 2, 0.0, 1), (2, 2, -0.1, 2)])
+def test_team_size(asked, ncores, others, want):
+    assert ompenv.team_size(asked, ncores, others) == want
+
+
+def test_the_load_of_the_others_is_measured_while_sleeping():
+    m = FakeMachine()
+    got = ompenv.others_load(0.1, busy=lambda: m.busy, clock=lambda: m.t, cpu=lambda: m.own,
+                             sleep=lambda dt: m.run(dt, 0.0, 1.5))
+    assert got == pytest.approx(1.5)
+    assert ompenv.others_load(0.1, busy=lambda: None) is None
+
+
+@pytest.mark.parametrize("env, others, want, spin", [
+    ({"OMP_NUM_THREADS": "2"}, 0.1, "long", None),
+    ({"OMP_NUM_THREADS": "2"}, 1.0, "short", "1000"),
+    ({"OMP_NUM_THREADS": "2"}, None, "unknown", None),
+    ({"OMP_NUM_THREADS": "1"}, 2.0, "one-thread", None),
+    ({"OMP_NUM_THREADS": "2", "GOMP_SPINCOUNT": "7"}, 2.0, "user", "7"),
+    ({"OMP_NUM_THREADS": "2", "OMP_WAIT_POLICY": "active"}, 2.0, "user", None),
+])
+def test_the_spin_count_is_chosen_from_the_load_at_start(monkeypatch, env, others, want, spin):
+    for k in ("OMP_NUM_THREADS", "GOMP_SPINCOUNT", "OMP_WAIT_POLICY", "EROSION_OMP_DEFAULTS"):
+        monkeypatch.delenv(k, raising=False)
+    for k, v in env.items():
+        monkeypatch.setenv(k, v)
+    monkeypatch.setattr(ompenv, "cores", lambda: 2)
+    monkeypatch.setattr(ompenv, "choice", None)
+    environ = dict(env)
+    assert ompenv.choose(environ, probe=lambda s: others) == want
+    assert environ.get("GOMP_SPINCOUNT") == spin
+
+
+def test_switched_off_the_spin_count_is_libgomps(monkeypatch):
+    monkeypatch.setenv("EROSION_OMP_DEFAULTS", "0")
+    monkeypatch.setattr(ompenv, "choice", None)
+    environ = {"OMP_NUM_THREADS": "2"}
+    assert ompenv.choose(environ, probe=lambda s: 2.0) == "user"
+    assert "GOMP_SPINCOUNT" not in environ
+
+
+def test_a_busy_machine_at_start_gives_the_short_spin_in_the_core():
+    """In a fresh process beside two busy loops, libgomp gets GOMP_SPINCOUNT=1000 before it loads."""
+    if ompenv.machine_busy_s() is None:
+        pytest.skip("no /proc/stat")
+    env = {k: v for k, v in os.environ.items() if k not in ("GOMP_SPINCOUNT", "OMP_WAIT_POLICY",
+                                                            "EROSION_OMP_DEFAULTS")}
+    env["OMP_NUM_THREADS"] = str(ompenv.cores() if ompenv.cores() > 1 else 2)
+    hogs = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(ompenv.cores())]
+    try:
+        r = subprocess.run([sys.executable, "-c", "import os\nfrom erosion import core, ompenv\n"
+                            "print(ompenv.choice, os.environ.get('GOMP_SPINCOUNT'))"],
+                           env=env, capture_output=True, text=True, check=True, timeout=120)
+    finally:
+        for p in hogs:
+            p.kill()
+            p.wait()
+    assert r.stdout.split() == ["short", "1000"]
+
+
+def test_the_team_follows_the_load_both_ways():
+    m = FakeMachine()
+    g = m.governor()
+    teams = []
+    # quiet; then one other job (our 2 spinning threads got 4/3 of the cores); then alone again
+    for own, other in [(2.0, 0.0)] * 6 + [(4 / 3, 2 / 3)] * 6 + [(1.0, 1.0)] * 6 + [(1.0, 0.0)] * 6 + [(2.0, 0.0)] * 6:
+        with g.call(2) as team:
+            teams.append(team)
+            m.run(0.1, min(own, team), other)
+    assert teams[:6] == [2] * 6
+    assert 1 in teams[6:12] and teams[12:18] == [1] * 6  # shrunk within a window, and stays
+    assert teams[-1] == 2                                # grown back once the other job stopped
+    assert g.changes == 2
+
+
+def test_one_thread_asked_is_never_measured():
+    m = FakeMachine()
+    g = m.governor()
+    with g.call(1) as team:
+        m.run(1.0, 1.0, 5.0)
+        assert team == 1
+    assert g.team is None and g.others is None
+
+
+@pytest.mark.parametrize("env, choice", [({"EROSION_ADAPT_THREADS": "0"}, "long"),
+                                         ({"EROSION_OMP_DEFAULTS": "0"}, "long"),
+                                         ({}, "short"), ({}, "user"), ({}, "unknown")])
+def test_no_governor_unless_the_long_spin_was_kept(monkeypatch, env, choice):
+    for k, v in env.items():
+        monkeypatch.setenv(k, v)
+    monkeypatch.setattr(ompenv, "choice", choice)
+    assert sharing.governor() is None
+
+
+def test_a_smaller_team_gives_the_same_steps_and_the_asked_count_stays(monkeypatch):
+    """The core's calls under a governor that has seen the machine full run on one thread,
+    give the same state to the last bit as two threads, and core.threads() still says 2."""
+    monkeypatch.delenv("EROSION_ADAPT_THREADS", raising=False)
+    monkeypatch.delenv("EROSION_OMP_DEFAULTS", raising=False)
+    monkeypatch.setattr(ompenv, "choice", "long")
+    old = core.threads()
+    c = case.apply_set(case.load("default"), "target.spacing_mm", 0.2)
+    out = []
+    real = core.set_threads
+    try:
+        real(2)
+        for full in (False, True):
+            g = FakeMachine().governor()
+            if full:
+                g.team = 1
+            monkeypatch.setattr(sharing._local, "g", g, raising=False)
+            seen = []
+            monkeypatch.setattr(core, "set_threads", lambda n: (seen.append(n), real(n)))
+            s = impact.setup(c)
+            for _ in range(3):
+                solid.advance(s.cfg, s.state, 100, body=s.body, box=s.box)
+            monkeypatch.setattr(core, "set_threads", real)
+            assert core.threads() == 2
+            assert seen == ([1, 2] * 3 if full else [])
+            out.append((s.state.x.copy(), s.state.v.copy(), s.state.tau.copy(), s.body.state.copy()))
+    finally:
+        real(old)
+    for a, b in zip(*out):
+        np.testing.assert_array_equal(a, b)
