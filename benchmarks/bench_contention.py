@@ -5,15 +5,15 @@ afresh) and prints one JSON line: {"bench": "contention", "variant", "env",
 "hogs", "threads", "n", "steps", "wall_s": [...], "median_s",
 "particle_steps_per_s"}. A hog is a separate single-threaded busy loop
 (another CPU-bound job). A last line {"bench": "contention-summary", ...}
-gives, per variant, the median time over the quiet time of the program's
-default ("quiet_ratio"), and per number of hogs the time over the fair share
-("fair_ratio": the quiet time of the same variant x max(1, (threads + hogs) /
-cores), what the run would take if the cores were shared out evenly).
+gives, per variant, the median quiet time over libgomp's ("quiet_ratio": the
+cost on a quiet machine), and per number of hogs the time over the fair share
+("fair_ratio": the fastest quiet time of all variants x max(1, (threads + hogs)
+/ cores), what the run would take if the cores were shared out evenly).
 
 Variants (tokens joined by commas, e.g. "spin=300000,fixed"): "libgomp" (neither
 OMP_WAIT_POLICY nor GOMP_SPINCOUNT set, and the program's own defaults switched
 off with EROSION_OMP_DEFAULTS=0: libgomp's spin count and a fixed team),
-"program" (what erosion does when the user sets nothing: erosion/__init__.py and
+"program" (what erosion does when the user sets nothing: erosion/ompenv.py and
 erosion/sharing.py), "passive" (OMP_WAIT_POLICY=passive), "active"
 (OMP_WAIT_POLICY=active), "spin=N" (GOMP_SPINCOUNT=N) and "fixed" (the team
 does not follow the load: EROSION_ADAPT_THREADS=0).
@@ -21,8 +21,10 @@ does not follow the load: EROSION_ADAPT_THREADS=0).
 The steps timed start at the first contact of the default case's rhombus; they
 run in calls of 50 steps, as the impact driver makes them (erosion/impact.py),
 so that the team can follow the load between calls.
+With --late the hogs start when the run reaches its first contact, after the core
+was loaded (a job that starts while a run is going).
 Usage: python benchmarks/bench_contention.py [--spacing 0.1] [--steps 300] [--hogs 0 1 2]
-       [--variants libgomp program passive spin=10000] [--repeats 2]
+       [--variants libgomp program passive spin=10000] [--repeats 2] [--late]
 """
 
 from __future__ import annotations
@@ -36,9 +38,9 @@ import sys
 import time
 
 CHILD = r"""
-import json, sys, time
-from erosion import case, impact, sharing, solid
-sp, steps, repeats = float(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3])
+import json, subprocess, sys, time
+from erosion import case, impact, ompenv, sharing, solid
+sp, steps, repeats, late = float(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4])
 c = case.apply_set(case.load("default"), "target.spacing_mm", sp)
 walls, teams = [], []
 for r in range(repeats):
@@ -47,6 +49,7 @@ for r in range(repeats):
         h = solid.advance(s.cfg, s.state, 20, body=s.body, box=s.box)
         if h[-1, 11] > 0:
             break
+    hogs = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(late)]
     t0 = time.perf_counter()
     done = 0
     while done < steps:
@@ -54,9 +57,12 @@ for r in range(repeats):
         solid.advance(s.cfg, s.state, k, body=s.body, box=s.box)
         done += k
     walls.append(time.perf_counter() - t0)
+    for p in hogs:
+        p.kill()
+        p.wait()
     g = sharing.governor()
     teams.append(None if g is None or g.team is None else g.team)
-print(json.dumps({"n": s.state.n, "walls": walls, "teams": teams}))
+print(json.dumps({"n": s.state.n, "walls": walls, "teams": teams, "spin": ompenv.choice}))
 """
 
 HOG = "while True:\n    pass\n"
@@ -82,11 +88,13 @@ def variant_env(name: str) -> dict:
 
 
 def measure(variant, hogs, args):
-    procs = [subprocess.Popen([sys.executable, "-c", HOG]) for _ in range(hogs)]
+    """hogs > 0: started before the run; with --late, started by the run at its first contact."""
+    procs = [] if args.late else [subprocess.Popen([sys.executable, "-c", HOG]) for _ in range(hogs)]
     try:
         time.sleep(0.2)
         env = {**variant_env(variant), "OMP_NUM_THREADS": str(args.threads)}
-        out = subprocess.run([sys.executable, "-c", CHILD, str(args.spacing), str(args.steps), str(args.repeats)],
+        out = subprocess.run([sys.executable, "-c", CHILD, str(args.spacing), str(args.steps), str(args.repeats),
+                              str(hogs if args.late else 0)],
                              env=env, capture_output=True, text=True, check=True).stdout
     finally:
         for p in procs:
@@ -96,7 +104,7 @@ def measure(variant, hogs, args):
     med = statistics.median(r["walls"])
     env = {k: v for k, v in variant_env(variant).items() if k in WAIT_VARS}
     return {"bench": "contention", "variant": variant, "env": env, "hogs": hogs, "threads": args.threads,
-            "n": r["n"], "steps": args.steps, "wall_s": r["walls"], "median_s": med, "teams": r["teams"],
+            "n": r["n"], "steps": args.steps, "wall_s": r["walls"], "median_s": med, "teams": r["teams"], "spin": r["spin"], "late": args.late,
             "particle_steps_per_s": r["n"] * args.steps / med}
 
 
@@ -108,6 +116,8 @@ def main():
     ap.add_argument("--hogs", type=int, nargs="+", default=[0, 1, 2])
     ap.add_argument("--variants", nargs="+", default=["libgomp", "program", "passive", "spin=10000"])
     ap.add_argument("--repeats", type=int, default=2)
+    ap.add_argument("--late", action="store_true",
+                    help="the hogs start at the run's first contact, after the core was loaded (use more --steps)")
     args = ap.parse_args()
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     rows = []
@@ -119,16 +129,18 @@ def main():
         return statistics.median([w for r in rows if r["variant"] == variant and r["hogs"] == hogs for w in r["wall_s"]])
 
     quiet = {r["variant"]: med(r["variant"], 0) for r in rows if r["hogs"] == 0}
-    summary = {"bench": "contention-summary", "cores": cores, "threads": args.threads,
+    summary = {"bench": "contention-summary", "cores": cores, "threads": args.threads, "late": args.late,
                "note": "other jobs may share the machine: the hogs come on top of them"}
-    base = quiet.get("program")
+    base = quiet.get("libgomp") or quiet.get("program")
     if base:
         summary["quiet_ratio"] = {v: round(t / base, 3) for v, t in quiet.items()}
     fair = {}
-    for r in rows:
-        if r["hogs"] and r["variant"] in quiet:
-            share = quiet[r["variant"]] * max(1.0, (args.threads + r["hogs"]) / cores)
-            fair.setdefault(r["variant"], {})[str(r["hogs"])] = round(med(r["variant"], r["hogs"]) / share, 2)
+    if quiet:
+        best = min(quiet.values())
+        for r in rows:
+            if r["hogs"]:
+                share = best * max(1.0, (args.threads + r["hogs"]) / cores)
+                fair.setdefault(r["variant"], {})[str(r["hogs"])] = round(med(r["variant"], r["hogs"]) / share, 2)
     summary["fair_ratio"] = fair
     print(json.dumps(summary), flush=True)
 
