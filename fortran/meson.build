@@ -14,6 +14,7 @@ core_sources = files(
   'sph_solid.f90',
   'sph_contact.f90',
   'sph_solid_integrator.f90',
+  'sph_rigidplastic.f90',
 )
 
 core_lib = static_library('erosion_core', core_sources,

@@ -23,9 +23,15 @@ def _body(verts):
     return np.asarray(poly.vertices) - poly.centroid, mp.mass, mp.moment_of_inertia
 
 
-def _run(verts, state0, mass, inertia, x_range, dx, **kw):
+@pytest.fixture(params=rp.ENGINES)
+def engine(request):
+    """The exact-solution tests run on both engines: the compiled kernel (default) and the numpy reference."""
+    return request.param
+
+
+def _run(verts, state0, mass, inertia, x_range, dx, engine="fortran", **kw):
     surf = rp.Surface(x_range[0], x_range[1], dx)
-    return rp.simulate(verts, np.asarray(state0, dtype=float), mass, inertia, P, surf, **kw), surf
+    return rp.simulate(verts, np.asarray(state0, dtype=float), mass, inertia, P, surf, engine=engine, **kw), surf
 
 
 def _kinetic(mass, inertia, st):
@@ -33,10 +39,10 @@ def _kinetic(mass, inertia, st):
     return 0.5 * mass * (st[2] ** 2 + st[3] ** 2) + rot
 
 
-def test_flat_face_normal_incidence_penetrates_m_v2_over_2_p_w():
+def test_flat_face_normal_incidence_penetrates_m_v2_over_2_p_w(engine):
     w = 1.0e-3
     verts, m, inertia = _body([[-w / 2, -w / 2], [w / 2, -w / 2], [w / 2, w / 2], [-w / 2, w / 2]])
-    r, surf = _run(verts, [0.0, w / 2 + 1e-6, 0.0, -V, 0.0, 0.0], m, inertia, (-2e-3, 2e-3), w / 2000)
+    r, surf = _run(verts, [0.0, w / 2 + 1e-6, 0.0, -V, 0.0, 0.0], m, inertia, (-2e-3, 2e-3), w / 2000, engine)
     exact = m * V**2 / (2 * P * w)
     assert r.stop_reason == "the particle came to rest in the target"
     # the integrator's position error is rtol x size per step (1.4e-10 m here)
@@ -49,12 +55,12 @@ def test_flat_face_normal_incidence_penetrates_m_v2_over_2_p_w():
 
 
 @pytest.mark.parametrize("beta_deg", [20.0, 45.0])
-def test_symmetric_wedge_corner_down(beta_deg):
+def test_symmetric_wedge_corner_down(beta_deg, engine):
     beta = math.radians(beta_deg)
     a = 1e-3
     verts, m, inertia = _body([[0, -a], [a * math.tan(beta), 0], [0, a], [-a * math.tan(beta), 0]])
     y0 = -verts[:, 1].min() + 1e-6
-    r, surf = _run(verts, [0.0, y0, 0.0, -V, 0.0, 0.0], m, inertia, (-3e-3, 3e-3), 2 * a / 2000)
+    r, surf = _run(verts, [0.0, y0, 0.0, -V, 0.0, 0.0], m, inertia, (-3e-3, 3e-3), 2 * a / 2000, engine)
     exact = V * math.sqrt(m / (2 * P * math.tan(beta)))
     assert -r.deepest == pytest.approx(exact, rel=1e-4)
     assert abs(r.state[5]) * a < 1e-6 * V and abs(r.state[0]) < 1e-9 * a  # no rotation, no drift
@@ -66,7 +72,7 @@ def test_symmetric_wedge_corner_down(beta_deg):
 
 
 @functools.lru_cache(maxsize=None)
-def _oblique(mirror=1.0, dx_frac=2000, mu=0.0):
+def _oblique(mirror=1.0, dx_frac=2000, mu=0.0, engine="fortran"):
     a = 1e-3
     v = np.array([[0, -a], [0.5 * a, -0.1 * a], [0.3 * a, a], [-0.6 * a, 0.2 * a]])
     if mirror < 0:
@@ -74,51 +80,58 @@ def _oblique(mirror=1.0, dx_frac=2000, mu=0.0):
     verts, m, inertia = _body(v)
     y0 = -verts[:, 1].min() + 1e-6
     st = [0.0, y0, mirror * 60.0, -30.0, 0.0, 0.0]
-    r, surf = _run(verts, st, m, inertia, (-4e-3, 4e-3), 2 * a / dx_frac, mu=mu)
+    r, surf = _run(verts, st, m, inertia, (-4e-3, 4e-3), 2 * a / dx_frac, engine, mu=mu)
+    r.radius = float(np.hypot(verts[:, 0], verts[:, 1]).max())
     return r, surf, m, inertia
 
 
-def test_energy_lost_equals_p_times_the_crater_area():
-    r, surf, m, inertia = _oblique()
+def test_energy_lost_equals_p_times_the_crater_area(engine):
+    r, surf, m, inertia = _oblique(engine=engine)
     assert r.stop_reason.startswith("the particle left the target")
     lost = 0.5 * m * (60.0**2 + 30.0**2) - _kinetic(m, inertia, r.state)
     assert abs(r.state[5]) > 1e3  # it rotates
     assert lost == pytest.approx(P * r.cut_area, rel=1e-6)  # the integrator
     assert lost == pytest.approx(P * surf.swept_area(), rel=1e-3)  # the swept region on the grid
     # the grid's share of the difference falls when the grid is refined
-    r2, surf2, _, _ = _oblique(dx_frac=500)
+    r2, surf2, _, _ = _oblique(dx_frac=500, engine=engine)
     lost2 = 0.5 * m * (60.0**2 + 30.0**2) - _kinetic(m, inertia, r2.state)
     assert abs(lost2 / (P * surf2.swept_area()) - 1) > abs(lost / (P * surf.swept_area()) - 1)
 
 
-def test_friction_work_closes_the_balance():
-    r, surf, m, inertia = _oblique(mu=0.3)
+def test_friction_work_closes_the_balance(engine):
+    r, surf, m, inertia = _oblique(mu=0.3, engine=engine)
     lost = 0.5 * m * (60.0**2 + 30.0**2) - _kinetic(m, inertia, r.state)
     assert r.friction_work > 0.05 * lost
     assert lost == pytest.approx(P * r.cut_area + r.friction_work, rel=1e-6)
     assert lost == pytest.approx(P * surf.swept_area() + r.friction_work, rel=2e-3)
 
 
-def test_mirrored_case_gives_the_mirrored_omega():
+def test_mirrored_case_gives_the_mirrored_omega(engine):
     # the mirror image is exact but for round-off (summation order, the grid nodes' x), which the
-    # contact's switching amplifies up to the grid's error (the energy test's 1e-3)
-    r, surf, _, _ = _oblique()
-    rm, surfm, _, _ = _oblique(mirror=-1.0)
-    assert abs(r.state[5]) > 1e4
-    assert rm.state[5] == pytest.approx(-r.state[5], rel=1e-3)
-    assert rm.state[2] == pytest.approx(-r.state[2], rel=1e-3)
-    assert rm.state[3] == pytest.approx(r.state[3], rel=1e-3)
+    # contact's switching amplifies up to the grid's error: a change of 1e-14 in v_x moves omega by up to
+    # 1.7e-3 (docs/rigid-plastic.md). So: within 1e-3 of the impact's scales (V, V / R; the integrator's
+    # error scales), and within the grid's error (the change of omega when the grid is halved)
+    r, surf, _, _ = _oblique(engine=engine)
+    rm, surfm, _, _ = _oblique(mirror=-1.0, engine=engine)
+    r2, _, _, _ = _oblique(dx_frac=4000, engine=engine)
+    vi = math.hypot(60.0, 30.0)
+    assert abs(r.state[5]) * r.radius > 0.3 * vi  # it rotates
+    assert abs(rm.state[5] + r.state[5]) * r.radius < 1e-3 * vi
+    assert abs(rm.state[5] + r.state[5]) < abs(r2.state[5] - r.state[5])
+    assert abs(rm.state[2] + r.state[2]) < 1e-3 * vi
+    assert abs(rm.state[3] - r.state[3]) < 1e-3 * vi
     assert surfm.swept_area() == pytest.approx(surf.swept_area(), rel=1e-3)
 
 
-def _nonrotating(alpha_deg, beta_deg=45.0):
+@functools.lru_cache(maxsize=None)
+def _nonrotating(alpha_deg, beta_deg=45.0, engine="fortran"):
     """A symmetric wedge (half-angle beta) corner down, I = inf, at alpha to the surface."""
     beta, alpha = math.radians(beta_deg), math.radians(alpha_deg)
     a = 1e-3
     verts, m, _ = _body([[0, -a], [a * math.tan(beta), 0], [0, a], [-a * math.tan(beta), 0]])
     y0 = -verts[:, 1].min() + 1e-7
     st = [0.0, y0, V * math.cos(alpha), -V * math.sin(alpha), 0.0, 0.0]
-    r, surf = _run(verts, st, m, math.inf, (-1e-3, 8e-3), 2 * a / 2000)
+    r, surf = _run(verts, st, m, math.inf, (-1e-3, 8e-3), 2 * a / 2000, engine)
     r.tip_offset = float(verts[:, 1].min())  # the tip lies this far below the centroid
     return r, surf, m, alpha, beta
 
@@ -145,8 +158,8 @@ def _closed_form(m, alpha, beta):
 
 
 @pytest.mark.parametrize("alpha_deg", [10.0, 20.0])
-def test_non_rotating_particle_follows_the_closed_form_path(alpha_deg):
-    r, surf, m, alpha, beta = _nonrotating(alpha_deg)
+def test_non_rotating_particle_follows_the_closed_form_path(alpha_deg, engine):
+    r, surf, m, alpha, beta = _nonrotating(alpha_deg, engine=engine)
     v_exit, deepest, area, cs = _closed_form(m, alpha, beta)
     assert (cs == -1.0) == (alpha_deg == 10.0)  # 10 deg: the tip surfaces; 20 deg: the face lets go first
     assert r.state[2:4] == pytest.approx(v_exit, rel=2e-4, abs=2e-4 * V)
@@ -164,13 +177,13 @@ def test_non_rotating_particle_follows_the_closed_form_path(alpha_deg):
     assert np.abs(depth[on] - d_exact).max() < 1e-3 * deepest
 
 
-def test_finnie_without_rotation_agrees_where_the_tip_surfaces_first():
+def test_finnie_without_rotation_agrees_where_the_tip_surfaces_first(engine):
     """Finnie (1960) with I -> inf: the same equations of motion (K = tan(beta), psi = 1), but the cut
     lasts until the tip surfaces or stops moving forward: W = m V^2 / (P K) (sin 2a - (2/K) sin^2 a)
     for tan(a) < K / 2, and the particle leaves at (V cos a - 2 V sin a / K, V sin a)."""
     k = math.tan(math.radians(45.0))
     for alpha_deg in (10.0, 20.0):
-        r, surf, m, alpha, beta = _nonrotating(alpha_deg)
+        r, surf, m, alpha, beta = _nonrotating(alpha_deg, engine=engine)
         finnie_w = m * V**2 / (P * k) * (math.sin(2 * alpha) - 2 / k * math.sin(alpha) ** 2)
         finnie_v = np.array([V * math.cos(alpha) - 2 * V * math.sin(alpha) / k, V * math.sin(alpha)])
         if alpha_deg == 10.0:  # the tip surfaces while the face still pushes: Finnie's cut exactly
@@ -250,3 +263,98 @@ def test_sweep_both_models_two_rows_per_case(tmp_path):
     assert sweep.main(["--orientation", "0", "--model", "rigid-plastic", "--set", "numerics.cfl=0.2",
                        "--out", str(tmp_path / "x")]) == 2
     assert sweep.main(["--orientation", "0", "--set", "rigid_plastic.rtol=1e-5", "--out", str(tmp_path / "x")]) == 2
+
+
+# ---------------------------------------------------------------- the two engines: the same algorithm
+def _study_b(orientation, **sets):
+    c = casemod.load("study")
+    for k, v in {"particle.shape": "particle_B", "particle.material": "sic",
+                 "impact.orientation_deg": float(orientation), **sets}.items():
+        c = casemod.apply_set(c, k, v)
+    return c
+
+
+def test_the_engines_compute_the_same_tractions():
+    """max_steps = 0 returns the tractions at the given state and surface: the reference engine's state and
+    partly swept target after k steps (particle B at 30 deg, friction 0.3) give the same force, torque,
+    active length and corners in both engines, to round-off."""
+    import copy
+
+    s = rp.setup(_study_b(30.0, **{"contact.friction": 0.3}))
+    scale_f = s.P * 2 * float(np.hypot(s.verts[:, 0], s.verts[:, 1]).max())
+    touching = 0
+    for k in (25, 50, 75, 100):
+        surf = rp.Surface(s.x_range[0], s.x_range[1], s.grid)
+        r = rp.simulate(s.verts, s.state0, s.mass, s.inertia, s.P, surf, mu=s.mu, rtol=1e-6, max_steps=k,
+                        engine="python")
+        assert r.stop_reason == f"the step limit ({k} steps)" and r.n_steps == k
+        h = {e: rp.simulate(s.verts, r.state, s.mass, s.inertia, s.P, copy.deepcopy(surf), mu=s.mu, rtol=1e-6,
+                            max_steps=0, engine=e).hist for e in rp.ENGINES}
+        a, b = h["python"], h["fortran"]
+        assert a["fx"][0] == r.hist["fx"][-1]  # the last row of the k-step run: the same state and surface
+        touching += a["contact_length"][0] > 0
+        for key in ("fx", "fy"):
+            assert abs(a[key][0] - b[key][0]) < 1e-10 * scale_f
+        assert abs(a["torque"][0] - b["torque"][0]) < 1e-10 * scale_f * s.grid * 2000
+        assert a["contact_length"][0] == pytest.approx(b["contact_length"][0], rel=1e-10, abs=1e-20)
+        assert a["corners"][0] == b["corners"][0]
+    assert touching == 4
+
+
+ENGINE_CASES = {
+    "default": lambda: casemod.load("default"),
+    "B-180": lambda: _study_b(-180.0),
+    "B30": lambda: _study_b(30.0),
+    "B120": lambda: _study_b(120.0),
+    "B60-friction": lambda: _study_b(60.0, **{"contact.friction": 0.3}),
+}
+
+
+@pytest.mark.parametrize("name", ENGINE_CASES)
+def test_the_engines_agree_on_whole_impacts(name):
+    """The compiled engine against the reference, whole impacts: the rebound velocity and omega within
+    1e-3 of the impact's scales (V, V / R), the crater area and depth within 1e-3, the same stop, impacts
+    and mechanism. (The step sequence branches where the contact switches: a change of 1e-14 in the
+    initial velocity moves either engine's result by 1e-5 to 2e-4 of V here; docs/rigid-plastic.md.)
+    The default case takes the same steps in both and agrees to 1e-6."""
+    s = rp.setup(ENGINE_CASES[name]())
+    out = {e: (r := rp.run(s, e), rp.summary(s, r)) for e in rp.ENGINES}
+    (ra, sa), (rb, sb) = out["python"], out["fortran"]
+    vi = math.hypot(s.state0[2], s.state0[3])
+    radius = float(np.hypot(s.verts[:, 0], s.verts[:, 1]).max())
+    assert np.abs(ra.state[2:4] - rb.state[2:4]).max() < 1e-3 * vi
+    assert abs(ra.state[5] - rb.state[5]) * radius < 1e-3 * vi
+    assert sb["crater_area"] == pytest.approx(sa["crater_area"], rel=1e-3)
+    assert sb["crater_depth"] == pytest.approx(sa["crater_depth"], rel=1e-3)
+    assert sb["energy_loss"] == pytest.approx(sa["energy_loss"], abs=1e-3)
+    for k in ("stop_reason", "contact_episodes", "mechanism"):
+        assert sa[k] == sb[k]
+    assert abs(sb["energy_balance_error"]) < 1e-3
+    if name == "default":
+        assert (ra.n_steps, ra.n_rejected) == (rb.n_steps, rb.n_rejected)
+        for k in ("rebound_speed", "rebound_angle_deg", "rebound_omega", "energy_loss", "crater_area"):
+            assert sb[k] == pytest.approx(sa[k], rel=1e-6)
+
+
+def test_the_engines_agree_without_rotation():
+    """I = inf (the closed-form wedge at 20 deg): the same exit velocity and crater in both engines."""
+    ra, surfa, *_ = _nonrotating(20.0, engine="python")
+    rb, surfb, *_ = _nonrotating(20.0, engine="fortran")
+    assert np.abs(ra.state[2:4] - rb.state[2:4]).max() < 1e-6 * V
+    assert ra.state[5] == rb.state[5] == 0.0
+    assert surfb.swept_area() == pytest.approx(surfa.swept_area(), rel=1e-6)
+    assert rb.deepest == pytest.approx(ra.deepest, rel=1e-9)
+
+
+def test_engine_errors():
+    verts, m, inertia = _body([[0, 0], [1e-3, 0], [0, 1e-3]])
+    for e in rp.ENGINES:
+        with pytest.raises(CaseError, match="does not move"):
+            _run(verts, [0.0, 1e-3, 0.0, 0.0, 0.0, 0.0], m, inertia, (-2e-3, 2e-3), 1e-6, e)
+    with pytest.raises(CaseError, match="engine = 'c'"):
+        _run(verts, [0.0, 1e-3, 0.0, -1.0, 0.0, 0.0], m, inertia, (-2e-3, 2e-3), 1e-6, "c")
+    many = [[1e-3 * math.cos(a), 1e-3 * math.sin(a)] for a in np.linspace(0, 2 * math.pi, 70, endpoint=False)]
+    verts, m, inertia = _body(many)
+    with pytest.raises(CaseError, match="nv <= 63"):
+        _run(verts, [0.0, 2e-3, 0.0, -1.0, 0.0, 0.0], m, inertia, (-2e-3, 2e-3), 1e-6)
+

@@ -278,3 +278,50 @@ subroutine api_solid_advance(dim, n, nb, x, v, mass, rho, e, p, c, h, itype, tau
   ierr = st%code
   errmsg = st%msg
 end subroutine api_solid_advance
+
+!> The rigid-plastic model of one impact (sph_rigidplastic; docs/rigid-plastic.md).
+!> verts(2, nv): CCW body-frame vertices; state0 = [x, y, vx, vy, theta, omega];
+!> inertia > huge: the particle cannot rotate. The target's columns x0 + j dx
+!> (j = 0..ns-1) with their swept intervals lo, hi (updated in place). Out:
+!> hist(11, cap) (time, xc, yc, vx, vy, theta, omega, fx, fy, torque,
+!> contact_length) and corners(cap) for rows 1..nrows, cap >= max_steps + 1;
+!> yend = [final state, cut area, friction work]; info = [nrows, accepted
+!> steps, rejected steps, stop code (1 step limit, 2 at rest, 3 left the
+!> target, 4 left its length)].
+subroutine api_rigid_plastic(nv, verts, state0, mass, inertia, p, mu, rtol, max_steps, n_sub, ns, x0, dx, lo, hi, &
+                             cap, hist, corners, yend, deepest, info, ierr, errmsg)
+  use iso_c_binding, only: c_double
+  use sph_status, only: status_t
+  use sph_rigidplastic, only: rp_surface_t, rp_result_t, rp_simulate
+  implicit none
+  integer, intent(in) :: nv, max_steps, n_sub, ns, cap
+  real(c_double), intent(in) :: verts(2, nv), state0(6), mass, inertia, p, mu, rtol, x0, dx
+  real(c_double), intent(inout) :: lo(ns), hi(ns)
+  real(c_double), intent(inout) :: hist(11, cap)
+  integer(kind=8), intent(inout) :: corners(cap)  ! f2py: int64 (c_int64_t misses its C typedef)
+  real(c_double), intent(out) :: yend(8), deepest
+  integer, intent(out) :: info(4)
+  integer, intent(out) :: ierr
+  character(len=512), intent(out) :: errmsg
+  !f2py threadsafe
+  type(rp_surface_t) :: s
+  type(rp_result_t) :: res
+  type(status_t) :: st
+  yend = 0.0_c_double
+  deepest = 0.0_c_double
+  info = 0
+  s%n = ns
+  s%x0 = x0
+  s%dx = dx
+  allocate (s%lo(0:ns - 1), s%hi(0:ns - 1))
+  s%lo = lo
+  s%hi = hi
+  call rp_simulate(verts, state0, mass, inertia, p, mu, rtol, max_steps, n_sub, s, hist, corners, res, st)
+  lo = s%lo
+  hi = s%hi
+  yend = res%y
+  deepest = res%deepest
+  info = [res%nrows, res%n_acc, res%n_rej, res%stop_code]
+  ierr = st%code
+  errmsg = st%msg
+end subroutine api_rigid_plastic

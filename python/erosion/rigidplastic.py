@@ -358,15 +358,28 @@ class Result:
     state: np.ndarray = field(repr=False)
 
 
+#: the integrators of simulate(): the compiled kernel (fortran/sph_rigidplastic.f90, the default) and this
+#: module's numpy code, the reference it is tested against (the same algorithm)
+ENGINES = ("fortran", "python")
+_STOPS = {2: "the particle came to rest in the target",
+          3: "the particle left the target and cannot touch it again in free flight",
+          4: "the particle left the target's length"}
+
+
 def simulate(verts, state0, mass: float, inertia: float, P: float, surf: Surface, mu: float = 0.0,
-             rtol: float = 1e-7, max_steps: int = 200000, n_sub: int = 4) -> Result:
+             rtol: float = 1e-7, max_steps: int = 200000, n_sub: int = 4, engine: str = "fortran") -> Result:
     """Integrate one impact from state0 = (x, y, vx, vy, theta, omega) until the particle has left.
 
     verts: (N, 2) CCW body-frame vertices (centroid at the origin); mass and
     inertia per unit thickness (inertia = inf: the particle cannot rotate).
     surf is swept in place. n_sub: sub-samples of each step's vertex paths
     (cubic Hermite) when the swept region is removed from the target.
+    engine: "fortran" (compiled, default) or "python" (the reference).
     """
+    if engine == "fortran":
+        return _simulate_fortran(verts, state0, mass, inertia, P, surf, mu, rtol, max_steps, n_sub)
+    if engine != "python":
+        raise CaseError(f"rigid-plastic engine = {engine!r}: allowed values are {', '.join(ENGINES)}")
     t0 = _time.perf_counter()
     verts = np.ascontiguousarray(verts, dtype=float)
     y = np.array(list(state0) + [0.0, 0.0], dtype=float)
@@ -445,6 +458,32 @@ def simulate(verts, state0, mass: float, inertia: float, P: float, surf: Surface
     hist["corners"] = hist["corners"].astype(np.int64)
     return Result(hist, surf, deepest, float(y[6]), float(y[7]), n_acc, n_rej, reason,
                   _time.perf_counter() - t0, y[:6].copy())
+
+
+def _simulate_fortran(verts, state0, mass, inertia, P, surf: Surface, mu, rtol, max_steps, n_sub) -> Result:
+    """simulate() by the compiled kernel (api_rigid_plastic): the same algorithm, steps and stops."""
+    from . import core
+
+    t0 = _time.perf_counter()
+    verts = np.ascontiguousarray(verts, dtype=float)
+    max_steps = int(max_steps)
+    if max_steps < 0:
+        raise CaseError(f"rigid-plastic: max_steps = {max_steps}: must be >= 0")
+    cap = max_steps + 1
+    hist = np.empty((len(HIST) - 1, cap), order="F")
+    corners = np.empty(cap, dtype=np.int64)
+    state0 = np.asarray(state0, dtype=float)
+    yend, deepest, info, ierr, msg = core._core.api_rigid_plastic(
+        np.asfortranarray(verts.T), state0, float(mass), float(inertia), float(P), float(mu), float(rtol),
+        max_steps, int(n_sub), float(surf.x0), float(surf.dx), surf.lo, surf.hi, hist, corners)
+    if ierr != 0:
+        raise CaseError(core._message(msg) or f"rigid-plastic: core error {int(ierr)}")
+    nrows, n_acc, n_rej, code = (int(i) for i in info)
+    hist_d = {name: np.array(hist[i, :nrows]) for i, name in enumerate(HIST[:-1])}
+    hist_d["corners"] = corners[:nrows].copy()
+    reason = f"the step limit ({max_steps} steps)" if code == 1 else _STOPS[code]
+    return Result(hist_d, surf, float(deepest), float(yend[6]), float(yend[7]), n_acc, n_rej, reason,
+                  _time.perf_counter() - t0, np.array(yend[:6]))
 
 
 def _hermite(y0, y1, dt, s):
@@ -531,9 +570,10 @@ def setup(case: dict) -> Setup:
                  grid)
 
 
-def run(s: Setup) -> Result:
+def run(s: Setup, engine: str = "fortran") -> Result:
     surf = Surface(s.x_range[0], s.x_range[1], s.grid)
-    return simulate(s.verts, s.state0, s.mass, s.inertia, s.P, surf, mu=s.mu, rtol=s.case["rigid_plastic"]["rtol"])
+    return simulate(s.verts, s.state0, s.mass, s.inertia, s.P, surf, mu=s.mu, rtol=s.case["rigid_plastic"]["rtol"],
+                    engine=engine)
 
 
 def summary(s: Setup, r: Result) -> dict:
@@ -647,10 +687,10 @@ def print_summary(s: dict, out) -> None:
     print(f"results in {out}")
 
 
-def run_case(case: dict, out=None, figures: bool = True) -> dict:
+def run_case(case: dict, out=None, figures: bool = True, engine: str = "fortran") -> dict:
     """Run a resolved case with the rigid-plastic model; write summary.json, rigid_plastic.npz, figures."""
     s = setup(case)
-    r = run(s)
+    r = run(s, engine)
     summ = summary(s, r)
     if out is not None:
         out = Path(out)
