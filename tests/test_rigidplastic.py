@@ -358,3 +358,23 @@ def test_engine_errors():
     with pytest.raises(CaseError, match="nv <= 63"):
         _run(verts, [0.0, 2e-3, 0.0, -1.0, 0.0, 0.0], m, inertia, (-2e-3, 2e-3), 1e-6)
 
+
+def test_dense_rigid_plastic_sweep_draws_a_mechanism_strip(tmp_path):
+    """More than rigidplastic_plots.DENSE orientations: the mechanism map is a strip of normal width
+    (sweep_plots.mechanisms would draw a marker and a number per case, 0.6 inch apart)."""
+    import struct
+
+    from erosion import rigidplastic_plots, sweep
+
+    base = casemod.apply_set(casemod.load("study"), "particle.shape", "particle_B")
+    values = list(range(-180, 180, 5))
+    assert len(values) > rigidplastic_plots.DENSE
+    cases = sweep.build_cases(base, {"impact.orientation_deg": values})
+    rows = sweep.run_study(cases, tmp_path, quiet=True, figures=True, model="rigid-plastic")
+    assert len(rows) == len(values) and all(r["status"] == "done" for r in rows)
+    for name in ("sweep_models.png", "sweep_energy_rake.png", "sweep_mechanisms.png"):
+        head = (tmp_path / name).read_bytes()[:24]
+        width = struct.unpack(">I", head[16:20])[0]
+        assert head[:8] == b"\x89PNG\r\n\x1a\n" and width < 2000
+    for f in ("summary.json", "case.json", "rigid_plastic.npz"):  # what each case writes, as before
+        assert (tmp_path / "cases" / (cases[0].label + "_rp") / f).is_file()

@@ -135,6 +135,57 @@ def overlay(path, rows, xkey="orientation_deg", title=""):
     _save(fig, Path(path))
 
 
+#: more values along the swept axis than this: the mechanism map is a strip (sweep_plots.mechanisms draws a
+#: marker and a number per case, 0.6 inch apart: 220 inches wide for a sweep every degree)
+DENSE = 60
+
+
+def mechanism_strip(path, lay):
+    """The mechanism map of a dense sweep: a row per group, a coloured bar per case (its mechanism), a
+    marker above it for the sense of rotation (up: backward, down: forward)."""
+    from matplotlib.lines import Line2D
+
+    from . import sweep_plots
+
+    ng = len(lay.groups)
+    fig, ax = plt.subplots(figsize=(10, 1.6 + 0.7 * ng), layout="constrained")
+    xs = np.array(lay.xvalues, dtype=float) if lay.xvalues else np.zeros(1)
+    width = float(np.min(np.diff(np.unique(xs)))) if np.unique(xs).size > 1 else 1.0
+    seen = set()
+    for k, (_, rs) in enumerate(lay.groups):
+        yk = ng - 1 - k
+        done = [r for r in rs if r.get("status") == "done"]
+        for mech in sorted({r.get("mechanism") or "unclassified" for r in done}):
+            x = [_num(r.get(lay.xkey)) for r in done if (r.get("mechanism") or "unclassified") == mech]
+            ax.bar(x, 0.5, width=width, bottom=yk - 0.3, color=sweep_plots.MECH_COLOURS.get(mech, "tab:purple"),
+                   lw=0, align="center")
+            seen.add(mech)
+        w = np.array([_num(r.get("rebound_omega")) for r in done])
+        x = np.array([_num(r.get(lay.xkey)) for r in done])
+        ax.plot(x[w > 0], np.full((w > 0).sum(), yk + 0.3), "^", color="k", ms=2.5)
+        ax.plot(x[w < 0], np.full((w < 0).sum(), yk + 0.3), "v", color="0.45", ms=2.5)
+        bad = [_num(r.get(lay.xkey)) for r in rs if r.get("status") != "done"]
+        if bad:
+            ax.plot(bad, [yk] * len(bad), "x", color="0.3", ms=5)
+            seen.add("failed")
+    ax.set_yticks(range(ng))
+    ax.set_yticklabels([lab for lab, _ in lay.groups][::-1], fontsize=8)
+    ax.set_ylim(-0.6, ng - 0.3)
+    ax.set_xlabel(sweep_plots._x_label(lay.xkey))
+    if lay.xkey == "orientation_deg":
+        ax.xaxis.set_major_locator(matplotlib.ticker.MultipleLocator(30))
+    ax.grid(alpha=0.3, axis="x")
+    h = [Line2D([], [], ls="", marker="s", color=sweep_plots.MECH_COLOURS.get(m, "tab:purple"), ms=7, label=m)
+         for m in sorted(seen - {"failed"})]
+    h += [Line2D([], [], ls="", marker="^", color="k", ms=5, label="\u03c9 > 0 (backward)"),
+          Line2D([], [], ls="", marker="v", color="0.45", ms=5, label="\u03c9 < 0 (forward)")]
+    if "failed" in seen:
+        h.append(Line2D([], [], ls="", marker="x", color="0.3", ms=5, label="failed"))
+    fig.legend(handles=h, loc="outside right center", fontsize=7.5, title="mechanism / rotation", title_fontsize=8)
+    fig.suptitle(sweep_plots._sup(lay, f"Mechanism map, {len(lay.all)} cases (rigid-plastic)"), fontsize=10)
+    _save(fig, Path(path))
+
+
 def sweep_figures(out, table) -> list:
     """The figures of a sweep with rigid-plastic rows: the overlay (sweep_models.png) and, when
     there are no SPH rows, the table's energy/rake and mechanism figures of the rigid-plastic rows."""
@@ -151,6 +202,8 @@ def sweep_figures(out, table) -> list:
     xkey = lay.xkey
     jobs = [("sweep_models.png", lambda: overlay(out / "sweep_models.png", rows, xkey=xkey))]
     if all(r.get("model") == "rigid-plastic" for r in table):
+        dense = len(lay.xvalues) > DENSE
         jobs += [("sweep_energy_rake.png", lambda: sweep_plots.energy_rake(out, lay)),
-                 ("sweep_mechanisms.png", lambda: sweep_plots.mechanisms(out, lay))]
+                 ("sweep_mechanisms.png", (lambda: mechanism_strip(out / "sweep_mechanisms.png", lay)) if dense
+                  else (lambda: sweep_plots.mechanisms(out, lay)))]
     return sweep_plots.draw(out, jobs)
