@@ -240,8 +240,10 @@ contains
       la = la + ds
       sa = sa + ds*(tmid*elen)
       cut = cut + ds*(h0 + slope*tmid)
-      if (tlo*elen <= corner_len) tr%corners = ibset(tr%corners, i - 1)
-      if (thi*elen >= elen - corner_len) tr%corners = ibset(tr%corners, ip - 1)
+      if (ds > tol) then  ! a graze of round-off length is no impact
+        if (tlo*elen <= corner_len) tr%corners = ibset(tr%corners, i - 1)
+        if (thi*elen >= elen - corner_len) tr%corners = ibset(tr%corners, ip - 1)
+      end if
     end subroutine add_interval
   end subroutine rp_tractions
 

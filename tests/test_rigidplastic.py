@@ -378,3 +378,20 @@ def test_dense_rigid_plastic_sweep_draws_a_mechanism_strip(tmp_path):
         assert head[:8] == b"\x89PNG\r\n\x1a\n" and width < 2000
     for f in ("summary.json", "case.json", "rigid_plastic.npz"):  # what each case writes, as before
         assert (tmp_path / "cases" / (cases[0].label + "_rp") / f).is_file()
+
+
+def test_a_graze_of_round_off_length_is_no_impact():
+    """The default case with the grid halved and rtol 1e-7: the rear corner passes the crater's edge at
+    34.5 us, touching the material over 1e-21 m for one step; that counted as a third impact (of zero
+    duration) before active parts shorter than 1e-9 of the size were left out of the corner count."""
+    c = casemod.load("default")
+    for k, v in {"rigid_plastic.grid_mm": 0.0024, "rigid_plastic.rtol": 1e-7}.items():
+        c = casemod.apply_set(c, k, v)
+    s = rp.setup(c)
+    r = rp.run(s)
+    h = r.hist
+    late = h["time"] > 30e-6
+    assert 0 < h["contact_length"][late].max() < 1e-15  # the graze is there
+    assert not h["corners"][late].any()
+    summ = rp.summary(s, r)
+    assert [i["vertices"] for i in summ["impacts"]] == [[0], [3]]

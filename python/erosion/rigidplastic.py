@@ -318,14 +318,16 @@ def tractions(verts, state, surf: Surface, P: float, mu: float, tol: float, v_sl
         force = force - mu * P * ((sig * la)[:, None] * t[kk]).sum(axis=0)
         torque -= mu * P * float(np.add.reduce(sig * rxt[kk] * la))
         fpow = mu * P * float(np.add.reduce(sig * ut * la))
-    # corners: an active element within corner_len of an edge's end
+    # corners: an active element within corner_len of an edge's end, longer than tol (a graze of round-off
+    # length, 1e-21 m where a corner passes the material's edge, is no impact)
     edge_idx = cand[kk]
     s_a, s_b = tlo * Lo, thi * Lo
+    real = ds > tol
     nv = len(verts)
     bits = 0
-    for vtx in set(edge_idx[own[s_a <= corner_len]].tolist()):
+    for vtx in set(edge_idx[own[(s_a <= corner_len) & real]].tolist()):
         bits |= 1 << vtx
-    for vtx in set(edge_idx[own[s_b >= Lo - corner_len]].tolist()):
+    for vtx in set(edge_idx[own[(s_b >= Lo - corner_len) & real]].tolist()):
         bits |= 1 << ((vtx + 1) % nv)
     return Tractions(force, torque, cut, fpow, float(np.add.reduce(la)), bits)
 
