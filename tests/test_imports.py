@@ -4,8 +4,6 @@ others, a module that imports it back, at the top or inside a function."""
 import ast
 from pathlib import Path
 
-import pytest
-
 PKG = Path(__file__).resolve().parents[1] / "python" / "erosion"
 
 
@@ -78,9 +76,26 @@ def test_the_cycle_finder_finds_a_cycle():
     assert _cycles({"a": {"b"}, "b": set()}) == []
 
 
-@pytest.mark.xfail(strict=True, reason="known cycles (issue 13): analysis<->removal; case, checkpoint, chipfig, "
-                   "guards, impact, plots, readers, verification; api, rigidplastic(_plots), run, sweep, sweep_plots")
 def test_no_import_cycle():
     graph = _graph()
     assert "impact" in graph and "case" in graph["impact"]  # the graph is read
     assert _cycles(graph) == []
+
+
+def _reachable(graph: dict, start: str) -> set:
+    seen, todo = set(), [start]
+    while todo:
+        for w in graph[todo.pop()]:
+            if w not in seen:
+                seen.add(w)
+                todo.append(w)
+    return seen
+
+
+def test_production_modules_do_not_import_the_verification_cases():
+    """The impact solver, the study and the analysis never reach ``verification``
+    (only the command line ``run`` does, to run a verification case by name)."""
+    graph = _graph()
+    assert "verification" in _reachable(graph, "run")  # the check can fail
+    for m in ("impact", "sweep", "converge", "analysis", "rigidplastic", "results", "lattice"):
+        assert "verification" not in _reachable(graph, m), m

@@ -19,8 +19,7 @@ except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib
 
 
-class CaseError(ValueError):
-    """A bad case file, key or value (reported without a traceback)."""
+from .errors import CaseError  # noqa: F401  (erosion.case.CaseError: the name to catch)
 
 
 # key: (type, default, check, help). type is float, int, bool, str, or "vertices".
@@ -179,8 +178,6 @@ def resolve(data: dict) -> dict:
         else:
             raise CaseError(f"unknown key or table {key!r}; allowed: {', '.join([*TOP_KEYS, *SCHEMA])}")
     _check_choices(out)
-    from .guards import check_keys
-
     check_keys(out)
     return out
 
@@ -226,6 +223,47 @@ def _check_grading(t: dict) -> None:
     elif t["fine_from_mm"] > t["fine_to_mm"] or (t["fine_from_mm"] == t["fine_to_mm"] != 0.0):
         raise CaseError(f"target.fine_from_mm = {t['fine_from_mm']!r}, target.fine_to_mm = {t['fine_to_mm']!r}: "
                         "the fine zone needs from < to (or both 0: derived from the impact)")
+
+
+#: key -> (the option it depends on, the values of that option that use it). A key given a
+#: value other than its default while the option has another value is an error.
+USED_WHEN = {
+    "particle.side_mm": ("particle.shape", ("square", "rhombus", "triangle")),
+    "particle.acute_angle_deg": ("particle.shape", ("rhombus",)),
+    "particle.n_sides": ("particle.shape", ("regular_polygon",)),
+    "particle.circumradius_mm": ("particle.shape", ("regular_polygon",)),
+    "particle.size_mm": ("particle.shape", ("particle_A", "particle_B", "particle_C")),
+    "particle.vertices_mm": ("particle.shape", ("polygon",)),
+    "particle.vertices_file": ("particle.shape", ("polygon",)),
+    "numerics.art_stress_eps": ("numerics.art_stress", (True,)),
+    "numerics.xsph_eps": ("numerics.xsph", (True,)),
+}
+
+
+def _get(c: dict, dotted: str):
+    t, k = dotted.split(".", 1)
+    return c[t][k]
+
+
+def check_keys(c: dict) -> None:
+    """A key set to a non-default value that the chosen options ignore is an error."""
+    for key, (option, values) in USED_WHEN.items():
+        t, k = key.split(".", 1)
+        if t not in SCHEMA or k not in SCHEMA[t]:
+            continue
+        value, default = _get(c, key), SCHEMA[t][k][1]
+        chosen = _get(c, option)
+        if value != default and value not in (None, "") and chosen not in values:
+            shown = ", ".join(str(v).lower() if isinstance(v, bool) else str(v) for v in values)
+            raise CaseError(f"{key} = {value!r} is ignored with {option} = {_show(chosen)} (it is used with "
+                            f"{option} = {shown}); remove it or choose that {option.split('.')[1]}")
+    p = c["particle"]
+    if p["vertices_mm"] and p["vertices_file"]:
+        raise CaseError("particle.vertices_mm and particle.vertices_file are both given: give one of them")
+
+
+def _show(v):
+    return str(v).lower() if isinstance(v, bool) else repr(v)
 
 
 def load(path_or_name) -> dict:
@@ -290,6 +328,40 @@ def apply_sets(c: dict, sets: dict) -> dict:
             value = _as_text(value)
         d[t][k] = value
     return resolve(d)
+
+
+def flatten_overrides(overrides: dict) -> dict:
+    """Keyword overrides as TABLE.KEY -> value.
+
+    Accepted spellings: ``target={"spacing_mm": 0.1}`` (a table and its keys),
+    ``target__spacing_mm=0.1`` (a double underscore for the dot) and
+    ``**{"target.spacing_mm": 0.1}``. Top-level keys (``name``) stay as they are."""
+    from collections.abc import Mapping
+
+    out = {}
+    for k, v in overrides.items():
+        if isinstance(v, Mapping):
+            for kk, vv in v.items():
+                out[f"{k}.{kk}"] = vv
+        else:
+            out[k.replace("__", ".", 1)] = v
+    return out
+
+
+def load_case(path_or_name="default", **overrides) -> dict:
+    """The resolved impact case (every default filled in and checked) of a built-in
+    case name (``erosion.run --list``), a TOML case file or a case dict, with overrides
+    applied as ``--set`` does (``erosion.load_case``, docs/api.md). Raises CaseError
+    naming any bad key or value."""
+    from collections.abc import Mapping
+
+    if isinstance(path_or_name, Mapping):
+        c = resolve(json.loads(json.dumps(dict(path_or_name))))
+    else:
+        c = load(path_or_name)
+    for k, v in flatten_overrides(overrides).items():
+        c = apply_set(c, k, v)
+    return c
 
 
 def _as_text(value) -> str:

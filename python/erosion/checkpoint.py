@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from . import io
-from .case import CaseError
+from .errors import CaseError
 
 MAGIC = b"EROSION-CHECKPOINT "
 FORMAT = 1

@@ -14,10 +14,11 @@ def chip_figure(path, s, frames, summary, body=None, title: str = ""):
     The view spans the touched nodes' initial x range plus 1 mm, and up to the
     removed nodes that are within 3 mm of the surface.
     """
-    from .impact import body_vertices
+    from .geometry import pose
     from .removal import V_AWAY, target_body
 
     _, t, f, b = frames[-1]
+    outline = pose(s.polygon.vertices, b[0], b[1], b[4])
     if body is None:
         body = target_body(np.asarray(f["x"]), np.asarray(f["v"]), np.asarray(f["itype"]), f.get("damage"), s.node_spacing,
                            V_AWAY * s.case["impact"]["speed"])
@@ -42,7 +43,7 @@ def chip_figure(path, s, frames, summary, body=None, title: str = ""):
     rv = view & removed
     ax.scatter(x[0][rv], x[1][rv], c=dmg[rv], s=3 * ms, cmap="inferno_r", vmin=0.0, vmax=1.0,
                edgecolors="tab:blue", linewidths=0.8, label="removed")
-    _outline(ax, body_vertices(s, b), color="0.4", lw=1)
+    _outline(ax, outline, color="0.4", lw=1)
     fig.colorbar(sc, ax=ax, label="damage D (1: failed)")
     ax.set_xlim(x_lo, x_hi)
     ax.set_ylim(y_lo, y_hi)
@@ -57,9 +58,9 @@ def chip_figure(path, s, frames, summary, body=None, title: str = ""):
     ax2.scatter(x[0][~removed], x[1][~removed], s=0.3, c="0.75", linewidths=0)
     ax2.scatter(x[0][removed], x[1][removed], c=dmg[removed], s=8, cmap="inferno_r", vmin=0.0, vmax=1.0,
                 edgecolors="tab:blue", linewidths=0.5)
-    _outline(ax2, body_vertices(s, b), color="0.4", lw=1)
+    _outline(ax2, outline, color="0.4", lw=1)
     ax2.set_aspect("equal")
-    top = max(float(x[1][removed].max()) if np.any(removed) else 0.0, float(body_vertices(s, b)[:, 1].max() * 1e3))
+    top = max(float(x[1][removed].max()) if np.any(removed) else 0.0, float(outline[:, 1].max() * 1e3))
     ax2.set_ylim(-0.25 * (top + 2.0), top + 1.0)
     ax2.set_xlabel("x (mm)")
     ax2.set_title(f"removed {mass:.2f} mg (blue rims), chip {summary.get('chip_mass', 0.0) * 1e6:.2f} mg",

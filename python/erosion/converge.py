@@ -39,7 +39,7 @@ import numpy as np
 
 from . import case as casemod
 from . import io
-from .run import _parse_sets  # the --set KEY=VALUE of python -m erosion.run
+from .sets import parse_sets as _parse_sets  # the --set KEY=VALUE of python -m erosion.run
 
 #: the quantities of convergence.json, in print order: (key, unit label, scale from SI)
 QUANTITIES = [

@@ -13,23 +13,9 @@ from .case import CaseError  # one error type for every bad case, key or value
 from .bookcases import CASES, BookCase
 from .fluid import FluidConfig, advance
 from .progress import Progress
+from .sets import parse_value  # noqa: F401  (erosion.fluidrun.parse_value)
 
 
-
-
-def parse_value(text: str):
-    """A --set value: bool, int, float or string."""
-    t = text.strip()
-    if t.lower() in ("true", "yes", "on"):
-        return True
-    if t.lower() in ("false", "no", "off"):
-        return False
-    for conv in (int, float):
-        try:
-            return conv(t)
-        except ValueError:
-            pass
-    return t
 
 
 def apply_overrides(cfg: FluidConfig, overrides: dict) -> FluidConfig:

@@ -1,7 +1,8 @@
 """Checks of an impact case made before anything is allocated (docs/limits.md).
 
-* :func:`check_keys`: a key that the chosen options ignore is an error that
-  names it (data-driven: :data:`USED_WHEN`, checked by ``case.resolve``).
+* :func:`check_keys` (defined in ``case``, which calls it from ``resolve``):
+  a key that the chosen options ignore is an error that names it
+  (data-driven: :data:`USED_WHEN`).
 * :func:`estimate`: nodes, boundary points, pairs, memory, time steps and run
   time of a case, from its numbers alone (nothing of the size of the run is
   built); ``--dry-run`` prints it.
@@ -20,23 +21,9 @@ import os
 import tempfile
 from pathlib import Path
 
-from .case import CaseError, SCHEMA
+from .case import USED_WHEN, CaseError, check_keys  # noqa: F401  (the key check lives in case)
 
 MM = 1.0e-3
-
-#: key -> (the option it depends on, the values of that option that use it). A key given a
-#: value other than its default while the option has another value is an error.
-USED_WHEN = {
-    "particle.side_mm": ("particle.shape", ("square", "rhombus", "triangle")),
-    "particle.acute_angle_deg": ("particle.shape", ("rhombus",)),
-    "particle.n_sides": ("particle.shape", ("regular_polygon",)),
-    "particle.circumradius_mm": ("particle.shape", ("regular_polygon",)),
-    "particle.size_mm": ("particle.shape", ("particle_A", "particle_B", "particle_C")),
-    "particle.vertices_mm": ("particle.shape", ("polygon",)),
-    "particle.vertices_file": ("particle.shape", ("polygon",)),
-    "numerics.art_stress_eps": ("numerics.art_stress", (True,)),
-    "numerics.xsph_eps": ("numerics.xsph", (True,)),
-}
 
 #: the documented limits (docs/limits.md)
 MAX_MACH = 0.2            # impact speed (and the spin's tip speed) / the target's bulk sound speed c0
@@ -49,37 +36,11 @@ BYTES_PER_FRAME_NODE = 170  # disk: one stored frame per node (frames.partial/ a
 NS_PER_PARTICLE_STEP = {1: 350.0, 2: 200.0}  # measured, docs/performance.md (bench_impact)
 
 
-def _get(c: dict, dotted: str):
-    t, k = dotted.split(".", 1)
-    return c[t][k]
-
-
-def check_keys(c: dict) -> None:
-    """A key set to a non-default value that the chosen options ignore is an error."""
-    for key, (option, values) in USED_WHEN.items():
-        t, k = key.split(".", 1)
-        if t not in SCHEMA or k not in SCHEMA[t]:
-            continue
-        value, default = _get(c, key), SCHEMA[t][k][1]
-        chosen = _get(c, option)
-        if value != default and value not in (None, "") and chosen not in values:
-            shown = ", ".join(str(v).lower() if isinstance(v, bool) else str(v) for v in values)
-            raise CaseError(f"{key} = {value!r} is ignored with {option} = {_show(chosen)} (it is used with "
-                            f"{option} = {shown}); remove it or choose that {option.split('.')[1]}")
-    p = c["particle"]
-    if p["vertices_mm"] and p["vertices_file"]:
-        raise CaseError("particle.vertices_mm and particle.vertices_file are both given: give one of them")
-
-
-def _show(v):
-    return str(v).lower() if isinstance(v, bool) else repr(v)
-
-
 # ---------------------------------------------------------------- estimates
 def _lattice(c: dict) -> tuple[int, int]:
     t = c["target"]
     d = t["spacing_mm"]
-    # as verification.target_block: whole numbers of nodes (floats here: no overflow for absurd sizes)
+    # as lattice.target_block: whole numbers of nodes (floats here: no overflow for absurd sizes)
     return (max(round(min(t["length_mm"] / d, 1e18)), 1),  # capped: refused by the memory limit anyway
             max(round(min(t["depth_mm"] / d, 1e18)), 1))
 
@@ -91,7 +52,7 @@ def _particle(c: dict):
     if p["shape"] == "regular_polygon":
         n, r = p["n_sides"], p["circumradius_mm"] * MM
         return n, 2 * n * r * math.sin(math.pi / n), 2 * r, None
-    from .impact import build_polygon
+    from .particle import build_polygon
 
     poly = build_polygon(p)
     return poly.n_vertices, float(poly.perimeter), float(max(poly.feret_diameters)), poly

@@ -17,42 +17,15 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, analysis, animation, checkpoint, core, geometry, io, materials, shapes, solid
+from . import __version__, analysis, animation, checkpoint, core, geometry, io, materials, solid
 from .case import CaseError
+from .particle import build_polygon, read_vertices  # noqa: F401  (erosion.impact.build_polygon)
 from .progress import ImpactEnd, Progress
 from .solidrun import frame_fields
 
 MM = 1.0e-3
 CHECKPOINT = "checkpoint.ckpt"   # erosion.checkpoint; checkpoint.pkl of older versions is never read
 LEGACY_CHECKPOINT = "checkpoint.pkl"
-
-
-def build_polygon(p: dict) -> geometry.Polygon:
-    shape = p["shape"]
-    try:
-        if shape == "polygon":
-            if p["vertices_mm"]:
-                verts = np.asarray(p["vertices_mm"], dtype=float)
-            else:
-                verts = read_vertices(p["vertices_file"])
-            return geometry.Polygon.from_vertices(verts, units="mm")
-        params = {"square": {"side": p["side_mm"] * MM},
-                  "rhombus": {"side": p["side_mm"] * MM, "acute_angle_deg": p["acute_angle_deg"]},
-                  "triangle": {"side": p["side_mm"] * MM},
-                  "regular_polygon": {"n": p["n_sides"], "circumradius": p["circumradius_mm"] * MM}}
-        kw = params.get(shape, {"size": p["size_mm"] * MM} if p["size_mm"] > 0 else {})
-        poly = shapes.get(shape, **kw)
-        return poly if isinstance(poly, geometry.Polygon) else geometry.Polygon.from_vertices(poly)
-    except geometry.GeometryError as exc:
-        raise CaseError(f"particle: {exc}") from None
-
-
-def read_vertices(path: str) -> np.ndarray:
-    """Vertices [mm] from a CSV (x,y per line; '#' comments) or JSON ([[x, y], ...]) file
-    (erosion.readers: a malformed line or a file that is not UTF-8 is an error naming it)."""
-    from .readers import read_vertices as read
-
-    return read(path)
 
 
 @dataclass
@@ -82,7 +55,7 @@ class ImpactSetup:
 def setup(case: dict) -> ImpactSetup:
     """Target lattice, rigid body and solver configuration of a resolved case."""
     from .guards import check_case
-    from .verification import target_block
+    from .lattice import target_block
 
     check_case(case)  # sanity and resources before anything of the run's size is allocated
     t, p, im, nu, ct = case["target"], case["particle"], case["impact"], case["numerics"], case["contact"]

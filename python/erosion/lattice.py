@@ -33,6 +33,9 @@ is 3 delta + 12 d deep (12 d: three coarse kernel supports beyond the
 plastic zone).
 It is an estimate; ``target.fine_x_mm`` and ``target.fine_depth_mm`` set the
 zone explicitly.
+
+``target_block`` is the uniform target (one spacing d everywhere) of the
+impact cases and of the solid verification cases.
 """
 
 from __future__ import annotations
@@ -216,3 +219,25 @@ def fine_zone(x_vertex: float, velocity, mass: float, cfg: solid.SolidConfig, d:
     else:
         x0, x1 = min(lo, x_vertex - slide) - margin, max(hi, x_vertex) + margin
     return (x0, x1), 3.0 * delta + MARGIN_SPACINGS * d
+
+
+def target_block(cfg: solid.SolidConfig, length: float, depth: float, d: float, h_over_d: float = 1.2,
+                 fixed_layers: int = 3, fixed_sides: bool = True) -> solid.SolidState:
+    """The target block: a lattice of spacing d under Y = 0, x in [-L/2, L/2].
+
+    L and H are rounded to whole numbers of d (the top surface stays at Y = 0).
+
+    The bottom layers (and the side layers when fixed_sides) are held fixed
+    (itype 0); the top is free.
+    """
+    # whole numbers of nodes; the top stays at Y = 0 when L or H is not a multiple of d
+    nx, ny = max(int(round(length / d)), 1), max(int(round(depth / d)), 1)
+    length, depth = nx * d, ny * d
+    x = solid.lattice(-length / 2, length / 2, -depth, 0.0, d)
+    n = x.shape[1]
+    fixed = x[1] < -depth + fixed_layers * d
+    if fixed_sides:
+        fixed |= np.abs(x[0]) > length / 2 - fixed_layers * d
+    itype = np.where(fixed, 0, 1)
+    return solid.SolidState(x=x, v=np.zeros((2, n)), mass=np.full(n, cfg.rho0 * d * d),
+                            rho=np.full(n, cfg.rho0), h=np.full(n, h_over_d * d), itype=itype, t_ref=cfg.t_ref)

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .case import CaseError
+from .errors import CaseError
 
 
 def read_text(path, what: str) -> str:

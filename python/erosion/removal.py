@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import analysis
+from . import components
 
 LINK = 1.5  # link length / d
 V_AWAY = 0.05  # a failed node moving up faster than this fraction of the impact speed is moving away
@@ -35,7 +35,7 @@ def _labels(x: np.ndarray, mask: np.ndarray, d) -> np.ndarray:
     idx = np.flatnonzero(mask)
     if idx.size:
         dd = np.asarray(d, dtype=float)
-        sub = analysis.connected_components(np.asfortranarray(x[:, idx]), LINK * (dd[idx] if dd.ndim else dd))
+        sub = components.connected_components(np.asfortranarray(x[:, idx]), LINK * (dd[idx] if dd.ndim else dd))
         lab[idx] = idx[sub]
     return lab
 
@@ -51,10 +51,10 @@ def _group_of_fixed(lab: np.ndarray, itype: np.ndarray) -> np.ndarray:
 
 
 def target_body(x: np.ndarray, v: np.ndarray, itype: np.ndarray, damage, d: float, v_away: float) -> np.ndarray:
-    """Mask of the target body (module docstring); damage None or all < 1: analysis.main_body."""
+    """Mask of the target body (module docstring); damage None or all < 1: components.main_body."""
     failed = np.zeros(x.shape[1], dtype=bool) if damage is None else np.asarray(damage) >= 1.0
     if not np.any(failed):
-        return analysis.main_body(x, itype, d)
+        return components.main_body(x, itype, d)
     intact = _group_of_fixed(_labels(x, ~failed, d), itype)
     attached = _group_of_fixed(_labels(x, np.ones(failed.size, dtype=bool), d), itype)
     resting = failed & attached & (v[1] <= v_away)

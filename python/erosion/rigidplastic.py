@@ -503,7 +503,7 @@ class Setup:
 
 def setup(case: dict) -> Setup:
     """The particle placed as the SPH places it (same vertex, x and velocity), over a flat surface y = 0."""
-    from .impact import build_polygon
+    from .particle import build_polygon
 
     p, im, t, rp = case["particle"], case["impact"], case["target"], case["rigid_plastic"]
     poly = build_polygon(p)

@@ -15,20 +15,9 @@ import os
 import sys
 
 from . import __version__
+from .sets import parse_sets as _parse_sets  # erosion.run._parse_sets: the --set of every command line
 
 DEFAULT_CASE = "default"
-
-
-def _parse_sets(items):
-    from .fluidrun import CaseError, parse_value
-
-    out = {}
-    for item in items or []:
-        if "=" not in item:
-            raise CaseError(f"--set {item!r}: expected KEY=VALUE")
-        k, v = item.split("=", 1)
-        out[k.strip()] = parse_value(v)
-    return out
 
 
 VERIFICATION = {
@@ -248,10 +237,32 @@ def main(argv=None) -> int:
     return 0
 
 
-# erosion.run(...) is the Python API's run (docs/api.md); this module is its command line
-from .api import callable_module as _callable_module, run as _api_run  # noqa: E402
+def run(case="default", out=None, threads: int | None = None, progress: bool = True, resume: bool = False,
+        figures: bool = True):
+    """Run an impact case (a dict from :func:`erosion.load_case`, a built-in name or a
+    TOML path) into ``out`` (default ``runs/NAME``) and return its
+    :class:`erosion.results.Results` (``erosion.run``, docs/api.md).
 
-_callable_module(__name__, _api_run)
+    ``progress=False`` prints nothing; ``figures=False`` skips the PNG figures and
+    the animation; ``resume=True`` continues from the checkpoint in ``out``."""
+    from pathlib import Path
+
+    from .case import load_case
+    from .impact import run_impact
+    from .results import Results
+
+    c = load_case(case)
+    if not figures:
+        c["output"]["gif"] = None
+    out = Path(out) if out is not None else Path("runs") / c["name"]
+    run_impact(c, out, quiet=not progress, resume=resume, threads=threads)
+    return Results(out)
+
+
+# erosion.run(...) is the Python API's run (docs/api.md); this module is its command line
+from .callmodule import callable_module as _callable_module  # noqa: E402
+
+_callable_module(__name__, run)
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -34,49 +34,12 @@ import numpy as np
 
 from . import case as casemod
 from . import io
-from .run import _parse_sets  # the --set KEY=VALUE of python -m erosion.run
+from .sets import parse_sets as _parse_sets  # the --set KEY=VALUE of python -m erosion.run
+from .studytable import COLUMNS, read_table  # noqa: F401  (erosion.sweep.COLUMNS, .read_table)
 
 PARTICLES = {"A": ("particle_A", "quartz"), "B": ("particle_B", "sic"), "C": ("particle_C", "alumina")}
 ALIASES = {"orientation": "impact.orientation_deg", "angle": "impact.angle_deg", "speed": "impact.speed",
            "particle": "particle"}
-
-#: the table's columns: (name, unit, where it comes from)
-COLUMNS = [
-    ("case_id", "", "index of the case in the study"),
-    ("label", "", "folder name under cases/"),
-    ("status", "", "done | failed"),
-    ("model", "", "sph | rigid-plastic (--model; docs/rigid-plastic.md)"),
-    ("particle", "", "shape of the particle"),
-    ("material", "", "particle material"),
-    ("orientation_deg", "deg", "initial orientation theta_i"),
-    ("angle_deg", "deg", "impact angle alpha_i"),
-    ("speed", "m/s", "impact speed V_i"),
-    ("spacing_mm", "mm", "target node spacing"),
-    ("rake_angle_deg", "deg", "rake angle at first contact"),
-    ("angularity_deg", "deg", "interior angle of the impacting vertex"),
-    ("offset_angle_deg", "deg", "offset angle gamma"),
-    ("impacting_vertex", "", "vertex that strikes first (0-based, CCW)"),
-    ("rebound_speed", "m/s", "centroid speed at the end"),
-    ("rebound_angle_deg", "deg", "rebound angle from the direction of travel"),
-    ("rebound_omega", "rad/s", "angular velocity at the end, > 0 backward"),
-    ("energy_loss", "", "1 - E_rebound / E_impact (translation + rotation)"),
-    ("crater_depth", "m", "deepest point of the crater"),
-    ("crater_length", "m", "length of the crater"),
-    ("crater_area", "m^2", "crater area per unit thickness"),
-    ("lip_front", "m", "lip height ahead of the crater"),
-    ("lip_back", "m", "lip height behind the crater"),
-    ("removed_mass", "kg", "mass no longer connected to the target (chips)"),
-    ("contact_episodes", "", "number of impacts (by striking corner)"),
-    ("craters", "", "separate dips of the final profile"),
-    ("mechanism", "", "cutting-I | cutting-II | ploughing | prying-off (docs/mechanisms.md)"),
-    ("n_particles", "", "target nodes"),
-    ("n_steps", "", "time steps"),
-    ("wall_time_s", "s", "wall time of the case"),
-    ("threads", "", "OpenMP threads of the case"),
-    ("flow_pressure", "Pa", "flow pressure P of the rigid-plastic model"),
-    ("error", "", "the failure, for a failed case"),
-]
-
 
 class SweepError(ValueError):
     """A bad sweep argument (reported without a traceback)."""
@@ -283,24 +246,6 @@ def _fmt(v):
     if isinstance(v, float):
         return "" if v != v else repr(v)
     return v
-
-
-def read_table(path) -> list:
-    """Rows of a sweep.csv as dicts (numbers converted)."""
-    out = []
-    with open(path, newline="") as fh:
-        for r in csv.DictReader(fh):
-            d = {}
-            for k, v in r.items():
-                try:
-                    d[k] = int(v)
-                except ValueError:
-                    try:
-                        d[k] = float(v)
-                    except ValueError:
-                        d[k] = v
-            out.append(d)
-    return out
 
 
 # ---------------------------------------------------------------- running
@@ -702,10 +647,30 @@ def main(argv=None) -> int:
     return 1 if nf else 0
 
 
-# erosion.sweep(...) is the Python API's sweep (docs/api.md); this module is its command line
-from .api import callable_module as _callable_module, sweep as _api_sweep  # noqa: E402
+def sweep(case="study", vary: dict | None = None, sets: dict | None = None, out=None, workers: int | None = None,
+          threads: int = 1, figures: bool = True, progress: bool = True):
+    """Run (or resume) a study: one impact per combination of ``vary``'s values, and
+    return its :class:`erosion.results.Study` (``erosion.sweep``, docs/api.md).
 
-_callable_module(__name__, _api_sweep)
+    ``vary`` maps a case key (``impact.orientation_deg``) or ``particle`` (A, B, C)
+    to a list of values; ``sets`` applies to every case, as ``--set`` does.
+    With no ``vary``, the paper's orientation sweep -180..180 step 30."""
+    from .results import Study
+
+    base = casemod.load_case(case)
+    vary = {ALIASES.get(k, k): list(v) for k, v in (vary or {}).items()}
+    if not any(k != "particle" for k in vary):
+        vary["impact.orientation_deg"] = parse_values("orientation", "-180:180:30")
+    cases = build_cases(base, vary, casemod.flatten_overrides(sets or {}))
+    out = Path(out) if out is not None else Path("runs") / f"sweep-{base['name']}"
+    run_study(cases, out, workers=workers, threads=threads, quiet=not progress, figures=figures)
+    return Study(out)
+
+
+# erosion.sweep(...) is the Python API's sweep (docs/api.md); this module is its command line
+from .callmodule import callable_module as _callable_module  # noqa: E402
+
+_callable_module(__name__, sweep)
 
 if __name__ == "__main__":
     sys.exit(main())

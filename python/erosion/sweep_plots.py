@@ -88,7 +88,7 @@ def _same(a, b) -> bool:
 
 def _extra_keys(rows) -> list:
     """Swept columns that are not table columns (row() adds them for --vary keys)."""
-    from .sweep import COLUMNS
+    from .studytable import COLUMNS
 
     known = {c for c, _, _ in COLUMNS}
     keys = []

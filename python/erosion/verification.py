@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__, core, io, solid
+from .lattice import target_block  # noqa: F401  (erosion.verification.target_block)
 from .solidrun import SolidRun
 
 
@@ -183,28 +184,6 @@ def rings(out, dx: float = 1.0e-3, art_stress: bool = True, t_end: float = 4.0e-
 
 
 # ------------------------------------------------------------ flat punch
-def target_block(cfg: solid.SolidConfig, length: float, depth: float, d: float, h_over_d: float = 1.2,
-                 fixed_layers: int = 3, fixed_sides: bool = True) -> solid.SolidState:
-    """The target block: a lattice of spacing d under Y = 0, x in [-L/2, L/2].
-
-    L and H are rounded to whole numbers of d (the top surface stays at Y = 0).
-
-    The bottom layers (and the side layers when fixed_sides) are held fixed
-    (itype 0); the top is free.
-    """
-    # whole numbers of nodes; the top stays at Y = 0 when L or H is not a multiple of d
-    nx, ny = max(int(round(length / d)), 1), max(int(round(depth / d)), 1)
-    length, depth = nx * d, ny * d
-    x = solid.lattice(-length / 2, length / 2, -depth, 0.0, d)
-    n = x.shape[1]
-    fixed = x[1] < -depth + fixed_layers * d
-    if fixed_sides:
-        fixed |= np.abs(x[0]) > length / 2 - fixed_layers * d
-    itype = np.where(fixed, 0, 1)
-    return solid.SolidState(x=x, v=np.zeros((2, n)), mass=np.full(n, cfg.rho0 * d * d),
-                            rho=np.full(n, cfg.rho0), h=np.full(n, h_over_d * d), itype=itype, t_ref=cfg.t_ref)
-
-
 def rectangle_body(width: float, height: float, spacing: float, h: float, y_bottom: float,
                    speed: float, density: float = 7850.0) -> solid.Body:
     """A rigid rectangle (flat punch) with boundary points along its outline, moving down."""
