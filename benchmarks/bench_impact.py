@@ -39,7 +39,7 @@ for r in range(repeats):
     # fly to first contact without timing, then time `steps` steps in contact
     while True:
         h = solid.advance(s.cfg, s.state, 20, body=s.body, box=s.box)
-        if h[-1, 11] > 0:
+        if h[-1, solid.HIST.contacts] > 0:
             break
     t0 = time.perf_counter()
     solid.advance(s.cfg, s.state, steps, body=s.body, box=s.box)

@@ -12,7 +12,9 @@ core_sources = files(
   'sph_strength.f90',
   'sph_damage.f90',
   'sph_solid.f90',
+  'sph_solid_params.f90',
   'sph_contact.f90',
+  'sph_records.f90',
   'sph_solid_integrator.f90',
 )
 

@@ -21,21 +21,23 @@ module sph_solid_integrator
   use sph_strength, only: radial_return, plastic_heating, von_mises
   use sph_damage, only: jc_damage_increment
   use sph_contact, only: body_t, contact_forces, BODY_NONE, BODY_FREE, BODY_PRESCRIBED
+  use sph_records, only: NHIST, H_TIME, H_DT, H_XC, H_YC, H_VX, H_VY, H_THETA, H_OMEGA, H_FX, H_FY, H_TORQUE, &
+                         H_CONTACTS, H_TARGET_KINETIC, H_TARGET_INTERNAL, H_REACTION_X, H_REACTION_Y, &
+                         H_MAX_PENETRATION, H_CORNERS
   implicit none
   private
   public :: solid_advance, NHIST
 
-  integer, parameter :: NHIST = 18 !< rows of the per-step history
   integer, parameter :: STATE_BLOCKS = 16 !< fixed blocks of the per-step sums (thread-count independent)
 
 contains
 
   !> Advance nsteps steps. dt_prev is the last step's dt (0 before the first
   !> step). If dt_fixed > 0 it is used instead of the CFL step. hist(:, s) of
-  !> step s: time, dt, body xc, yc, vx, vy, theta, omega, fx, fy, torque,
-  !> contact count, target kinetic energy, target internal energy, force on
-  !> the fixed layers (x, y), largest contact penetration, and the bit mask of
-  !> the polygon vertices in contact (bit v: vertex v + 1). dmg: the damage D
+  !> step s: the columns of sph_records (HIST_NAMES): time, dt, the body's
+  !> pose, velocity, force and contact count, the target's kinetic and internal
+  !> energy, the force on the fixed layers, the largest contact penetration and
+  !> the bit mask of the polygon vertices in contact (bit v: vertex v + 1). dmg: the damage D
   !> of each node, needed when cfg%damage /= DAMAGE_NONE (not touched otherwise).
   subroutine solid_advance(cfg, n, x, v, mass, rho, e, p, c, h, itype, tau, eps_p, eps_rate, temp, &
                            dv, drho, de, dtau, tcon, body, istep, time, dt_prev, nsteps, dt_fixed, dt_max, &
@@ -242,20 +244,30 @@ contains
 
       time = time + dt
       dt_prev = dt
-      hist(1:2, s) = [time, dt]
-      hist(3:8, s) = [body%xc, body%vc, body%theta, body%omega]
-      hist(9:12, s) = [body%force, body%torque, real(body%ncontact, rk)]
+      hist(H_TIME, s) = time
+      hist(H_DT, s) = dt
+      hist(H_XC, s) = body%xc(1)
+      hist(H_YC, s) = body%xc(2)
+      hist(H_VX, s) = body%vc(1)
+      hist(H_VY, s) = body%vc(2)
+      hist(H_THETA, s) = body%theta
+      hist(H_OMEGA, s) = body%omega
+      hist(H_FX, s) = body%force(1)
+      hist(H_FY, s) = body%force(2)
+      hist(H_TORQUE, s) = body%torque
+      hist(H_CONTACTS, s) = real(body%ncontact, rk)
       ekin = 0.0_rk
       eint = 0.0_rk
       do b = 1, nb
         ekin = ekin + bsum(1, b)
         eint = eint + bsum(2, b)
       end do
-      hist(13, s) = 0.5_rk*ekin
-      hist(14, s) = eint
-      hist(15:16, s) = ws%reaction
-      hist(17, s) = body%max_pen
-      hist(18, s) = real(body%corners, rk)
+      hist(H_TARGET_KINETIC, s) = 0.5_rk*ekin
+      hist(H_TARGET_INTERNAL, s) = eint
+      hist(H_REACTION_X, s) = ws%reaction(1)
+      hist(H_REACTION_Y, s) = ws%reaction(2)
+      hist(H_MAX_PENETRATION, s) = body%max_pen
+      hist(H_CORNERS, s) = real(body%corners, rk)
 
       ! the first non-finite particle (i > 0), else the first outside the box (-i)
       ibad = 0

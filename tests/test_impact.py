@@ -29,16 +29,16 @@ def run(c, tmp_path):
 def test_free_flight_is_exactly_ballistic():
     c = small_case()
     s = impact.setup(c)
-    b = s.body
-    b.state[1] += 0.05  # far above the target: no contact
-    b.state[5] = 1234.0
-    x0, v0, th0 = b.state[0:2].copy(), b.state[2:4].copy(), b.state[4]
+    b, B = s.body, solid.BODY
+    b.state[B.yc] += 0.05  # far above the target: no contact
+    b.state[B.omega] = 1234.0
+    x0, v0, th0 = b.xc, b.vc, b.theta
     h = solid.advance(s.cfg, s.state, 300, body=b, box=s.box)
     t = s.state.time
-    np.testing.assert_allclose(b.state[0:2], x0 + v0 * t, rtol=1e-12, atol=1e-15)
-    np.testing.assert_array_equal(b.state[2:4], v0)
-    assert b.state[4] == pytest.approx(th0 + 1234.0 * t, rel=1e-12)
-    assert np.all(h[:, 11] == 0)
+    np.testing.assert_allclose(b.xc, x0 + v0 * t, rtol=1e-12, atol=1e-15)
+    np.testing.assert_array_equal(b.vc, v0)
+    assert b.theta == pytest.approx(th0 + 1234.0 * t, rel=1e-12)
+    assert np.all(h[:, solid.HIST.contacts] == 0)
 
 
 def test_symmetric_normal_impact_corner_down(tmp_path):
@@ -48,7 +48,7 @@ def test_symmetric_normal_impact_corner_down(tmp_path):
     # no rotation: the torque stays at round-off level compared with force x arm
     arm = 0.5e-3
     assert np.abs(h["torque"]).max() < 1e-6 * np.abs(h["fy"]).max() * arm
-    assert abs(s.body.state[5]) < 1e-8 * 60.0 / 1.0e-3  # round-off against V / side
+    assert abs(s.body.omega) < 1e-8 * 60.0 / 1.0e-3  # round-off against V / side
     _, _, f, _ = r.frames[-1]
     body = analysis.main_body(f["x"], f["itype"], s.d)
     xc, ys = analysis.crater_profile(f["x"], body, s.d, -3e-3 + 1e-9, 3e-3 - 1e-9)
@@ -61,7 +61,7 @@ def test_momentum_energy_and_penetration(tmp_path):
     s, r, h = run(c, tmp_path)
     m = s.mass
     st = s.state
-    p_body = m * np.array(s.body.state[2:4]) - m * np.array(r.frames[0][3][2:4])
+    p_body = m * s.body.vc - m * r.frames[0][3][[solid.BODY.vx, solid.BODY.vy]]
     moving = st.itype > 0
     p_target = np.sum(st.mass[moving] * st.v[:, moving], axis=1)
     p_wall = np.array([np.sum(h["reaction_x"] * h["dt"]), np.sum(h["reaction_y"] * h["dt"])])
@@ -160,9 +160,9 @@ def test_the_same_impact_without_python(tmp_path, erosion_sph):
     py = impact.ImpactRun(s, tmp_path / "py", quiet=True).run()
     from_py = impact.write_results(py)
     a = np.loadtxt(tmp_path / "deck" / "frames.dat", ndmin=2)[-1]
-    np.testing.assert_allclose(a[3:9], py.s.body.state[0:6], rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(a[3:], py.s.body.state, rtol=1e-12, atol=1e-15)  # index, step, time, the slots
     last = np.loadtxt(tmp_path / "deck" / f"frame_{int(a[0]):06d}.dat", ndmin=2)
-    np.testing.assert_allclose(last[:, 0:2].T, py.s.state.x, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(last[:, [solid.FRAME.x, solid.FRAME.y]].T, py.s.state.x, rtol=0, atol=1e-15)
     for k in ("rebound_speed", "rebound_omega", "energy_loss", "crater_depth", "crater_area", "n_steps"):
         assert from_deck[k] == pytest.approx(from_py[k], rel=1e-9, abs=1e-15), k
 
@@ -257,7 +257,7 @@ def test_the_rates_do_not_depend_on_the_thread_count():
             core.set_threads(nt)
             s = impact.setup(c)
             h = solid.advance(s.cfg, s.state, 600, body=s.body, box=s.box)
-            assert h[-1, 11] > 0
+            assert h[-1, solid.HIST.contacts] > 0
             out.append((s.state.x.copy(), s.state.v.copy(), s.state.tau.copy(), s.state.e.copy(), s.body.state.copy()))
     finally:
         core.set_threads(old)

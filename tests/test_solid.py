@@ -105,8 +105,9 @@ def test_time_step_obeys_the_cfl_and_acceleration_limits():
     hist = solid.advance(cfg, st, 30)
     c_l = cfg.longitudinal_speed
     h = st.h.min()
-    assert np.all(hist[:, 1] <= 0.3 * h / c_l * 1.0001)
-    assert np.all(hist[:, 1] > 0.2 * h / c_l)
+    dt = hist[:, solid.HIST.dt]
+    assert np.all(dt <= 0.3 * h / c_l * 1.0001)
+    assert np.all(dt > 0.2 * h / c_l)
 
 
 def test_verlet_skin_does_not_change_the_impact(tmp_path):
@@ -125,7 +126,7 @@ def test_verlet_skin_does_not_change_the_impact(tmp_path):
             core.neighbour_skin(skin)
             s = impact.setup(c)
             h = solid.advance(s.cfg, s.state, 400, body=s.body, box=s.box)
-            assert h[:, 11].max() > 0  # in contact
+            assert h[:, solid.HIST.contacts].max() > 0  # in contact
             runs.append((s.state.x.copy(), s.state.v.copy(), s.state.tau.copy(), s.body.state.copy(), h))
     finally:
         core.neighbour_skin(old)

@@ -118,6 +118,65 @@ subroutine api_neighbours(nnps, dim, n, x, h, kappa, cap, npairs, pi, pj, ierr, 
   end do
 end subroutine api_neighbours
 
+!> The names of a record of the core, blank-separated: which = 'history' (the
+!> columns of hist), 'body' (the slots of bstate) or 'frame' (the per-node
+!> columns of erosion-sph's frame files); sph_records defines them.
+subroutine api_names(which, names, ierr, errmsg)
+  use sph_records, only: records_names
+  implicit none
+  character(len=*), intent(in) :: which
+  character(len=1024), intent(out) :: names
+  integer, intent(out) :: ierr
+  character(len=512), intent(out) :: errmsg
+  logical :: ok
+  ierr = 0
+  errmsg = ''
+  call records_names(which, names, ok)
+  if (.not. ok) then
+    ierr = 1
+    errmsg = "names: unknown record '"//trim(which)//"' (history, body or frame)"
+  end if
+end subroutine api_names
+
+!> Parameter i (1, 2, ...) of the solid's table (sph_solid_params): name, kind (1 real,
+!> 2 integer, 3 boolean), default, allowed range lo..hi with rule ('[]', '(]', ...: which ends
+!> are allowed) and the rule in words; found = 0 past the last one.
+subroutine api_solid_param_info(i, name, kind, default, lo, hi, rule, words, found)
+  use iso_c_binding, only: c_double
+  use sph_solid_params, only: solid_param_info, PARAM_NAME_LEN
+  implicit none
+  integer, intent(in) :: i
+  character(len=32), intent(out) :: name
+  integer, intent(out) :: kind, found
+  real(c_double), intent(out) :: default, lo, hi
+  character(len=2), intent(out) :: rule
+  character(len=80), intent(out) :: words
+  character(len=PARAM_NAME_LEN) :: nm
+  logical :: ok
+  call solid_param_info(i, nm, kind, default, lo, hi, rule, words, ok)
+  name = nm
+  found = merge(1, 0, ok)
+end subroutine api_solid_param_info
+
+!> Check one parameter of the solid by name: ierr /= 0 with a message naming the key for an
+!> unknown key or a value its rule refuses (the same check api_solid_advance makes).
+subroutine api_solid_param_check(key, value, ierr, errmsg)
+  use iso_c_binding, only: c_double
+  use sph_status, only: status_t
+  use sph_solid, only: solid_config_t
+  use sph_solid_params, only: solid_config_set
+  implicit none
+  character(len=*), intent(in) :: key
+  real(c_double), intent(in) :: value
+  integer, intent(out) :: ierr
+  character(len=512), intent(out) :: errmsg
+  type(solid_config_t) :: cfg
+  type(status_t) :: st
+  call solid_config_set(cfg, key, value, st)
+  ierr = st%code
+  errmsg = st%msg
+end subroutine api_solid_param_check
+
 !> Advance a fluid (Liu & Liu book physics) nsteps leapfrog steps.
 !> Switches are 0/1 integers; see sph_fluid's fluid_config_t for their meaning.
 subroutine api_fluid_advance(dim, n, x, v, mass, rho, p, u, c, h, itype, dvx, du, drho, av, &
@@ -190,26 +249,26 @@ subroutine api_fluid_advance(dim, n, x, v, mass, rho, p, u, c, h, itype, dvx, du
 end subroutine api_fluid_advance
 
 !> Advance the elastic-plastic solid (and the rigid body, if any) nsteps steps.
-!> clock = [steps done, time, dt of the last step]; bstate = [xc, yc, vx, vy,
-!> theta, omega, fx, fy, torque, contacts] of the body; hist(18, nsteps) as
-!> in sph_solid_integrator. Integers: body_mode 0 none, 1 free, 2 prescribed.
-!> damage 0 none, 1 Johnson-Cook (constants jc_d1..jc_d5, per-node damage dmg(n);
-!> dmg is not touched with damage 0).
+!> clock = [steps done, time, dt of the last step]; bstate: the body's state,
+!> slots BODY_NAMES of sph_records; hist(NHIST, nsteps): the columns HIST_NAMES.
+!> params: the solid's parameters in the order of the table of sph_solid_params
+!> (api_solid_param_info), each checked there. Integers: body_mode 0 none, 1 free,
+!> 2 prescribed. With the parameter damage = 1 (Johnson-Cook) the per-node damage
+!> dmg(n) is advanced; it is not touched with damage 0.
 subroutine api_solid_advance(dim, n, nb, x, v, mass, rho, e, p, c, h, itype, tau, eps_p, eps_rate, temp, &
-                             dv, drho, de, dtau, tcon, clock, nsteps, dt_fixed, dt_max, box, &
-                             skf, form, alpha, beta, etq, art_stress, as_eps, as_n, as_dp, xsph, xsph_eps, &
-                             eos, rho0, c0, s, gamma0, shear_modulus, strength, jc_a, jc_b, jc_n, jc_c, jc_m, &
-                             t_ref, t_melt, eps_rate_0, cv, beta_tq, cfl, &
+                             dv, drho, de, dtau, tcon, clock, nsteps, dt_fixed, dt_max, box, np, params, &
                              body_mode, pb, nbf, corner, hb, body_mass, body_inertia, chi, mu, contact_model, &
-                             contact_range, bstate, &
-                             hist, ierr, errmsg, damage, jc_d1, jc_d2, jc_d3, jc_d4, jc_d5, dmg)
+                             contact_range, bslots, bstate, &
+                             hcols, hist, ierr, errmsg, dmg)
   use iso_c_binding, only: c_double
-  use sph_status, only: status_t
+  use sph_status, only: status_t, status_ok
   use sph_solid, only: solid_config_t
+  use sph_solid_params, only: solid_config_from_values
   use sph_contact, only: body_t
+  use sph_records, only: NBSTATE, body_from_state, body_to_state
   use sph_solid_integrator, only: solid_advance, NHIST
   implicit none
-  integer, intent(in) :: dim, n, nb
+  integer, intent(in) :: dim, n, nb, np, bslots, hcols
   real(c_double), intent(inout) :: x(dim, n), v(dim, n), mass(n), rho(n), e(n), p(n), c(n), h(n)
   integer, intent(in) :: itype(n)
   real(c_double), intent(inout) :: tau(4, n), eps_p(n), eps_rate(n), temp(n)
@@ -218,18 +277,15 @@ subroutine api_solid_advance(dim, n, nb, x, v, mass, rho, e, p, c, h, itype, tau
   real(c_double), intent(inout) :: clock(3)
   integer, intent(in) :: nsteps
   real(c_double), intent(in) :: dt_fixed, dt_max, box(4)
-  integer, intent(in) :: skf, form, art_stress, xsph, eos, strength, body_mode, contact_model
-  real(c_double), intent(in) :: alpha, beta, etq, as_eps, as_n, as_dp, xsph_eps, rho0, c0, s, gamma0, shear_modulus
-  real(c_double), intent(in) :: jc_a, jc_b, jc_n, jc_c, jc_m, t_ref, t_melt, eps_rate_0, cv, beta_tq, cfl
+  real(c_double), intent(in) :: params(np)
+  integer, intent(in) :: body_mode, contact_model
   integer, intent(in) :: corner(nb)
   real(c_double), intent(in) :: pb(2, nb), nbf(2, nb), hb, body_mass, body_inertia, chi, mu
   real(c_double), intent(in) :: contact_range
-  real(c_double), intent(inout) :: bstate(10)
-  real(c_double), intent(out) :: hist(18, nsteps)
+  real(c_double), intent(inout) :: bstate(bslots)  !< NBSTATE slots
+  real(c_double), intent(out) :: hist(hcols, nsteps)  !< NHIST columns
   integer, intent(out) :: ierr
   character(len=512), intent(out) :: errmsg
-  integer, intent(in) :: damage
-  real(c_double), intent(in) :: jc_d1, jc_d2, jc_d3, jc_d4, jc_d5
   real(c_double), intent(inout) :: dmg(n)
   !f2py threadsafe
   type(solid_config_t) :: cfg
@@ -237,13 +293,19 @@ subroutine api_solid_advance(dim, n, nb, x, v, mass, rho, e, p, c, h, itype, tau
   type(status_t) :: st
   integer :: istep
   real(c_double) :: time, dt_prev
-  cfg = solid_config_t(dim=dim, skf=skf, form=form, alpha=alpha, beta=beta, etq=etq, art_stress=art_stress /= 0, &
-                       as_eps=as_eps, as_n=as_n, as_dp=as_dp, xsph=xsph /= 0, xsph_eps=xsph_eps, &
-                       eos=eos, rho0=rho0, c0=c0, s=s, gamma0=gamma0, &
-                       shear_modulus=shear_modulus, strength=strength, jc_a=jc_a, jc_b=jc_b, jc_n=jc_n, &
-                       jc_c=jc_c, jc_m=jc_m, t_ref=t_ref, t_melt=t_melt, eps_rate_0=eps_rate_0, cv=cv, &
-                       beta_tq=beta_tq, cfl=cfl, damage=damage, jc_d1=jc_d1, jc_d2=jc_d2, jc_d3=jc_d3, &
-                       jc_d4=jc_d4, jc_d5=jc_d5)
+  if (bslots /= NBSTATE .or. hcols /= NHIST) then
+    ierr = 2
+    write (errmsg, '(a,i0,a,i0,a)') 'bstate must have ', NBSTATE, ' slots and hist ', NHIST, &
+      ' rows (the names of api_names)'
+    return
+  end if
+  cfg%dim = dim
+  call solid_config_from_values(params, cfg, st)
+  if (.not. status_ok(st)) then
+    ierr = st%code
+    errmsg = st%msg
+    return
+  end if
   body%mode = body_mode
   body%nb = nb
   allocate (body%pb(2, nb), body%nbf(2, nb), body%corner(nb))
@@ -257,24 +319,14 @@ subroutine api_solid_advance(dim, n, nb, x, v, mass, rho, e, p, c, h, itype, tau
   body%mu = mu
   body%model = contact_model
   body%range = contact_range
-  body%xc = bstate(1:2)
-  body%vc = bstate(3:4)
-  body%theta = bstate(5)
-  body%omega = bstate(6)
-  body%force = bstate(7:8)
-  body%torque = bstate(9)
+  call body_from_state(bstate, body)
   istep = nint(clock(1))
   time = clock(2)
   dt_prev = clock(3)
-  if (size(hist, 1) /= NHIST) then
-    ierr = 2
-    errmsg = 'hist must have 18 rows'
-    return
-  end if
   call solid_advance(cfg, n, x, v, mass, rho, e, p, c, h, itype, tau, eps_p, eps_rate, temp, dv, drho, de, &
                      dtau, tcon, body, istep, time, dt_prev, nsteps, dt_fixed, dt_max, box, hist, st, dmg)
   clock = [real(istep, c_double), time, dt_prev]
-  bstate = [body%xc, body%vc, body%theta, body%omega, body%force, body%torque, real(body%ncontact, c_double)]
+  call body_to_state(body, bstate)
   ierr = st%code
   errmsg = st%msg
 end subroutine api_solid_advance

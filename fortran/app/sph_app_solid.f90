@@ -2,22 +2,27 @@
 !> `python -m erosion.run CASE.toml --deck DIR`, run without Python.
 !>
 !> Deck groups: &run (mode = 'solid', t_end, max_steps, n_frames, box), &solid
-!> (the fields of solid_config_t) and &body (the rigid particle: mode, hb,
+!> (key = value lines, one per line, the keys of the core's parameter table:
+!> sph_solid_params, set and checked by name; an unknown key is an error) and &body (the rigid particle: mode, hb,
 !> mass, inertia, chi, mu, model, xc, yc, vx, vy, theta, omega). Input files in
 !> the deck's directory: target.dat (n, then per node: index, itype, x, y,
 !> vx, vy, mass, rho, e, h) and body.dat (nb, then per boundary point: x, y,
 !> nx, ny in the body frame, the vertex it lies near or 0). Output: frames.dat (one line per stored frame:
-!> index, step, time and the body state), frame_NNNNNN.dat (per node: x, y,
+!> index, step, time and the body state, slots BODY_NAMES of sph_records),
+!> frame_NNNNNN.dat (per node: the columns FRAME_NAMES of sph_records: x, y,
 !> vx, vy, rho, p, e, tau_xx, tau_yy, tau_xy, tau_zz, eps_p, eps_rate,
-!> temperature), history.dat (one line per step, the 18 history columns) and
+!> temperature), history.dat (one line per step, the columns HIST_NAMES) and
 !> contact.dat (per node: first and last contact time). `python -m erosion.run
 !> --post DIR` turns them into results.h5, summary.json and the figures.
 module sph_app_solid
   use sph_kinds, only: rk
-  use sph_status, only: status_t, status_ok
+  use sph_status, only: status_t, status_ok, SPH_ERR_INPUT
   use sph_solid, only: solid_config_t
+  use sph_solid_params, only: solid_config_set
   use sph_contact, only: body_t
-  use sph_solid_integrator, only: solid_advance, NHIST
+  use sph_records, only: NHIST, NBSTATE, NFCOLS => NFRAME, F_X, F_Y, F_VX, F_VY, F_RHO, F_P, F_E, F_TAU_XX, F_TAU_YY, &
+                         F_TAU_XY, F_TAU_ZZ, F_EPS_P, F_EPS_RATE, F_TEMP, body_to_state
+  use sph_solid_integrator, only: solid_advance
   implicit none
   private
   public :: run_solid_deck
@@ -33,18 +38,10 @@ contains
     character(len=32) :: mode
     real(rk) :: t_end, box(4)
     integer :: max_steps, n_frames, chunk
-    ! &solid
-    integer :: skf, form, eos, strength
-    logical :: art_stress, xsph
-    real(rk) :: alpha, beta, etq, as_eps, as_n, as_dp, xsph_eps, rho0, c0, s, gamma0, shear_modulus, jc_a, &
-                jc_b, jc_n, jc_c, jc_m, t_ref, t_melt, eps_rate_0, cv, beta_tq, cfl
     ! &body
     integer :: bmode, model
     real(rk) :: hb, mass_b, inertia, chi, mu, xc, yc, vx, vy, theta, omega, crange
     namelist /run/ mode, t_end, max_steps, n_frames, box, chunk
-    namelist /solid/ skf, form, alpha, beta, etq, art_stress, as_eps, as_n, as_dp, xsph, xsph_eps, eos, rho0, &
-      c0, s, gamma0, shear_modulus, strength, jc_a, jc_b, jc_n, jc_c, jc_m, t_ref, t_melt, eps_rate_0, cv, &
-      beta_tq, cfl
     namelist /body/ bmode, hb, mass_b, inertia, chi, mu, model, xc, yc, vx, vy, theta, omega, crange
     type(solid_config_t) :: cfg
     type(body_t) :: b
@@ -64,35 +61,6 @@ contains
     n_frames = 40
     chunk = 50
     box = [-huge(1.0_rk), huge(1.0_rk), -huge(1.0_rk), huge(1.0_rk)]
-    skf = cfg%skf
-    form = cfg%form
-    alpha = cfg%alpha
-    beta = cfg%beta
-    etq = cfg%etq
-    art_stress = cfg%art_stress
-    as_eps = cfg%as_eps
-    as_n = cfg%as_n
-    as_dp = cfg%as_dp
-    xsph = cfg%xsph
-    xsph_eps = cfg%xsph_eps
-    eos = cfg%eos
-    rho0 = cfg%rho0
-    c0 = cfg%c0
-    s = cfg%s
-    gamma0 = cfg%gamma0
-    shear_modulus = cfg%shear_modulus
-    strength = cfg%strength
-    jc_a = cfg%jc_a
-    jc_b = cfg%jc_b
-    jc_n = cfg%jc_n
-    jc_c = cfg%jc_c
-    jc_m = cfg%jc_m
-    t_ref = cfg%t_ref
-    t_melt = cfg%t_melt
-    eps_rate_0 = cfg%eps_rate_0
-    cv = cfg%cv
-    beta_tq = cfg%beta_tq
-    cfl = cfg%cfl
     bmode = 0
     model = 1
     hb = 0.0_rk
@@ -116,10 +84,10 @@ contains
       goto 900
     end if
     rewind (u)
-    read (u, nml=solid, iostat=io, iomsg=msg)
-    if (io /= 0) then
-      msg = 'malformed or missing &solid group: '//trim(msg)
-      goto 900
+    call read_solid_group()
+    if (ierr /= 0) then
+      close (u)
+      return
     end if
     rewind (u)
     read (u, nml=body, iostat=io, iomsg=msg)
@@ -130,11 +98,7 @@ contains
     close (u)
     call check_values()
     if (ierr /= 0) return
-    cfg = solid_config_t(dim=2, skf=skf, form=form, alpha=alpha, beta=beta, etq=etq, art_stress=art_stress, &
-                         as_eps=as_eps, as_n=as_n, as_dp=as_dp, xsph=xsph, xsph_eps=xsph_eps, eos=eos, rho0=rho0, &
-                         c0=c0, s=s, gamma0=gamma0, shear_modulus=shear_modulus, strength=strength, jc_a=jc_a, &
-                         jc_b=jc_b, jc_n=jc_n, jc_c=jc_c, jc_m=jc_m, t_ref=t_ref, t_melt=t_melt, &
-                         eps_rate_0=eps_rate_0, cv=cv, beta_tq=beta_tq, cfl=cfl)
+    cfg%dim = 2
 
     ! target.dat
     open (newunit=u, file=dir//'target.dat', status='old', action='read', iostat=io, iomsg=msg)
@@ -159,7 +123,7 @@ contains
     tau = 0.0_rk
     eps_p = 0.0_rk
     eps_rate = 0.0_rk
-    temp = t_ref
+    temp = cfg%t_ref
     dv = 0.0_rk
     drho = 0.0_rk
     de = 0.0_rk
@@ -255,13 +219,6 @@ contains
         ierr = 1
         msg = 'run: box = xmin, xmax, ymin, ymax: must have xmin < xmax and ymin < ymax'
       end if
-      if (.not. (alpha >= 0.0_rk)) call bad_real('solid', 'alpha', alpha, '>= 0 (numerics.alpha)')
-      if (.not. (beta >= 0.0_rk)) call bad_real('solid', 'beta', beta, '>= 0 (numerics.beta)')
-      if (.not. (etq > 0.0_rk)) call bad_real('solid', 'etq', etq, '> 0 (numerics.etq)')
-      if (.not. (as_eps >= 0.0_rk)) call bad_real('solid', 'as_eps', as_eps, '>= 0 (numerics.art_stress_eps)')
-      if (.not. (xsph_eps >= 0.0_rk .and. xsph_eps <= 1.0_rk)) call bad_real('solid', 'xsph_eps', xsph_eps, &
-        'in [0, 1] (numerics.xsph_eps)')
-      if (.not. (cfl > 0.0_rk .and. cfl <= 1.0_rk)) call bad_real('solid', 'cfl', cfl, 'in (0, 1] (numerics.cfl)')
       if (bmode /= 0 .and. bmode /= 1) call bad_int('body', 'bmode', bmode, '0 (no body) or 1 (a rigid body)')
       if (model /= 1 .and. model /= 2) call bad_int('body', 'model', model, '1 (radial) or 2 (paper) (contact.model)')
       if (bmode == 1) then
@@ -297,17 +254,99 @@ contains
       msg = group//': '//key//' = '//trim(buf)//': must be '//rule
     end subroutine bad_int
 
+    !> The &solid group: 'key = value' lines up to '/', each set by name in the core's table
+    !> (booleans .true./.false.); the first unknown key, unreadable or bad value is the error.
+    subroutine read_solid_group()
+      character(len=512) :: line, key, text
+      type(status_t) :: pst
+      real(rk) :: value
+      integer :: eq, k
+      logical :: inside
+      inside = .false.
+      do
+        read (u, '(a)', iostat=io) line
+        if (io /= 0) exit
+        line = adjustl(line)
+        if (.not. inside) then
+          inside = lower(trim(line)) == '&solid'
+          cycle
+        end if
+        if (line(1:1) == '/') then
+          cfg%dim = 2
+          return
+        end if
+        if (len_trim(line) == 0 .or. line(1:1) == '!') cycle
+        eq = index(line, '=')
+        if (eq < 2) then
+          ierr = SPH_ERR_INPUT
+          msg = 'solid: expected key = value, got: '//trim(line)
+          return
+        end if
+        key = lower(trim(line(:eq - 1)))
+        text = adjustl(line(eq + 1:))
+        k = len_trim(text)
+        if (k > 0) then
+          if (text(k:k) == ',') text(k:k) = ' '
+        end if
+        select case (lower(trim(text)))
+        case ('.true.', 't', '.t.', 'true')
+          value = 1.0_rk
+        case ('.false.', 'f', '.f.', 'false')
+          value = 0.0_rk
+        case default
+          read (text, *, iostat=io) value
+          if (io /= 0) then
+            ierr = SPH_ERR_INPUT
+            msg = 'solid: '//trim(key)//' = '//trim(text)//': not a number'
+            return
+          end if
+        end select
+        call solid_config_set(cfg, trim(key), value, pst)
+        if (.not. status_ok(pst)) then
+          ierr = pst%code
+          msg = pst%msg
+          return
+        end if
+      end do
+      ierr = 5
+      msg = 'malformed or missing &solid group (no &solid ... / in the deck)'
+    end subroutine read_solid_group
+
+    pure function lower(t) result(r)
+      character(len=*), intent(in) :: t
+      character(len=len(t)) :: r
+      integer :: i
+      r = t
+      do i = 1, len(t)
+        if (t(i:i) >= 'A' .and. t(i:i) <= 'Z') r(i:i) = achar(iachar(t(i:i)) + 32)
+      end do
+    end function lower
+
     subroutine write_frame()
       integer :: uf, j
+      real(rk) :: row(NFCOLS), bs(NBSTATE)  ! NFCOLS: NFRAME of sph_records (the counter nframe hides that name here)
       write (fname, '(a,i6.6,a)') 'frame_', nframe, '.dat'
       open (newunit=uf, file=dir//trim(fname), status='replace', action='write')
       do j = 1, n
-        write (uf, '(*(es25.17e3,1x))') x(:, j), v(:, j), rho(j), p(j), e(j), tau(:, j), eps_p(j), eps_rate(j), &
-          temp(j)
+        row(F_X) = x(1, j)
+        row(F_Y) = x(2, j)
+        row(F_VX) = v(1, j)
+        row(F_VY) = v(2, j)
+        row(F_RHO) = rho(j)
+        row(F_P) = p(j)
+        row(F_E) = e(j)
+        row(F_TAU_XX) = tau(1, j)
+        row(F_TAU_YY) = tau(2, j)
+        row(F_TAU_XY) = tau(3, j)
+        row(F_TAU_ZZ) = tau(4, j)
+        row(F_EPS_P) = eps_p(j)
+        row(F_EPS_RATE) = eps_rate(j)
+        row(F_TEMP) = temp(j)
+        write (uf, '(*(es25.17e3,1x))') row
       end do
       close (uf)
-      write (ufr, '(i8,1x,i10,1x,*(es25.17e3,1x))') nframe, istep, time, b%xc, b%vc, b%theta, b%omega, b%force, &
-        b%torque, real(b%ncontact, rk)
+      call body_to_state(b, bs)
+      write (ufr, '(i8,1x,i10,1x,*(es25.17e3,1x))') nframe, istep, time, bs
       nframe = nframe + 1
     end subroutine write_frame
   end subroutine run_solid_deck

@@ -184,12 +184,14 @@ def impact_summary(s, frames, hist) -> dict:
     m = crater_measures(xc, ys, s.d)
     bt = s.thickness
     removed = float(np.sum(f["mass"][~body]) * bt)
+    from .solid import BODY as B
+
     b0 = frames[0][3]
-    v_i, w_i = np.hypot(b0[2], b0[3]), b0[5]
-    v_r, w_r = np.hypot(b[2], b[3]), b[5]
+    v_i, w_i = np.hypot(b0[B.vx], b0[B.vy]), b0[B.omega]
+    v_r, w_r = np.hypot(b[B.vx], b[B.vy]), b[B.omega]
     e_i = 0.5 * s.mass * v_i**2 + 0.5 * s.inertia * w_i**2
     e_r = 0.5 * s.mass * v_r**2 + 0.5 * s.inertia * w_r**2
-    direction = 1.0 if b0[2] >= 0 else -1.0
+    direction = 1.0 if b0[B.vx] >= 0 else -1.0
     eps = contact_episodes(hist["contacts"], hist["time"], min_gap=5e-6)
     feet = footprints(frames[0][2]["x"], s.state.tcon, s.d)
     hits = vertex_impacts(hist["corners"], hist["time"]) if "corners" in hist else []
@@ -197,9 +199,9 @@ def impact_summary(s, frames, hist) -> dict:
     e_target0 = float(hist["target_kinetic"][0] + hist["target_internal"][0]) if hist["time"].size else 0.0
     summary = {
         "rebound_speed": float(v_r),
-        "rebound_angle_deg": float(np.degrees(np.arctan2(b[3], direction * b[2]))),
+        "rebound_angle_deg": float(np.degrees(np.arctan2(b[B.vy], direction * b[B.vx]))),
         "rebound_omega": float(direction * w_r),
-        "rebound_velocity": [float(b[2]), float(b[3])],
+        "rebound_velocity": [float(b[B.vx]), float(b[B.vy])],
         "energy_loss": float(1.0 - e_r / e_i),
         "particle_energy_initial_per_thickness": float(e_i),
         "particle_energy_final_per_thickness": float(e_r),

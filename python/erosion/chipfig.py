@@ -16,9 +16,10 @@ def chip_figure(path, s, frames, summary, body=None, title: str = ""):
     """
     from .geometry import pose
     from .removal import V_AWAY, target_body
+    from .solid import body_pose
 
     _, t, f, b = frames[-1]
-    outline = pose(s.polygon.vertices, b[0], b[1], b[4])
+    outline = pose(s.polygon.vertices, *body_pose(b))
     if body is None:
         body = target_body(np.asarray(f["x"]), np.asarray(f["v"]), np.asarray(f["itype"]), f.get("damage"), s.node_spacing,
                            V_AWAY * s.case["impact"]["speed"])

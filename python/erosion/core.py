@@ -16,6 +16,7 @@ Conventions (kept by every caller):
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -164,6 +165,54 @@ def config_kwargs(cfg) -> dict:
         v = getattr(cfg, f.name)
         out[f.name] = int(v) if isinstance(v, (bool, int)) else float(v)
     return out
+
+
+def names(which: str) -> tuple:
+    """The names the core gives the slots of one of its records, in the core's order:
+    ``"history"`` (the columns of the per-step history), ``"body"`` (the slots of the
+    rigid body's state vector) or ``"frame"`` (the per-node columns of erosion-sph's
+    frame files); fortran/sph_records.f90 defines them. Python indexes these records
+    by these names only."""
+    raw, ierr, msg = _core.api_names(str(which))
+    check(ierr, msg)
+    return tuple(_message(raw).split())
+
+
+@dataclass(frozen=True)
+class Param:
+    """One parameter of the core's table (fortran/sph_solid_params.f90)."""
+
+    name: str
+    kind: type          # float, int or bool
+    default: object
+    lo: float
+    hi: float
+    rule: str           # which ends of [lo, hi] are allowed: "[]", "(]", "[)" or "()"
+    words: str          # the rule in words ("in (0, 1]")
+
+
+_KINDS = {1: float, 2: int, 3: bool}
+
+
+def solid_params() -> tuple:
+    """The solid's parameters as the core defines them: names, kinds, defaults and rules
+    (one :class:`Param` each, in the order of the core's table)."""
+    out = []
+    i = 1
+    while True:
+        name, kind, default, lo, hi, rule, words, found = _core.api_solid_param_info(i)
+        if not found:
+            return tuple(out)
+        typ = _KINDS[int(kind)]
+        out.append(Param(_message(name), typ, typ(default), float(lo), float(hi), _message(rule), _message(words)))
+        i += 1
+
+
+def check_solid_param(key: str, value) -> None:
+    """The core's check of one solid parameter by name: CoreInputError naming the key for an
+    unknown key or a value its rule refuses."""
+    ierr, msg = _core.api_solid_param_check(str(key), float(value))
+    check(ierr, msg)
 
 
 def env_threads() -> int | None:

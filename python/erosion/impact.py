@@ -116,9 +116,10 @@ def setup(case: dict) -> ImpactSetup:
     body = solid.Body(points=(bp.points - centroid).T, normals=bp.normals.T, h=h, mass=mp.mass,
                       corners=corners, inertia=mp.moment_of_inertia, mode=1, chi=ct["chi"], mu=ct["friction"],
                       model={"radial": 1, "paper": 2}[ct["model"]], range=crange)
-    body.state[0:2] = centroid
-    body.state[2:4] = pl.velocity
-    body.state[5] = im["omega"]
+    B = solid.BODY
+    body.state[[B.xc, B.yc]] = centroid
+    body.state[[B.vx, B.vy]] = pl.velocity
+    body.state[B.omega] = im["omega"]
     box = (-3 * length, 3 * length, -3 * depth - length, 3 * length)
     body_frame = geometry.Polygon.from_vertices(verts - centroid)
     return ImpactSetup(case, cfg, st, body, body_frame, pl, desc, d, h, y_contact, p["thickness_mm"] * MM, box,
@@ -144,10 +145,11 @@ def graded_target(t: dict, cfg: solid.SolidConfig, d: float, x_vertex: float, ve
 
 def body_vertices(s: ImpactSetup, bstate) -> np.ndarray:
     """Vertices (N, 2) of the particle at body state bstate."""
-    return geometry.pose(s.polygon.vertices, bstate[0], bstate[1], bstate[4])
+    B = solid.BODY
+    return geometry.pose(s.polygon.vertices, bstate[B.xc], bstate[B.yc], bstate[B.theta])
 
 
-_CONTACTS = solid.HIST_NAMES.index("contacts")
+_CONTACTS = solid.HIST.contacts
 
 
 class Interrupted(Exception):
@@ -266,8 +268,8 @@ class ImpactRun:
         recent = h["time"] > st.time - quiet
         if h["time"][0] > st.time - quiet or np.any(h["contacts"][recent] > 0):
             return False
-        b = s.body.state
-        if b[3] <= 0.0:
+        b, B = s.body.state, solid.BODY
+        if b[B.vy] <= 0.0:
             return False
         # The connected body is found once after the contact ends and refreshed now and
         # then: chips only drift away, so membership hardly changes in flight.
@@ -276,12 +278,12 @@ class ImpactRun:
         surf = float(st.x[1][self._main].max()) + s.h * s.body.range + 0.5 * s.d
         rel = s.polygon.vertices  # body frame
         radius = float(np.hypot(rel[:, 0], rel[:, 1]).max())
-        horizon = max(0.0, (surf + radius - b[1]) / b[3])
-        nsamp = int(min(20000, max(200, horizon * abs(b[5]) / 0.02)))
+        horizon = max(0.0, (surf + radius - b[B.yc]) / b[B.vy])
+        nsamp = int(min(20000, max(200, horizon * abs(b[B.omega]) / 0.02)))
         tt = np.linspace(0.0, horizon, nsamp)
-        ang = b[4] + b[5] * tt
+        ang = b[B.theta] + b[B.omega] * tt
         c, sn = np.cos(ang), np.sin(ang)
-        y = b[1] + b[3] * tt[:, None] + sn[:, None] * rel[None, :, 0] + c[:, None] * rel[None, :, 1]
+        y = b[B.yc] + b[B.vy] * tt[:, None] + sn[:, None] * rel[None, :, 0] + c[:, None] * rel[None, :, 1]
         if float(y.min()) > surf:
             self.stop_reason = "the particle left the target and cannot touch it again in free flight"
             return True
@@ -378,7 +380,7 @@ def write_results(run: ImpactRun) -> dict:
                              "frame_body_state": io.body_states(run.frames)},
                     attrs={"mass_per_thickness": s.mass, "inertia_per_thickness": s.inertia,
                            "thickness": s.thickness,
-                           "columns_frame_body_state": "xc yc vx vy theta omega fx fy torque contacts"})
+                           "columns_frame_body_state": " ".join(solid.BODY_NAMES)})
         prof = res.pop("_profile")
         w.add_group("crater", {"x": prof[0], "y": prof[1]})
         w.add_group("contact", {"t_first": s.state.tcon[0], "t_last": s.state.tcon[1],
@@ -458,8 +460,8 @@ def write_deck(case: dict, deck_dir) -> Path:
                         "(run the case with python -m erosion.run)")
     cfg = {k: v for k, v in s.cfg.as_dict().items() if k != "dim" and k != "damage" and k not in solid.DAMAGE_KEYS}
     body = {"bmode": int(b.mode), "hb": b.h, "mass_b": b.mass, "inertia": b.inertia, "chi": b.chi, "mu": b.mu,
-            "model": int(b.model), "xc": b.state[0], "yc": b.state[1], "vx": b.state[2], "vy": b.state[3],
-            "theta": b.state[4], "omega": b.state[5]}
+            "model": int(b.model),
+            **{k: b.state[getattr(solid.BODY, k)] for k in ("xc", "yc", "vx", "vy", "theta", "omega")}}
     if b.range != 1.0:
         body["crange"] = b.range
     out = [f"! erosion-sph deck for impact case {case['name']} (erosion {__version__}) case-sha256 {_case_digest(case)}",
@@ -477,6 +479,14 @@ def _case_digest(case: dict) -> str:
     import hashlib
 
     return hashlib.sha256(json.dumps(io._jsonable(case), sort_keys=True).encode()).hexdigest()
+
+
+#: erosion-sph's per-node frame columns (the core's FRAME_NAMES) -> (state array, its row or None);
+#: tests/test_records.py checks that every column has an entry and every entry a column
+POST_FIELDS = {"x": ("x", 0), "y": ("x", 1), "vx": ("v", 0), "vy": ("v", 1), "rho": ("rho", None), "p": ("p", None),
+               "e": ("e", None), "tau_xx": ("tau", 0), "tau_yy": ("tau", 1), "tau_xy": ("tau", 2),
+               "tau_zz": ("tau", 3), "eps_p": ("eps_p", None), "eps_rate": ("eps_rate", None),
+               "temp": ("temp", None)}
 
 
 def post(deck_dir, out=None, figures: bool = True) -> dict:
@@ -508,16 +518,13 @@ def post(deck_dir, out=None, figures: bool = True) -> dict:
         raise CaseError(f"--post frames index {str(d / 'frames.dat')!r}: frame numbers must count 0, 1, 2, ...")
     frames = []
     for row in idx:
-        a = read_rows(d / f"frame_{int(row[0]):06d}.dat", "--post frame", 14, nrows=st.n)
-        st.x[...] = a[:, 0:2].T
-        st.v[...] = a[:, 2:4].T
-        st.rho[...] = a[:, 4]
-        st.p[...] = a[:, 5]
-        st.e[...] = a[:, 6]
-        st.tau[...] = a[:, 7:11].T
-        st.eps_p[...] = a[:, 11]
-        st.eps_rate[...] = a[:, 12]
-        st.temp[...] = a[:, 13]
+        a = read_rows(d / f"frame_{int(row[0]):06d}.dat", "--post frame", len(solid.FRAME), nrows=st.n)
+        for name, (attr, k) in POST_FIELDS.items():
+            col = a[:, getattr(solid.FRAME, name)]
+            if k is None:
+                getattr(st, attr)[...] = col
+            else:
+                getattr(st, attr)[k] = col
         st.clock[0:2] = [row[1], row[2]]
         bstate = np.asarray(row[3:3 + nb], dtype=float)
         f = frame_fields(st)

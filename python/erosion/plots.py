@@ -212,6 +212,7 @@ def impact_figures(out, s, frames, hist, prof, summary, gif=True, anim=None):
     from pathlib import Path
 
     from .geometry import pose
+    from .solid import BODY, body_pose
 
     out = Path(out)
     xc, ys = prof
@@ -222,8 +223,8 @@ def impact_figures(out, s, frames, hist, prof, summary, gif=True, anim=None):
     picks = frames[:: max(1, len(frames) // 10)] + [frames[-1]]
     cmap = plt.get_cmap("viridis")
     for k, (_, t, _, b) in enumerate(picks):
-        _outline(ax, pose(s.polygon.vertices, b[0], b[1], b[4]), color=cmap(k / max(len(picks) - 1, 1)), lw=1)
-        ax.plot(b[0] * 1e3, b[1] * 1e3, ".", color=cmap(k / max(len(picks) - 1, 1)), ms=3)
+        _outline(ax, pose(s.polygon.vertices, *body_pose(b)), color=cmap(k / max(len(picks) - 1, 1)), lw=1)
+        ax.plot(b[BODY.xc] * 1e3, b[BODY.yc] * 1e3, ".", color=cmap(k / max(len(picks) - 1, 1)), ms=3)
     ax.set_aspect("equal")
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
@@ -247,7 +248,7 @@ def impact_figures(out, s, frames, hist, prof, summary, gif=True, anim=None):
     # plastic strain snapshot
     _, t, f, b = frames[-1]
     target_field(out / "plastic_strain.png", f["x"], f["eps_p"], "equivalent plastic strain",
-                 f"t = {t * 1e6:.1f} us", outline=pose(s.polygon.vertices, b[0], b[1], b[4]).T, cmap="inferno", vmin=0)
+                 f"t = {t * 1e6:.1f} us", outline=pose(s.polygon.vertices, *body_pose(b)).T, cmap="inferno", vmin=0)
     if gif:
         impact_gif(out / "impact.gif", s, frames, anim)
 
@@ -274,6 +275,7 @@ def impact_gif(path, s, frames, anim=None, fps=12, n_before=10):
     from matplotlib.animation import FuncAnimation, PillowWriter
 
     from .geometry import pose
+    from .solid import body_pose
 
     seq = []
     if anim is not None and len(anim):
@@ -313,7 +315,7 @@ def impact_gif(path, s, frames, anim=None, fps=12, n_before=10):
         w = (x[0] >= a) & (x[0] <= b) & (x[1] >= lo) & (x[1] <= hi)
         sc.set_offsets(np.c_[x[0][w] * sc_, x[1][w] * sc_])
         sc.set_array(ep[w])
-        v = pose(s.polygon.vertices, bst[0], bst[1], bst[4])
+        v = pose(s.polygon.vertices, *body_pose(bst))
         v = np.vstack([v, v[:1]])
         line.set_data(v[:, 0] * sc_, v[:, 1] * sc_)
         title.set_text(f"t = {t * 1e6:.2f} us" + (" (contact frames: %d)" % n_anim if n_anim else ""))

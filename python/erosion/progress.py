@@ -104,7 +104,10 @@ class ImpactEnd:
         the contact range, once the driver knows it (else the undeformed surface's)."""
         import math
 
-        xc, yc, vx, vy, theta, omega, fx, fy = (float(a) for a in body_state[:8])
+        from .solid import BODY
+
+        yc, vx, vy, theta, omega, fy = (float(body_state[getattr(BODY, k)])
+                                        for k in ("yc", "vx", "vy", "theta", "omega", "fy"))
         speed = max(math.hypot(vx, vy), 1e-30)
         if in_contact:
             if self.t_first is None:

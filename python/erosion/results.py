@@ -136,10 +136,13 @@ class Results:
         h = self._group("body")
         if "frame_body_state" not in h:
             raise ValueError(f"{self.path}: no rigid body (not an impact run)")
+        import h5py
+
         from .geometry import pose
 
-        b = h["frame_body_state"][k]
-        return pose(h["vertices_body_frame"], b[0], b[1], b[4])
+        with h5py.File(self.path, "r") as f:  # the slots' names, as the run wrote them
+            b = dict(zip(_text(f["body"].attrs["columns_frame_body_state"]).split(), h["frame_body_state"][k]))
+        return pose(h["vertices_body_frame"], b["xc"], b["yc"], b["theta"])
 
     # -- figures (matplotlib axes in, axes out)
     def plot_crater(self, ax=None, exaggeration: float = 1.0):
@@ -190,6 +193,10 @@ class Results:
         ax.set_ylabel("y (mm)")
         ax.set_title(f"{name}, t = {f.time * 1e6:.1f} us")
         return ax
+
+
+def _text(v) -> str:
+    return v.decode() if isinstance(v, bytes) else str(v)
 
 
 def open_results(dir_or_h5) -> Results:

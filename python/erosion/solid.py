@@ -19,51 +19,33 @@ EOS = {"mie-gruneisen": 1, "linear": 2}
 STRENGTH = {"elastic": 0, "johnson-cook": 1, "perfectly-plastic": 2}
 DAMAGE = {"none": 0, "johnson-cook": 1}
 DAMAGE_KEYS = ("jc_d1", "jc_d2", "jc_d3", "jc_d4", "jc_d5")
-HIST_NAMES = ("time", "dt", "xc", "yc", "vx", "vy", "theta", "omega", "fx", "fy", "torque", "contacts",
-              "target_kinetic", "target_internal", "reaction_x", "reaction_y", "max_penetration", "corners")
+class Slots:
+    """The positions of a core record's named slots, read from the core
+    (fortran/sph_records.f90): ``HIST.contacts`` is the history column named
+    "contacts", ``BODY.theta`` the body-state slot named "theta"."""
+
+    def __init__(self, names):
+        self.names = tuple(names)
+        for k, name in enumerate(self.names):
+            setattr(self, name, k)
+
+    def __len__(self):
+        return len(self.names)
+
+    def __repr__(self):
+        return f"Slots({', '.join(self.names)})"
 
 
-@dataclass
-class SolidConfig:
-    """Material and numerics of a solid (names match fortran/sph_solid.f90)."""
+#: the per-step history's columns, the body state's slots, the frame file's per-node columns
+HIST_NAMES, BODY_NAMES, FRAME_NAMES = core.names("history"), core.names("body"), core.names("frame")
+HIST, BODY, FRAME = Slots(HIST_NAMES), Slots(BODY_NAMES), Slots(FRAME_NAMES)
 
-    dim: int = 2
-    skf: int = 1
-    form: int = 1            # 1: (sigma_i + sigma_j)/(rho_i rho_j) (paper Eq. 1); 2: sigma/rho^2 sums
-    alpha: float = 1.0       # Monaghan artificial viscosity
-    beta: float = 1.0
-    etq: float = 0.1
-    art_stress: bool = False  # Gray-Monaghan-Swift artificial stress
-    as_eps: float = 0.3
-    as_n: float = 4.0
-    as_dp: float = 0.0
-    xsph: bool = False        # XSPH: move with v + xsph_eps * smoothed relative velocity
-    xsph_eps: float = 0.5
-    eos: int = 1             # 1 Mie-Grueneisen, 2 linear
-    rho0: float = 8960.0
-    c0: float = 3940.0
-    s: float = 1.489
-    gamma0: float = 2.02
-    shear_modulus: float = 46.0e9
-    strength: int = 1        # 0 elastic, 1 Johnson-Cook, 2 perfectly plastic (sigma_y = jc_a)
-    jc_a: float = 90.0e6
-    jc_b: float = 292.0e6
-    jc_n: float = 0.31
-    jc_c: float = 0.025
-    jc_m: float = 1.09
-    t_ref: float = 298.0
-    t_melt: float = 1356.0
-    eps_rate_0: float = 1.0
-    cv: float = 383.0
-    beta_tq: float = 0.9
-    cfl: float = 0.3
-    damage: int = 0          # 0 none, 1 Johnson-Cook 1985 failure (fortran/sph_damage.f90)
-    jc_d1: float = 0.54      # Johnson-Cook 1985 failure strain constants (OFHC copper)
-    jc_d2: float = 4.89
-    jc_d3: float = -3.03
-    jc_d4: float = 0.014
-    jc_d5: float = 1.12
+#: the solid's parameters as the core defines them (names, kinds, defaults, rules)
+PARAMS = core.solid_params()
+PARAM_NAMES = tuple(p.name for p in PARAMS)
 
+
+class _SolidConfigMethods:
     @classmethod
     def from_material(cls, name: str, **kw) -> "SolidConfig":
         m = materials.target(name)
@@ -87,12 +69,24 @@ class SolidConfig:
     def longitudinal_speed(self) -> float:
         return float(np.sqrt((self.bulk_modulus + 4.0 * self.shear_modulus / 3.0) / self.rho0))
 
-    def core_kwargs(self) -> dict:
-        """Keyword arguments of the core's advance routine."""
-        return core.config_kwargs(self)
+    def values(self) -> np.ndarray:
+        """The parameters as the core takes them: one number each, in the order of its table."""
+        return np.array([float(getattr(self, name)) for name in PARAM_NAMES])
 
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
+
+
+#: Material and numerics of a solid: ``dim`` and the core's parameters
+#: (fortran/sph_solid_params.f90: the names, kinds, defaults and allowed values;
+#: docs/architecture.md). Built from the core's table, so a parameter added there
+#: is a field here without an edit.
+SolidConfig = dataclasses.make_dataclass(
+    "SolidConfig", [("dim", int, field(default=2))] + [(p.name, p.kind, field(default=p.default)) for p in PARAMS],
+    bases=(_SolidConfigMethods,))
+SolidConfig.__module__ = __name__
+SolidConfig.__doc__ = ("Material and numerics of a solid: dim, then the core's parameters "
+                       f"({', '.join(PARAM_NAMES)}); names, defaults and allowed values: fortran/sph_solid_params.f90.")
 
 
 @dataclass
@@ -110,14 +104,14 @@ class Body:
     mu: float = 0.0
     model: int = 1                # contact penetration: 1 radial (default), 2 paper Eq. 8 as printed
     range: float = 1.0            # contact distance as a multiple of h_ik = (h_i + h_k)/2 (1: the paper's)
-    state: np.ndarray = field(default=None)  # [xc, yc, vx, vy, theta, omega, fx, fy, torque, contacts]
+    state: np.ndarray = field(default=None)  # the slots BODY_NAMES of the core (BODY.xc, BODY.theta, ...)
     corners: np.ndarray = field(default=None)  # (nb,) polygon vertex (1-based) a point lies near, 0: none
 
     def __post_init__(self):
         self.points = core.convert(np.asarray(self.points, dtype=float))
         self.normals = core.convert(np.asarray(self.normals, dtype=float))
         if self.state is None:
-            self.state = np.zeros(10)
+            self.state = np.zeros(len(BODY))
         self.state = np.ascontiguousarray(self.state, dtype=np.float64)
         nb = self.points.shape[1]
         self.corners = (np.zeros(nb, dtype=np.intc) if self.corners is None
@@ -127,25 +121,30 @@ class Body:
 
     @property
     def xc(self):
-        return self.state[0:2]
+        return self.state[[BODY.xc, BODY.yc]]
 
     @property
     def vc(self):
-        return self.state[2:4]
+        return self.state[[BODY.vx, BODY.vy]]
 
     @property
     def theta(self):
-        return float(self.state[4])
+        return float(self.state[BODY.theta])
 
     @property
     def omega(self):
-        return float(self.state[5])
+        return float(self.state[BODY.omega])
 
     def outline_world(self) -> np.ndarray:
         """Boundary points in the world frame, (2, nb)."""
         c, s = np.cos(self.theta), np.sin(self.theta)
         rot = np.array([[c, -s], [s, c]])
         return rot @ self.points + self.xc[:, None]
+
+
+def body_pose(bstate) -> tuple:
+    """(xc, yc, theta) of a body state vector (the core's slots BODY_NAMES)."""
+    return float(bstate[BODY.xc]), float(bstate[BODY.yc]), float(bstate[BODY.theta])
 
 
 @dataclass
@@ -236,7 +235,7 @@ _NO_BODY = None
 
 def advance(cfg: SolidConfig, state: SolidState, nsteps: int, body: Body | None = None,
             dt_fixed: float = 0.0, dt_max: float = 1.0, box=None) -> np.ndarray:
-    """Advance nsteps steps in place; returns the per-step history (nsteps, 18), columns HIST_NAMES."""
+    """Advance nsteps steps in place; returns the per-step history (nsteps, len(HIST)), columns HIST_NAMES."""
     s = state
     dim, n = s.x.shape
     if cfg.dim != dim:
@@ -266,8 +265,7 @@ def advance(cfg: SolidConfig, state: SolidState, nsteps: int, body: Body | None 
         body_mode=mode, pb=b.points, nbf=b.normals, corner=b.corners, hb=float(b.h), body_mass=float(b.mass),
         body_inertia=float(b.inertia), chi=float(b.chi), mu=float(b.mu), contact_model=int(b.model),
         contact_range=float(b.range),
-        bstate=b.state, dmg=s.damage,
-        **cfg.core_kwargs())
+        bstate=b.state, dmg=s.damage, params=cfg.values(), hcols=len(HIST))
     core.check(ierr, msg)
     return np.asarray(hist).T.copy()
 

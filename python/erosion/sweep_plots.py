@@ -201,14 +201,16 @@ class CaseData:
             b = f["body"] if "body" in f else None
             if b is not None:
                 fbs = b["frame_body_state"][:]
+                cols = b.attrs["columns_frame_body_state"]
+                slot = {k: i for i, k in enumerate((cols.decode() if isinstance(cols, bytes) else str(cols)).split())}
                 self.body0 = fbs[0]
                 self.verts = b["vertices_body_frame"][:]
                 self.time = np.concatenate([[0.0], b["time"][:]])
-                self.xc = np.concatenate([[fbs[0, 0]], b["xc"][:]])
-                self.yc = np.concatenate([[fbs[0, 1]], b["yc"][:]])
-                self.theta = np.concatenate([[fbs[0, 4]], b["theta"][:]])
-                self.omega = np.concatenate([[fbs[0, 5]], b["omega"][:]])
-                self.direction = 1.0 if fbs[0, 2] >= 0 else -1.0
+                self.xc = np.concatenate([[fbs[0, slot["xc"]]], b["xc"][:]])
+                self.yc = np.concatenate([[fbs[0, slot["yc"]]], b["yc"][:]])
+                self.theta = np.concatenate([[fbs[0, slot["theta"]]], b["theta"][:]])
+                self.omega = np.concatenate([[fbs[0, slot["omega"]]], b["omega"][:]])
+                self.direction = 1.0 if fbs[0, slot["vx"]] >= 0 else -1.0
             else:
                 self.body0 = None
             c = f["contact"] if "contact" in f else None

@@ -195,8 +195,8 @@ def rectangle_body(width: float, height: float, spacing: float, h: float, y_bott
     c = np.asarray(poly.centroid)
     body = solid.Body(points=(pts - c).T, normals=nrm.T, h=h, mass=density * poly.area,
                       inertia=density * poly.polar_moment, mode=2)
-    body.state[0:2] = [c[0], y_bottom + c[1]]
-    body.state[3] = -speed
+    body.state[[solid.BODY.xc, solid.BODY.yc]] = [c[0], y_bottom + c[1]]
+    body.state[solid.BODY.vy] = -speed
     return body
 
 
@@ -227,7 +227,7 @@ def punch(out, width: float = 1.0e-3, d: float = 0.05e-3, speed: float = 4.0, de
     p_ref = (2 + np.pi) * k_shear
 
     def drive(r):
-        body.state[3] = -speed * min(1.0, r.state.time / ramp)
+        body.state[solid.BODY.vy] = -speed * min(1.0, r.state.time / ramp)
         return False
 
     box = (-length, length, -2 * depth, depth)

@@ -1,0 +1,121 @@
+"""Names across the Fortran boundary (docs/architecture.md): the core defines the
+history columns, the body-state slots, the frame columns of erosion-sph and the
+solid's parameters once; Python reads them and has a name for every one of them,
+and nothing more."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from erosion import core, impact, solid
+
+
+def test_every_record_of_the_core_has_its_names():
+    hist, body, frame = core.names("history"), core.names("body"), core.names("frame")
+    for names in (hist, body, frame):
+        assert names and len(set(names)) == len(names)
+        assert all(n.isidentifier() for n in names)  # usable as attributes: solid.HIST.contacts
+    assert solid.HIST_NAMES == hist and solid.BODY_NAMES == body and solid.FRAME_NAMES == frame
+    assert [getattr(solid.HIST, n) for n in hist] == list(range(len(hist)))
+    with pytest.raises(core.CoreError, match="unknown record 'nosuch'"):
+        core.names("nosuch")
+
+
+def test_the_core_fills_exactly_the_named_columns_and_slots():
+    """An advance returns one history column per name and keeps one body slot per name;
+    the named columns hold what their names say."""
+    cfg = solid.SolidConfig(strength=0)
+    from erosion.lattice import target_block
+
+    st = target_block(cfg, 1e-3, 0.5e-3, 0.1e-3)
+    body = solid.Body(points=np.array([[-1e-4, 1e-4], [0.0, 0.0]]), normals=np.array([[0.0, 0.0], [-1.0, -1.0]]),
+                      h=1.2e-4, mass=1e-3, inertia=1e-9)
+    B = solid.BODY
+    body.state[[B.xc, B.yc]] = [0.0, 5e-3]
+    body.state[[B.vx, B.vy]] = [3.0, -2.0]
+    body.state[B.omega] = 7.0
+    assert body.state.shape == (len(solid.BODY_NAMES),)
+    h = solid.advance(cfg, st, 3, body=body)
+    assert h.shape == (3, len(solid.HIST_NAMES))
+    H = solid.HIST
+    assert h[-1, H.time] == pytest.approx(st.time) and np.all(h[:, H.dt] > 0)
+    assert h[-1, H.xc] == body.state[B.xc] and h[-1, H.vx] == 3.0 and h[-1, H.vy] == -2.0
+    assert h[-1, H.theta] == pytest.approx(7.0 * st.time) and h[-1, H.omega] == 7.0
+    assert np.all(h[:, H.contacts] == 0) and body.state[B.contacts] == 0  # far from the target
+
+
+def test_a_body_state_of_the_wrong_size_is_refused():
+    cfg = solid.SolidConfig()
+    from erosion.lattice import target_block
+
+    st = target_block(cfg, 1e-3, 0.5e-3, 0.1e-3)
+    body = solid.Body(points=np.zeros((2, 1)), normals=np.zeros((2, 1)), h=1e-4, mass=1.0, inertia=1.0,
+                      state=np.zeros(len(solid.BODY_NAMES) + 1))
+    with pytest.raises(core.CoreError, match="bstate must have"):
+        solid.advance(cfg, st, 1, body=body)
+
+
+def test_every_frame_column_of_erosion_sph_is_read_back_by_name():
+    """impact.post reads each column of erosion-sph's frame files into a state array,
+    by the core's names: no column without an entry and no entry without a column."""
+    assert set(impact.POST_FIELDS) == set(solid.FRAME_NAMES)
+    st = solid.SolidState(x=np.zeros((2, 3)), v=np.zeros((2, 3)), mass=np.ones(3), rho=np.ones(3), h=np.ones(3),
+                          itype=np.ones(3))
+    for attr, k in impact.POST_FIELDS.values():
+        a = getattr(st, attr)
+        assert (a if k is None else a[k]).shape == (3,)
+
+
+def test_every_parameter_of_the_core_is_a_field_of_solid_config_and_back():
+    """The core's parameter table and Python's SolidConfig: the same names (dim, set from the
+    arrays, is Python's only), kinds and defaults."""
+    params = core.solid_params()
+    names = [p.name for p in params]
+    assert len(names) == len(set(names)) >= 30
+    fields = {f.name: f for f in dataclasses.fields(solid.SolidConfig)}
+    assert set(fields) - {"dim"} == set(names)
+    for p in params:
+        assert fields[p.name].type is p.kind and fields[p.name].default == p.default, p.name
+        assert p.kind in (float, int, bool) and p.words
+    assert solid.SolidConfig().values().shape == (len(params),)
+    # the defaults of the table are the copper of the paper's case
+    c = solid.SolidConfig()
+    assert (c.rho0, c.jc_a, c.strength, c.art_stress) == (8960.0, 90.0e6, 1, False)
+
+
+@pytest.mark.parametrize("key, value, message", [
+    ("nosuch", 1.0, "solid: unknown parameter 'nosuch'"),
+    ("cfl", 0.0, "solid: cfl = 0.0000000: must be in (0, 1]"),
+    ("cfl", 1.5, "must be in (0, 1]"),
+    ("skf", 4.0, "solid: skf = 4.0000000: must be an integer from 1 to 3"),
+    ("skf", 1.5, "must be an integer from 1 to 3"),
+    ("eos", 0.0, "eos = 0.0000000: must be an integer from 1 to 2"),
+    ("strength", 3.0, "strength = 3.0000000"),
+    ("damage", 2.0, "damage = 2.0000000"),
+    ("art_stress", 2.0, "must be 0 or 1"),
+    ("rho0", 0.0, "rho0 = 0.0000000: must be > 0"),
+    ("alpha", -1.0, "alpha = -1.0000000: must be >= 0"),
+    ("xsph_eps", 1.1, "must be in [0, 1]"),
+    ("beta_tq", math.nan, "beta_tq = NaN"),
+    ("jc_d3", math.inf, "must be finite"),
+])
+def test_the_core_checks_every_parameter_by_name(key, value, message):
+    with pytest.raises(core.CoreInputError) as exc:
+        core.check_solid_param(key, value)
+    assert message in str(exc.value)
+
+
+def test_every_default_passes_the_core_check():
+    for p in core.solid_params():
+        core.check_solid_param(p.name, float(p.default))
+
+
+def test_advance_refuses_a_bad_value_with_its_name():
+    cfg = solid.SolidConfig(form=3)
+    from erosion.lattice import target_block
+
+    st = target_block(solid.SolidConfig(), 1e-3, 0.5e-3, 0.1e-3)
+    with pytest.raises(core.CoreInputError, match="solid: form = 3.0000000: must be an integer from 1 to 2"):
+        solid.advance(cfg, st, 1)
