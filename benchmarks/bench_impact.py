@@ -14,8 +14,13 @@ particles from 0.2 to 0.05 mm). --memory adds a run at 0.028 mm (about
 100,000 nodes) for the peak memory per particle of the core's step, and
 "memory_full_run": a whole impact run there (frames, checkpoints, results.h5;
 no figures), cut to 3.2 us so that its 40 frames come in about 1,500 steps.
+--against PYTHON measures the same steps with another build (the python of
+another venv with erosion installed, e.g. the previous commit's) in the same
+run, alternating the two builds measurement by measurement, and adds
+"against_median_s" and "speed_vs_against" (the other build's median time over
+this one's: > 1 is faster) to each row and "speed_vs_against" to the summary.
 Usage: python benchmarks/bench_impact.py [--spacings 0.2 0.1 0.05] [--threads 1 2]
-       [--steps 200] [--repeats 5] [--memory]
+       [--steps 200] [--repeats 5] [--memory] [--against OTHER/bin/python]
 """
 
 from __future__ import annotations
@@ -39,7 +44,7 @@ for r in range(repeats):
     # fly to first contact without timing, then time `steps` steps in contact
     while True:
         h = solid.advance(s.cfg, s.state, 20, body=s.body, box=s.box)
-        if h[-1, solid.HIST.contacts] > 0:
+        if h[-1, solid.HIST_NAMES.index("contacts")] > 0:  # by name: old builds too (--against)
             break
     t0 = time.perf_counter()
     solid.advance(s.cfg, s.state, steps, body=s.body, box=s.box)
@@ -75,14 +80,26 @@ def main(argv=None):
     ap.add_argument("--steps", type=int, default=200)
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--memory", action="store_true", help="add a run at 0.028 mm (~100k nodes), 2 repeats")
+    ap.add_argument("--against", metavar="PYTHON", help="another build's python: measured alternately, same steps")
     args = ap.parse_args(argv)
     rows = []
     for sp in args.spacings:
         for nt in args.threads:
             env = dict(os.environ, OMP_NUM_THREADS=str(nt))
-            r = subprocess.run([sys.executable, "-c", CHILD, str(sp), str(args.steps), str(args.repeats)],
-                               capture_output=True, text=True, env=env, check=True)
-            d = json.loads(r.stdout.strip().splitlines()[-1])
+
+            def child(python, repeats):
+                r = subprocess.run([python, "-c", CHILD, str(sp), str(args.steps), str(repeats)],
+                                   capture_output=True, text=True, env=env, check=True)
+                return json.loads(r.stdout.strip().splitlines()[-1])
+
+            if args.against:  # one measurement at a time, alternating, so that load changes hit both
+                d, other = {"walls": []}, []
+                for _ in range(args.repeats):
+                    d1 = child(sys.executable, 1)
+                    other += child(args.against, 1)["walls"]
+                    d = {**d1, "walls": d["walls"] + d1["walls"]}
+            else:
+                d = child(sys.executable, args.repeats)
             med = statistics.median(d["walls"])
             n = d["n"]
             row = {"bench": "impact", "spacing_mm": sp, "n": n, "steps": args.steps, "threads": nt,
@@ -91,10 +108,18 @@ def main(argv=None):
                    "particle_steps_per_s": n * args.steps / med,
                    "ns_per_particle_step": 1e9 * med / (n * args.steps),
                    "peak_rss_mb": d["rss_mb"], "bytes_per_particle": d["rss_mb"] * 2**20 / n}
+            if args.against:
+                row["against_median_s"] = statistics.median(other)
+                row["against_wall_s"] = [round(w, 5) for w in other]
+                row["speed_vs_against"] = row["against_median_s"] / med
             rows.append(row)
             print(json.dumps(row), flush=True)
     summary = {"bench": "impact-summary", "speedup_vs_1_thread": {}, "ns_per_particle_step_vs_coarsest": {}}
     key = {(r["spacing_mm"], r["threads"]): r for r in rows}
+    if args.against:
+        summary["against"] = args.against
+        summary["speed_vs_against"] = {f"{r['spacing_mm']}mm_{r['threads']}threads": r["speed_vs_against"]
+                                       for r in rows}
     tmax = max(args.threads)
     for sp in args.spacings:
         if (sp, 1) in key and tmax > 1:

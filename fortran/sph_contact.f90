@@ -38,13 +38,20 @@ module sph_contact
   use, intrinsic :: iso_fortran_env, only: int64
   use sph_kinds, only: rk
   use sph_neighbours, only: neighbour_list_t, neighbours_near
+  use sph_status, only: status_t, status_set, SPH_ERR_INPUT
   implicit none
   private
-  public :: body_t, contact_forces, body_points_world, BODY_NONE, BODY_FREE, BODY_PRESCRIBED
+  public :: body_t, contact_forces, body_points_world, body_check, contact_law_names, BODY_NONE, BODY_FREE, &
+            BODY_PRESCRIBED
 
   integer, parameter :: BODY_NONE = 0        !< no body
   integer, parameter :: BODY_FREE = 1        !< rigid body moved by the contact forces (Eqs. 5-6)
   integer, parameter :: BODY_PRESCRIBED = 2  !< rigid body moving at its given velocity (a punch)
+
+  !> The contact laws (body_t%model): a law is one routine (law_radial, law_paper) and one line
+  !> of contact_law; its number is its place in CONTACT_LAWS, the names Python and the case use.
+  integer, parameter :: CONTACT_RADIAL = 1, CONTACT_PAPER = 2
+  character(len=8), parameter :: CONTACT_LAWS(2) = [character(len=8) :: 'radial', 'paper']
 
   !> A rigid polygonal body.
   type :: body_t
@@ -57,7 +64,7 @@ module sph_contact
     real(rk) :: mass = 1.0_rk, inertia = 1.0_rk
     real(rk) :: xc(2) = 0.0_rk, vc(2) = 0.0_rk, theta = 0.0_rk, omega = 0.0_rk
     real(rk) :: chi = 0.0_rk, mu = 0.0_rk
-    integer :: model = 1                !< 1 radial penetration (default), 2 paper Eq. 8 as printed
+    integer :: model = CONTACT_RADIAL   !< the contact law: its place in CONTACT_LAWS
     real(rk) :: range = 1.0_rk          !< contact distance as a multiple of h_ik (1: the paper's h_ik)
     ! results of the last force evaluation
     real(rk) :: force(2) = 0.0_rk, torque = 0.0_rk
@@ -70,6 +77,34 @@ module sph_contact
   end type body_t
 
 contains
+
+  !> Check the body's switches and contact constants; the message names the key and what is allowed.
+  subroutine body_check(b, st)
+    type(body_t), intent(in) :: b
+    type(status_t), intent(inout) :: st
+    character(len=40) :: buf
+    if (b%mode /= BODY_NONE .and. b%mode /= BODY_FREE .and. b%mode /= BODY_PRESCRIBED) then
+      write (buf, '(i0)') b%mode
+      call status_set(st, SPH_ERR_INPUT, 'body: mode = '//trim(buf)//': must be 0 (none), 1 (free) or 2 (prescribed)')
+    end if
+    if (b%mode == BODY_NONE) return
+    if (b%model < 1 .or. b%model > size(CONTACT_LAWS)) then
+      write (buf, '(i0)') b%model
+      call status_set(st, SPH_ERR_INPUT, 'body: model = '//trim(buf)//': must be '//trim(contact_law_names(.true.)))
+    end if
+    write (buf, '(g0.8)') b%chi
+    if (.not. (b%chi >= 0.0_rk .and. b%chi < 1.0_rk)) &
+      call status_set(st, SPH_ERR_INPUT, 'body: chi = '//trim(adjustl(buf))//': must be in [0, 1)')
+    write (buf, '(g0.8)') b%mu
+    if (.not. (b%mu >= 0.0_rk .and. b%mu <= huge(b%mu))) &
+      call status_set(st, SPH_ERR_INPUT, 'body: mu = '//trim(adjustl(buf))//': must be >= 0')
+    write (buf, '(g0.8)') b%range
+    if (.not. (b%range > 0.0_rk .and. b%range <= huge(b%range))) &
+      call status_set(st, SPH_ERR_INPUT, 'body: range = '//trim(adjustl(buf))//': must be > 0')
+    write (buf, '(g0.8)') b%hb
+    if (b%nb > 0 .and. .not. (b%hb > 0.0_rk .and. b%hb <= huge(b%hb))) &
+      call status_set(st, SPH_ERR_INPUT, 'body: hb = '//trim(adjustl(buf))//': must be > 0')
+  end subroutine body_check
 
   !> Boundary points and normals in the world frame at the body's pose.
   pure subroutine body_points_world(b, pw, nw)
@@ -141,11 +176,7 @@ contains
         if (nlen <= 1.0e-12_rk) cycle
         nav = nav/nlen
         rn = nav(1)*r(1) + nav(2)*r(2)
-        if (b%model == 2) then
-          pen = sqrt(hik*hik - rr + rn*rn) - abs(rn)
-        else
-          pen = hik - sqrt(rr)
-        end if
+        call contact_law(b%model, .false., hik, rr, rn, 0.0_rk, r, 0.0_rk, b%nw(:, k), pen, f)
         if (pen <= 0.0_rk) cycle
         ! the nearest boundary point in range is the node's contact partner
         if (b%best_pen(i) > 0.0_rk .and. rr >= b%best_r(i)**2) cycle
@@ -163,11 +194,8 @@ contains
       k = b%best_k(i)
       pen = b%best_pen(i)
       fmag = (1.0_rk - b%chi)*max(mass(i)*pen/dt**2, 2.0_rk*mass(i)*c(i)*pen/(dt*b%best_r(i)))
-      if (b%model == 2) then
-        f = fmag*b%nw(:, k)
-      else
-        f = fmag*(x(:, i) - b%pw(:, k))/b%best_r(i)
-      end if
+      call contact_law(b%model, .true., 0.0_rk, 0.0_rk, 0.0_rk, fmag, x(:, i) - b%pw(:, k), b%best_r(i), &
+                       b%nw(:, k), pen, f)
       if (b%mu > 0.0_rk) then
         ! Coulomb friction against the slip of the node relative to the body point
         arm = b%pw(:, k) - b%xc
@@ -197,4 +225,69 @@ contains
     end do
     b%ncontact = ntouch
   end subroutine contact_forces
+
+  !> The contact law `model`: without force, the penetration pen of a node at r = x_k - x_i
+  !> (rr = |r|^2, rn = n . r with n the average normal, hik the contact distance); with force,
+  !> the force f of magnitude fmag on the node at d = x_i - x_k (|d| = dist) from its partner
+  !> point, whose outward normal is nk. A new law: one routine like these and one line here.
+  pure subroutine contact_law(model, force, hik, rr, rn, fmag, d, dist, nk, pen, f)
+    integer, intent(in) :: model
+    logical, intent(in) :: force
+    real(rk), intent(in) :: hik, rr, rn, fmag, d(2), dist, nk(2)
+    real(rk), intent(inout) :: pen, f(2)
+    select case (model)
+    case (CONTACT_PAPER); call law_paper(force, hik, rr, rn, fmag, nk, pen, f)
+    case default; call law_radial(force, hik, rr, fmag, d, dist, pen, f)
+    end select
+  end subroutine contact_law
+
+  !> Model 1 (radial, the default): the average normal along the line from the boundary point to
+  !> the node, so p = h_ik - |r| and the force is central (it conserves energy).
+  pure subroutine law_radial(force, hik, rr, fmag, d, dist, pen, f)
+    logical, intent(in) :: force
+    real(rk), intent(in) :: hik, rr, fmag, d(2), dist
+    real(rk), intent(inout) :: pen, f(2)
+    if (force) then
+      f = fmag*d/dist
+    else
+      pen = hik - sqrt(rr)
+    end if
+  end subroutine law_radial
+
+  !> Model 2 (paper): Eq. 8 as printed, the depth inside the circle of radius h_ik about the
+  !> boundary point along n, and the force along the point's normal n_k.
+  pure subroutine law_paper(force, hik, rr, rn, fmag, nk, pen, f)
+    logical, intent(in) :: force
+    real(rk), intent(in) :: hik, rr, rn, fmag, nk(2)
+    real(rk), intent(inout) :: pen, f(2)
+    if (force) then
+      f = fmag*nk
+    else
+      pen = sqrt(hik*hik - rr + rn*rn) - abs(rn)
+    end if
+  end subroutine law_paper
+
+  !> The names of the contact laws in order (model 1, 2, ...), blank-separated; with numbered,
+  !> as '1 (radial) or 2 (paper)' for a message.
+  function contact_law_names(numbered) result(t)
+    logical, intent(in) :: numbered
+    character(len=200) :: t
+    character(len=12) :: num
+    integer :: m
+    t = ''
+    do m = 1, size(CONTACT_LAWS)
+      if (numbered) then
+        write (num, '(i0)') m
+        if (m > 1 .and. m == size(CONTACT_LAWS)) then
+          t = trim(t)//' or'
+        else if (m > 1) then
+          t = trim(t)//','
+        end if
+        t = trim(t)//' '//trim(num)//' ('//trim(CONTACT_LAWS(m))//')'
+      else
+        t = trim(t)//' '//trim(CONTACT_LAWS(m))
+      end if
+    end do
+    t = adjustl(t)
+  end function contact_law_names
 end module sph_contact

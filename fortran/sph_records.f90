@@ -7,7 +7,7 @@
 !> disagree.
 module sph_records
   use sph_kinds, only: rk
-  use sph_contact, only: body_t
+  use sph_contact, only: body_t, contact_law_names
   implicit none
   private
   public :: body_to_state, body_from_state, records_names
@@ -66,7 +66,8 @@ contains
     b%torque = s(B_TORQUE)
   end subroutine body_from_state
 
-  !> The names of one record ('history', 'body' or 'frame'), blank-separated; ok false for another.
+  !> The names of one record ('history', 'body' or 'frame'), or of the contact laws ('contact', models
+  !> 1, 2, ...), blank-separated; ok false for another.
   subroutine records_names(which, names, ok)
     character(len=*), intent(in) :: which
     character(len=*), intent(out) :: names
@@ -79,6 +80,8 @@ contains
       names = joined(BODY_NAMES)
     case ('frame')
       names = joined(FRAME_NAMES)
+    case ('contact')
+      names = contact_law_names(.false.)
     case default
       names = ''
       ok = .false.

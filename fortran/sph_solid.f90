@@ -24,7 +24,7 @@
 module sph_solid
   use sph_kinds, only: rk, pi
   use sph_status, only: status_t, status_set, status_ok, SPH_ERR_INPUT
-  use sph_kernels, only: KERNEL_CUBIC, kernel_w_dwdr, kernel_factor, kernel_shape, kernel_valid, kernel_support
+  use sph_kernels, only: KERNEL_CUBIC, kernel_w_dwdr, kernel_factor, kernel_shape, kernel_support
   use sph_neighbours, only: neighbour_list_t, verlet_t, neighbours_update, skin_fraction, NNPS_CELLS
   use sph_eos, only: eos_mie_gruneisen
   use sph_strength, only: jaumann_rate, johnson_cook_flow_stress, artificial_stress
@@ -97,28 +97,16 @@ module sph_solid
 
 contains
 
-  !> Check a configuration; the message names the bad key and what is allowed.
+  !> Check a configuration: dim and the conditions between parameters (each parameter's own
+  !> allowed values are checked when it is set, sph_solid_params); the message names the keys.
   subroutine solid_check(cfg, st)
     type(solid_config_t), intent(in) :: cfg
     type(status_t), intent(inout) :: st
     if (cfg%dim /= 1 .and. cfg%dim /= 2) call status_set(st, SPH_ERR_INPUT, 'solid: dim must be 1 or 2')
-    if (.not. kernel_valid(cfg%skf)) call status_set(st, SPH_ERR_INPUT, 'solid: skf must be 1, 2 or 3')
-    if (cfg%form /= 1 .and. cfg%form /= 2) call status_set(st, SPH_ERR_INPUT, 'solid: form must be 1 or 2')
-    if (cfg%eos /= EOS_KIND_MG .and. cfg%eos /= EOS_KIND_LINEAR) call status_set(st, SPH_ERR_INPUT, &
-      'solid: eos must be 1 (Mie-Grueneisen) or 2 (linear)')
-    if (cfg%strength < 0 .or. cfg%strength > 2) call status_set(st, SPH_ERR_INPUT, &
-      'solid: strength must be 0 (elastic), 1 (Johnson-Cook) or 2 (perfectly plastic)')
-    if (.not. (cfg%rho0 > 0.0_rk .and. cfg%c0 > 0.0_rk)) call status_set(st, SPH_ERR_INPUT, &
-      'solid: rho0 and c0 must be > 0')
-    if (cfg%shear_modulus < 0.0_rk) call status_set(st, SPH_ERR_INPUT, 'solid: shear_modulus must be >= 0')
-    if (.not. (cfg%cfl > 0.0_rk .and. cfg%cfl <= 1.0_rk)) call status_set(st, SPH_ERR_INPUT, &
-      'solid: cfl must be in (0, 1]')
     if (cfg%art_stress .and. .not. cfg%as_dp > 0.0_rk) call status_set(st, SPH_ERR_INPUT, &
       'solid: art_stress needs as_dp (the initial particle spacing) > 0')
     if (cfg%strength /= STRENGTH_ELASTIC .and. .not. cfg%cv > 0.0_rk) call status_set(st, SPH_ERR_INPUT, &
       'solid: cv must be > 0')
-    if (cfg%damage /= DAMAGE_NONE .and. cfg%damage /= DAMAGE_JOHNSON_COOK) call status_set(st, SPH_ERR_INPUT, &
-      'solid: damage must be 0 (none) or 1 (Johnson-Cook)')
     if (cfg%damage /= DAMAGE_NONE .and. cfg%strength == STRENGTH_ELASTIC) call status_set(st, SPH_ERR_INPUT, &
       'solid: damage needs a plastic strength (strength 1 or 2)')
     if (cfg%damage /= DAMAGE_NONE .and. .not. (cfg%t_melt > cfg%t_ref .and. cfg%eps_rate_0 > 0.0_rk)) &

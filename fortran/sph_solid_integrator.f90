@@ -20,7 +20,7 @@ module sph_solid_integrator
                        STRENGTH_ELASTIC, DAMAGE_NONE
   use sph_strength, only: radial_return, plastic_heating, von_mises
   use sph_damage, only: jc_damage_increment
-  use sph_contact, only: body_t, contact_forces, BODY_NONE, BODY_FREE, BODY_PRESCRIBED
+  use sph_contact, only: body_t, contact_forces, body_check, BODY_NONE, BODY_FREE, BODY_PRESCRIBED
   use sph_records, only: NHIST, H_TIME, H_DT, H_XC, H_YC, H_VX, H_VY, H_THETA, H_OMEGA, H_FX, H_FY, H_TORQUE, &
                          H_CONTACTS, H_TARGET_KINETIC, H_TARGET_INTERNAL, H_REACTION_X, H_REACTION_Y, &
                          H_MAX_PENETRATION, H_CORNERS
@@ -69,6 +69,7 @@ contains
     call solid_check(cfg, st)
     if (nsteps < 0) call status_set(st, SPH_ERR_INPUT, 'nsteps must be >= 0')
     if (.not. dt_max > 0.0_rk) call status_set(st, SPH_ERR_INPUT, 'dt_max must be > 0')
+    call body_check(body, st)
     if (body%mode /= BODY_NONE .and. dim /= 2) call status_set(st, SPH_ERR_INPUT, 'a rigid body needs dim = 2')
     if (body%mode == BODY_FREE .and. .not. (body%mass > 0.0_rk .and. body%inertia > 0.0_rk)) &
       call status_set(st, SPH_ERR_INPUT, 'body mass and inertia must be > 0')

@@ -15,22 +15,24 @@
 module sph_solid_params
   use sph_kinds, only: rk
   use sph_status, only: status_t, status_set, status_ok, SPH_ERR_INPUT
-  use sph_solid, only: solid_config_t
+  use sph_solid, only: solid_config_t, EOS_KIND_MG, STRENGTH_ELASTIC, DAMAGE_NONE
   implicit none
   private
   public :: solid_param_info, solid_param_index, solid_param_count, solid_config_set, solid_config_from_values
 
   integer, parameter, public :: PKIND_REAL = 1, PKIND_INT = 2, PKIND_BOOL = 3
   integer, parameter, public :: PARAM_NAME_LEN = 16
+  integer, parameter, public :: CHOICES_LEN = 200  !< the names of a switch's values, blank-separated
   integer, parameter :: OP_INFO = 0, OP_GET = 1, OP_SET = 2
   real(rk), parameter :: BIG = huge(1.0_rk)
 
 contains
 
   !> Parameter i of the table (1, 2, ...): its name, kind and rule (lo, hi; rule is '[]', '(]', '[)'
-  !> or '()': which ends are allowed); with op = OP_GET value = cfg's field, with OP_SET cfg's field =
-  !> value after the check (st names the key on failure). found is false past the last one.
-  subroutine solid_param(i, op, cfg, value, st, name, kind, lo, hi, rule, found)
+  !> or '()': which ends are allowed; a switch also names its values lo, lo + 1, ... in choices);
+  !> with op = OP_GET value = cfg's field, with OP_SET cfg's field = value after the check (st names
+  !> the key on failure). found is false past the last one.
+  subroutine solid_param(i, op, cfg, value, st, name, kind, lo, hi, rule, found, choices)
     integer, intent(in) :: i, op
     type(solid_config_t), intent(inout) :: cfg
     real(rk), intent(inout) :: value
@@ -40,9 +42,12 @@ contains
     real(rk), intent(out) :: lo, hi
     character(len=2), intent(out) :: rule
     logical, intent(out) :: found
+    character(len=CHOICES_LEN), intent(out), optional :: choices
+    character(len=CHOICES_LEN) :: names
     found = .true.
+    names = ''
     select case (i)
-    case (1); call pint('skf', cfg%skf, 1, 3)              ! 1 cubic spline, 2 Gauss, 3 quintic
+    case (1); call pswitch('skf', cfg%skf, 1, 'cubic gauss quintic')  ! the kernel (sph_kernels)
     case (2); call pint('form', cfg%form, 1, 2)            ! momentum sums: 1 (s_i + s_j)/(rho_i rho_j), 2 s/rho^2
     case (3); call preal('alpha', cfg%alpha, 0.0_rk, BIG, '[]')  ! Monaghan artificial viscosity
     case (4); call preal('beta', cfg%beta, 0.0_rk, BIG, '[]')
@@ -53,13 +58,13 @@ contains
     case (9); call preal('as_dp', cfg%as_dp, 0.0_rk, BIG, '[]')
     case (10); call pbool('xsph', cfg%xsph)                ! XSPH velocity smoothing
     case (11); call preal('xsph_eps', cfg%xsph_eps, 0.0_rk, 1.0_rk, '[]')
-    case (12); call pint('eos', cfg%eos, 1, 2)             ! 1 Mie-Grueneisen, 2 linear
+    case (12); call pswitch('eos', cfg%eos, EOS_KIND_MG, 'mie-gruneisen linear')
     case (13); call preal('rho0', cfg%rho0, 0.0_rk, BIG, '(]')
     case (14); call preal('c0', cfg%c0, 0.0_rk, BIG, '(]')
     case (15); call preal('s', cfg%s, 0.0_rk, BIG, '[]')
     case (16); call preal('gamma0', cfg%gamma0, 0.0_rk, BIG, '[]')
     case (17); call preal('shear_modulus', cfg%shear_modulus, 0.0_rk, BIG, '[]')
-    case (18); call pint('strength', cfg%strength, 0, 2)   ! 0 elastic, 1 Johnson-Cook, 2 perfectly plastic
+    case (18); call pswitch('strength', cfg%strength, STRENGTH_ELASTIC, 'elastic johnson-cook perfectly-plastic')
     case (19); call preal('jc_a', cfg%jc_a, 0.0_rk, BIG, '[]')
     case (20); call preal('jc_b', cfg%jc_b, 0.0_rk, BIG, '[]')
     case (21); call preal('jc_n', cfg%jc_n, 0.0_rk, BIG, '[]')
@@ -71,7 +76,7 @@ contains
     case (27); call preal('cv', cfg%cv, 0.0_rk, BIG, '[]')
     case (28); call preal('beta_tq', cfg%beta_tq, 0.0_rk, 1.0_rk, '[]')  ! Taylor-Quinney factor
     case (29); call preal('cfl', cfg%cfl, 0.0_rk, 1.0_rk, '(]')
-    case (30); call pint('damage', cfg%damage, 0, 1)       ! 0 none, 1 Johnson-Cook 1985 failure
+    case (30); call pswitch('damage', cfg%damage, DAMAGE_NONE, 'none johnson-cook')  ! JC 1985 failure
     case (31); call preal('jc_d1', cfg%jc_d1, -BIG, BIG, '[]')
     case (32); call preal('jc_d2', cfg%jc_d2, -BIG, BIG, '[]')
     case (33); call preal('jc_d3', cfg%jc_d3, -BIG, BIG, '[]')
@@ -85,8 +90,28 @@ contains
       hi = 0.0_rk
       rule = ''
     end select
+    if (present(choices)) choices = names
 
   contains
+
+    !> A switch: an integer first, first + 1, ... whose values are named (blank-separated) in order.
+    subroutine pswitch(nm, field, first, choice_names)
+      character(len=*), intent(in) :: nm, choice_names
+      integer, intent(inout) :: field
+      integer, intent(in) :: first
+      integer :: k, count
+      count = 0
+      do k = 1, len_trim(choice_names)  ! words: a non-blank after a blank or at the start
+        if (choice_names(k:k) == ' ') cycle
+        if (k == 1) then
+          count = count + 1
+        else if (choice_names(k - 1:k - 1) == ' ') then
+          count = count + 1
+        end if
+      end do
+      names = choice_names
+      call pint(nm, field, first, first + count - 1)
+    end subroutine pswitch
 
     subroutine preal(nm, field, a, b, r)
       character(len=*), intent(in) :: nm, r
@@ -152,17 +177,38 @@ contains
       character(len=40) :: buf
       write (buf, '(g0.8)') value
       call status_set(st, SPH_ERR_INPUT, 'solid: '//trim(name)//' = '//trim(adjustl(buf))//': must be '// &
-                      trim(rule_text(kind, lo, hi, rule)))
+                      trim(rule_text(kind, lo, hi, rule, names)))
     end subroutine refuse
   end subroutine solid_param
 
   !> What a value must be, in words.
-  function rule_text(kind, lo, hi, rule) result(t)
+  function rule_text(kind, lo, hi, rule, choices) result(t)
     integer, intent(in) :: kind
     real(rk), intent(in) :: lo, hi
     character(len=2), intent(in) :: rule
-    character(len=80) :: t
-    if (kind == PKIND_BOOL) then
+    character(len=*), intent(in) :: choices
+    character(len=CHOICES_LEN + 80) :: t
+    integer :: k, a, code
+    if (len_trim(choices) > 0) then  ! '0 (elastic), 1 (johnson-cook) or 2 (perfectly-plastic)'
+      t = ''
+      code = nint(lo)
+      a = 1
+      do k = 1, len_trim(choices) + 1
+        if (k > len_trim(choices) .or. choices(min(k, len(choices)):min(k, len(choices))) == ' ') then
+          if (k > a) then
+            if (code > nint(lo) .and. code == nint(hi)) then
+              t = trim(t)//' or'
+            else if (code > nint(lo)) then
+              t = trim(t)//','
+            end if
+            t = trim(t)//' '//num(real(code, rk))//' ('//choices(a:k - 1)//')'
+            code = code + 1
+          end if
+          a = k + 1
+        end if
+      end do
+      t = adjustl(t)
+    else if (kind == PKIND_BOOL) then
       t = '0 or 1 (false or true)'
     else if (kind == PKIND_INT) then
       t = 'an integer from '//num(lo)//' to '//num(hi)
@@ -222,21 +268,23 @@ contains
     end do
   end subroutine scan_table
 
-  !> Parameter i: name, kind (PKIND_*), default, allowed range and rule, and that rule in words.
-  subroutine solid_param_info(i, name, kind, default, lo, hi, rule, words, found)
+  !> Parameter i: name, kind (PKIND_*), default, allowed range and rule, that rule in words, and the
+  !> names of a switch's values (blank-separated, for lo, lo + 1, ...; blank for other parameters).
+  subroutine solid_param_info(i, name, kind, default, lo, hi, rule, words, choices, found)
     integer, intent(in) :: i
     character(len=PARAM_NAME_LEN), intent(out) :: name
     integer, intent(out) :: kind
     real(rk), intent(out) :: default, lo, hi
     character(len=2), intent(out) :: rule
     character(len=*), intent(out) :: words
+    character(len=CHOICES_LEN), intent(out) :: choices
     logical, intent(out) :: found
     type(solid_config_t) :: cfg
     type(status_t) :: st
     default = 0.0_rk
-    call solid_param(i, OP_GET, cfg, default, st, name, kind, lo, hi, rule, found)
+    call solid_param(i, OP_GET, cfg, default, st, name, kind, lo, hi, rule, found, choices)
     words = ''
-    if (found) words = rule_text(kind, lo, hi, rule)
+    if (found) words = rule_text(kind, lo, hi, rule, choices)
   end subroutine solid_param_info
 
   !> cfg's parameter key = value (booleans and switches as numbers); an unknown key or a bad value

@@ -89,11 +89,12 @@ def test_every_parameter_of_the_core_is_a_field_of_solid_config_and_back():
     ("nosuch", 1.0, "solid: unknown parameter 'nosuch'"),
     ("cfl", 0.0, "solid: cfl = 0.0000000: must be in (0, 1]"),
     ("cfl", 1.5, "must be in (0, 1]"),
-    ("skf", 4.0, "solid: skf = 4.0000000: must be an integer from 1 to 3"),
-    ("skf", 1.5, "must be an integer from 1 to 3"),
-    ("eos", 0.0, "eos = 0.0000000: must be an integer from 1 to 2"),
-    ("strength", 3.0, "strength = 3.0000000"),
-    ("damage", 2.0, "damage = 2.0000000"),
+    ("skf", 4.0, "solid: skf = 4.0000000: must be 1 (cubic), 2 (gauss) or 3 (quintic)"),
+    ("skf", 1.5, "must be 1 (cubic), 2 (gauss) or 3 (quintic)"),
+    ("form", 3.0, "solid: form = 3.0000000: must be an integer from 1 to 2"),
+    ("eos", 0.0, "eos = 0.0000000: must be 1 (mie-gruneisen) or 2 (linear)"),
+    ("strength", 3.0, "strength = 3.0000000: must be 0 (elastic), 1 (johnson-cook) or 2 (perfectly-plastic)"),
+    ("damage", 2.0, "damage = 2.0000000: must be 0 (none) or 1 (johnson-cook)"),
     ("art_stress", 2.0, "must be 0 or 1"),
     ("rho0", 0.0, "rho0 = 0.0000000: must be > 0"),
     ("alpha", -1.0, "alpha = -1.0000000: must be >= 0"),
@@ -119,3 +120,43 @@ def test_advance_refuses_a_bad_value_with_its_name():
     st = target_block(solid.SolidConfig(), 1e-3, 0.5e-3, 0.1e-3)
     with pytest.raises(core.CoreInputError, match="solid: form = 3.0000000: must be an integer from 1 to 2"):
         solid.advance(cfg, st, 1)
+
+
+def test_the_laws_are_named_by_the_core():
+    """The case files' law names are the core's: the switch values of its parameter table and
+    its contact laws; a name the core does not know is refused by the case."""
+    from erosion import case
+
+    assert solid.STRENGTH == {"elastic": 0, "johnson-cook": 1, "perfectly-plastic": 2}
+    assert solid.EOS == {"mie-gruneisen": 1, "linear": 2}
+    assert solid.DAMAGE == {"none": 0, "johnson-cook": 1}
+    assert solid.KERNEL == {"cubic": 1, "gauss": 2, "quintic": 3}
+    assert solid.CONTACT == {"radial": 1, "paper": 2} and core.names("contact") == ("radial", "paper")
+    for key, names in (("target.strength", solid.STRENGTH), ("numerics.kernel", solid.KERNEL),
+                       ("contact.model", solid.CONTACT)):
+        for name in names:
+            case.apply_set(case.load("default"), key, name)
+        with pytest.raises(case.CaseError, match=f"{key} = 'nosuch': allowed values are {', '.join(names)}"):
+            case.apply_set(case.load("default"), key, "nosuch")
+
+
+@pytest.mark.parametrize("field, value, message", [
+    ("model", 3, "body: model = 3: must be 1 (radial) or 2 (paper)"),
+    ("chi", 1.0, "body: chi = 1.0000000: must be in [0, 1)"),
+    ("mu", -0.1, "body: mu = -0.10000000: must be >= 0"),
+    ("range", 0.0, "body: range = 0.0000000: must be > 0"),
+    ("mode", 5, "body: mode = 5: must be 0 (none), 1 (free) or 2 (prescribed)"),
+])
+def test_the_core_checks_the_contact_switches_and_constants(field, value, message):
+    """The core refuses a contact model it does not have (it used to run any model but 2 as
+    radial), and a chi, mu or contact range outside its range."""
+    from erosion.lattice import target_block
+
+    cfg = solid.SolidConfig()
+    st = target_block(cfg, 1e-3, 0.5e-3, 0.1e-3)
+    body = solid.Body(points=np.array([[-1e-4, 1e-4], [0.0, 0.0]]), normals=np.array([[0.0, 0.0], [-1.0, -1.0]]),
+                      h=1.2e-4, mass=1e-3, inertia=1e-9)
+    setattr(body, field, value)
+    with pytest.raises(core.CoreInputError) as exc:
+        solid.advance(cfg, st, 1, body=body)
+    assert message in str(exc.value)

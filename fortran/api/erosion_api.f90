@@ -119,8 +119,9 @@ subroutine api_neighbours(nnps, dim, n, x, h, kappa, cap, npairs, pi, pj, ierr, 
 end subroutine api_neighbours
 
 !> The names of a record of the core, blank-separated: which = 'history' (the
-!> columns of hist), 'body' (the slots of bstate) or 'frame' (the per-node
-!> columns of erosion-sph's frame files); sph_records defines them.
+!> columns of hist), 'body' (the slots of bstate), 'frame' (the per-node
+!> columns of erosion-sph's frame files; sph_records defines these three) or
+!> 'contact' (the contact laws, models 1, 2, ...: sph_contact).
 subroutine api_names(which, names, ierr, errmsg)
   use sph_records, only: records_names
   implicit none
@@ -134,27 +135,31 @@ subroutine api_names(which, names, ierr, errmsg)
   call records_names(which, names, ok)
   if (.not. ok) then
     ierr = 1
-    errmsg = "names: unknown record '"//trim(which)//"' (history, body or frame)"
+    errmsg = "names: unknown record '"//trim(which)//"' (history, body, frame or contact)"
   end if
 end subroutine api_names
 
 !> Parameter i (1, 2, ...) of the solid's table (sph_solid_params): name, kind (1 real,
 !> 2 integer, 3 boolean), default, allowed range lo..hi with rule ('[]', '(]', ...: which ends
-!> are allowed) and the rule in words; found = 0 past the last one.
-subroutine api_solid_param_info(i, name, kind, default, lo, hi, rule, words, found)
+!> are allowed), the rule in words and, for a switch, the names of its values lo, lo + 1, ...
+!> (blank-separated); found = 0 past the last one.
+subroutine api_solid_param_info(i, name, kind, default, lo, hi, rule, words, choices, found)
   use iso_c_binding, only: c_double
-  use sph_solid_params, only: solid_param_info, PARAM_NAME_LEN
+  use sph_solid_params, only: solid_param_info, PARAM_NAME_LEN, CHOICES_LEN
   implicit none
   integer, intent(in) :: i
   character(len=32), intent(out) :: name
   integer, intent(out) :: kind, found
   real(c_double), intent(out) :: default, lo, hi
   character(len=2), intent(out) :: rule
-  character(len=80), intent(out) :: words
+  character(len=280), intent(out) :: words
+  character(len=200), intent(out) :: choices
   character(len=PARAM_NAME_LEN) :: nm
+  character(len=CHOICES_LEN) :: ch
   logical :: ok
-  call solid_param_info(i, nm, kind, default, lo, hi, rule, words, ok)
+  call solid_param_info(i, nm, kind, default, lo, hi, rule, words, ch, ok)
   name = nm
+  choices = ch
   found = merge(1, 0, ok)
 end subroutine api_solid_param_info
 

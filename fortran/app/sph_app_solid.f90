@@ -19,7 +19,7 @@ module sph_app_solid
   use sph_status, only: status_t, status_ok, SPH_ERR_INPUT
   use sph_solid, only: solid_config_t
   use sph_solid_params, only: solid_config_set
-  use sph_contact, only: body_t
+  use sph_contact, only: body_t, body_check
   use sph_records, only: NHIST, NBSTATE, NFCOLS => NFRAME, F_X, F_Y, F_VX, F_VY, F_RHO, F_P, F_E, F_TAU_XX, F_TAU_YY, &
                          F_TAU_XY, F_TAU_ZZ, F_EPS_P, F_EPS_RATE, F_TEMP, body_to_state
   use sph_solid_integrator, only: solid_advance
@@ -159,6 +159,12 @@ contains
     b%vc = [vx, vy]
     b%theta = theta
     b%omega = omega
+    call body_check(b, st)  ! the core's check of the contact's switches and constants
+    if (.not. status_ok(st)) then
+      ierr = st%code
+      msg = st%msg
+      return
+    end if
 
     open (newunit=ufr, file=dir//'frames.dat', status='replace', action='write', iostat=io, iomsg=msg)
     if (io /= 0) goto 900
@@ -207,8 +213,10 @@ contains
 
   contains
 
-    !> Every namelist value with the rule and the words of the Python case (erosion.case):
+    !> Every value of &run and &body with the rule and the words of the Python case (erosion.case):
     !> 'GROUP: KEY = VALUE: must be RULE (the case key)'; the first bad value ends the run (exit 1).
+    !> The &solid values and the contact's (model, chi, mu) are checked by the core (sph_solid_params,
+    !> body_check), with the same kind of message.
     subroutine check_values()
       if (.not. (t_end > 0.0_rk .and. t_end <= huge(t_end))) call bad_real('run', 't_end', t_end, &
         '> 0 (numerics.t_end)')
@@ -220,14 +228,11 @@ contains
         msg = 'run: box = xmin, xmax, ymin, ymax: must have xmin < xmax and ymin < ymax'
       end if
       if (bmode /= 0 .and. bmode /= 1) call bad_int('body', 'bmode', bmode, '0 (no body) or 1 (a rigid body)')
-      if (model /= 1 .and. model /= 2) call bad_int('body', 'model', model, '1 (radial) or 2 (paper) (contact.model)')
       if (bmode == 1) then
         if (.not. (hb > 0.0_rk)) call bad_real('body', 'hb', hb, '> 0')
         if (.not. (mass_b > 0.0_rk .and. mass_b <= huge(mass_b))) call bad_real('body', 'mass_b', mass_b, '> 0')
         if (.not. (inertia > 0.0_rk .and. inertia <= huge(inertia))) call bad_real('body', 'inertia', inertia, '> 0')
       end if
-      if (.not. (chi >= 0.0_rk .and. chi < 1.0_rk)) call bad_real('body', 'chi', chi, 'in [0, 1) (contact.chi)')
-      if (.not. (mu >= 0.0_rk)) call bad_real('body', 'mu', mu, '>= 0 (contact.friction)')
       if (.not. all(abs([xc, yc, vx, vy, theta, omega]) <= huge(1.0_rk))) then
         ierr = 1
         msg = 'body: xc, yc, vx, vy, theta, omega: must be finite'

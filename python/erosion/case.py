@@ -183,7 +183,7 @@ def resolve(data: dict) -> dict:
 
 
 def _check_choices(c: dict) -> None:
-    from . import materials, shapes
+    from . import materials, shapes, solid
 
     shape = c["particle"]["shape"]
     known = [*shapes.names(), "polygon"]
@@ -197,10 +197,10 @@ def _check_choices(c: dict) -> None:
     if c["target"]["material"] not in materials.target_names():
         raise CaseError(f"target.material = {c['target']['material']!r}: allowed values are "
                         f"{', '.join(materials.target_names())}")
-    for key, allowed in (("target.strength", ("johnson-cook", "perfectly-plastic", "elastic")),
-                         ("target.damage", ("none", "johnson-cook")),
-                         ("numerics.kernel", ("cubic", "gauss", "quintic")),
-                         ("contact.model", ("radial", "paper")), ("contact.range", ("h", "spacing"))):
+    # the laws' names are the core's (solid.STRENGTH, ...: fortran/sph_solid_params.f90, sph_contact.f90)
+    for key, allowed in (("target.strength", tuple(solid.STRENGTH)), ("target.damage", tuple(solid.DAMAGE)),
+                         ("numerics.kernel", tuple(solid.KERNEL)),
+                         ("contact.model", tuple(solid.CONTACT)), ("contact.range", ("h", "spacing"))):
         t, k = key.split(".")
         if c[t][k] not in allowed:
             raise CaseError(f"{key} = {c[t][k]!r}: allowed values are {', '.join(allowed)}")

@@ -171,8 +171,9 @@ def names(which: str) -> tuple:
     """The names the core gives the slots of one of its records, in the core's order:
     ``"history"`` (the columns of the per-step history), ``"body"`` (the slots of the
     rigid body's state vector) or ``"frame"`` (the per-node columns of erosion-sph's
-    frame files); fortran/sph_records.f90 defines them. Python indexes these records
-    by these names only."""
+    frame files), all three defined in fortran/sph_records.f90; or ``"contact"``, the
+    contact laws (models 1, 2, ...; fortran/sph_contact.f90). Python indexes these
+    records by these names only."""
     raw, ierr, msg = _core.api_names(str(which))
     check(ierr, msg)
     return tuple(_message(raw).split())
@@ -189,6 +190,11 @@ class Param:
     hi: float
     rule: str           # which ends of [lo, hi] are allowed: "[]", "(]", "[)" or "()"
     words: str          # the rule in words ("in (0, 1]")
+    choices: tuple = ()  # a switch: the names of its values lo, lo + 1, ...
+
+    def codes(self) -> dict:
+        """A switch's value names -> the numbers the core takes ({"elastic": 0, ...})."""
+        return {name: int(self.lo) + k for k, name in enumerate(self.choices)}
 
 
 _KINDS = {1: float, 2: int, 3: bool}
@@ -200,11 +206,12 @@ def solid_params() -> tuple:
     out = []
     i = 1
     while True:
-        name, kind, default, lo, hi, rule, words, found = _core.api_solid_param_info(i)
+        name, kind, default, lo, hi, rule, words, choices, found = _core.api_solid_param_info(i)
         if not found:
             return tuple(out)
         typ = _KINDS[int(kind)]
-        out.append(Param(_message(name), typ, typ(default), float(lo), float(hi), _message(rule), _message(words)))
+        out.append(Param(_message(name), typ, typ(default), float(lo), float(hi), _message(rule), _message(words),
+                         tuple(_message(choices).split())))
         i += 1
 
 

@@ -61,14 +61,14 @@ def setup(case: dict) -> ImpactSetup:
     t, p, im, nu, ct = case["target"], case["particle"], case["impact"], case["numerics"], case["contact"]
     d = t["spacing_mm"] * MM
     h = t["h_factor"] * d
-    strength = {"johnson-cook": 1, "perfectly-plastic": 2, "elastic": 0}[t["strength"]]
+    strength = solid.STRENGTH[t["strength"]]
     damage = solid.DAMAGE[t.get("damage", "none")]
     if damage and strength == 0:
         raise CaseError("target.damage = 'johnson-cook' needs a plastic target: target.strength = 'elastic' "
                         "has no plastic strain (use johnson-cook or perfectly-plastic)")
     try:
         cfg = solid.SolidConfig.from_material(t["material"], dim=2,
-                                              skf={"cubic": 1, "gauss": 2, "quintic": 3}[nu["kernel"]],
+                                              skf=solid.KERNEL[nu["kernel"]],
                                               form=nu["form"], alpha=nu["alpha"], beta=nu["beta"], etq=nu["etq"],
                                               art_stress=nu["art_stress"], as_eps=nu["art_stress_eps"], as_dp=d,
                                               xsph=nu["xsph"], xsph_eps=nu["xsph_eps"],
@@ -115,7 +115,7 @@ def setup(case: dict) -> ImpactSetup:
     corners = np.where(dist[np.arange(near.size), near] <= h * (1 + 1e-9), near + 1, 0)
     body = solid.Body(points=(bp.points - centroid).T, normals=bp.normals.T, h=h, mass=mp.mass,
                       corners=corners, inertia=mp.moment_of_inertia, mode=1, chi=ct["chi"], mu=ct["friction"],
-                      model={"radial": 1, "paper": 2}[ct["model"]], range=crange)
+                      model=solid.CONTACT[ct["model"]], range=crange)
     B = solid.BODY
     body.state[[B.xc, B.yc]] = centroid
     body.state[[B.vx, B.vy]] = pl.velocity

@@ -15,9 +15,6 @@ import numpy as np
 
 from . import core, materials
 
-EOS = {"mie-gruneisen": 1, "linear": 2}
-STRENGTH = {"elastic": 0, "johnson-cook": 1, "perfectly-plastic": 2}
-DAMAGE = {"none": 0, "johnson-cook": 1}
 DAMAGE_KEYS = ("jc_d1", "jc_d2", "jc_d3", "jc_d4", "jc_d5")
 class Slots:
     """The positions of a core record's named slots, read from the core
@@ -43,6 +40,14 @@ HIST, BODY, FRAME = Slots(HIST_NAMES), Slots(BODY_NAMES), Slots(FRAME_NAMES)
 #: the solid's parameters as the core defines them (names, kinds, defaults, rules)
 PARAMS = core.solid_params()
 PARAM_NAMES = tuple(p.name for p in PARAMS)
+_SWITCH = {p.name: p for p in PARAMS}
+
+#: the names of the core's laws -> the numbers it takes (the case files use these names)
+KERNEL = _SWITCH["skf"].codes()          # cubic, gauss, quintic
+EOS = _SWITCH["eos"].codes()             # mie-gruneisen, linear
+STRENGTH = _SWITCH["strength"].codes()   # elastic, johnson-cook, perfectly-plastic
+DAMAGE = _SWITCH["damage"].codes()       # none, johnson-cook
+CONTACT = {name: k + 1 for k, name in enumerate(core.names("contact"))}  # radial, paper
 
 
 class _SolidConfigMethods:
