@@ -9,7 +9,7 @@
 module sph_fluid
   use sph_kinds, only: rk
   use sph_status, only: status_t, status_set, status_ok, SPH_ERR_INPUT
-  use sph_kernels, only: kernel_pair, kernel_factor, kernel_shape, kernel_support, kernel_valid, KERNEL_CUBIC
+  use sph_kernels, only: kernel_pair, kernel_factor, kernel_shape, kernel_support, KERNEL_CUBIC
   use sph_neighbours, only: neighbour_list_t, neighbours_build, verlet_t, neighbours_update, skin_fraction, &
                             pair_within, NNPS_CELLS
   use sph_pairsum, only: pairsum_t, pairsum_setup
@@ -23,7 +23,7 @@ module sph_fluid
     integer :: dim = 1               !< space dimension 1..3
     integer :: skf = 1               !< kernel: 1 cubic, 2 Gauss, 3 quintic
     integer :: pa_sph = 2            !< momentum form: 1 (p_i+p_j)/(rho_i rho_j), 2 p/rho^2 sum
-    integer :: nnps = 1              !< 1 direct search, 2 cell list
+    integer :: nnps = 2              !< 1 direct search, 2 cell list (the same pairs)
     integer :: sle = 0               !< h update: 0 fixed, 1 h = fac (m/rho)^(1/d), 2 dh/dt = -h/(d rho) drho/dt
     integer :: nsym = 0              !< 1D symmetry: 0 none, 1 axial (cylindrical), 2 central (spherical)
     logical :: summation_density = .true.
@@ -61,22 +61,13 @@ module sph_fluid
 
 contains
 
-  !> Check a configuration; the message names the bad key.
+  !> Check a configuration: dim and what joins several parameters (each parameter's own allowed
+  !> values are checked when it is set, sph_fluid_params); the message names the keys.
   subroutine fluid_check(cfg, st)
     type(fluid_config_t), intent(in) :: cfg
     type(status_t), intent(inout) :: st
     if (cfg%dim < 1 .or. cfg%dim > 3) call status_set(st, SPH_ERR_INPUT, 'dim must be 1, 2 or 3')
-    if (.not. kernel_valid(cfg%skf)) call status_set(st, SPH_ERR_INPUT, &
-      'skf must be 1 (cubic spline), 2 (Gauss) or 3 (quintic)')
-    if (cfg%pa_sph /= 1 .and. cfg%pa_sph /= 2) call status_set(st, SPH_ERR_INPUT, 'pa_sph must be 1 or 2')
-    if (cfg%nnps /= 1 .and. cfg%nnps /= 2) call status_set(st, SPH_ERR_INPUT, &
-      'nnps must be 1 (direct) or 2 (cell list)')
-    if (cfg%sle < 0 .or. cfg%sle > 2) call status_set(st, SPH_ERR_INPUT, 'sle must be 0, 1 or 2')
-    if (cfg%nsym < 0 .or. cfg%nsym > 2) call status_set(st, SPH_ERR_INPUT, 'nsym must be 0, 1 or 2')
     if (cfg%nsym /= 0 .and. cfg%dim /= 1) call status_set(st, SPH_ERR_INPUT, 'nsym needs dim = 1')
-    if (cfg%gamma <= 1.0_rk) call status_set(st, SPH_ERR_INPUT, 'gamma must be > 1')
-    if (cfg%alpha < 0.0_rk .or. cfg%beta < 0.0_rk .or. cfg%etq <= 0.0_rk) call status_set(st, &
-      SPH_ERR_INPUT, 'alpha and beta must be >= 0 and etq > 0')
   end subroutine fluid_check
 
   subroutine work_setup(ws, dim, n, npairs)

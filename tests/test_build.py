@@ -41,12 +41,12 @@ def test_set_threads_roundtrip():
 def test_fortran_error_becomes_exception_and_process_survives():
     case = bookcases.shock_tube(book=True)
     s = case.state
-    kw = case.config.core_kwargs()
-    kw["skf"] = 7  # bypass the Python validation: the core itself must refuse it
+    params = case.config.values()
+    params[fluid.PARAM_NAMES.index("skf")] = 7  # bypass the Python validation: the core itself must refuse it
     istep, ierr, msg = core._core.api_fluid_advance(
         s.x, s.v, s.mass, s.rho, s.p, s.u, s.c, s.h, s.itype, s.dvx, s.du, s.drho, s.av, 0, 1,
-        case.dt, **kw)
-    with pytest.raises(core.CoreInputError, match="skf must be 1"):
+        case.dt, params)
+    with pytest.raises(core.CoreInputError, match=r"fluid: skf = 7.0000000: must be 1 \(cubic\), 2 \(gauss\)"):
         core.check(ierr, msg)
     # A NaN in the state is reported with a message naming what is wrong ...
     s.x[0, 5] = np.nan

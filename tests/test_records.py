@@ -160,3 +160,47 @@ def test_the_core_checks_the_contact_switches_and_constants(field, value, messag
     with pytest.raises(core.CoreInputError) as exc:
         solid.advance(cfg, st, 1, body=body)
     assert message in str(exc.value)
+
+
+def test_every_parameter_of_the_fluid_table_is_a_field_of_fluid_config_and_back():
+    from erosion import fluid
+
+    params = core.params("fluid")
+    fields = {f.name: f for f in dataclasses.fields(fluid.FluidConfig)}
+    assert set(fields) - {"dim"} == {p.name for p in params} and len(params) >= 30
+    for p in params:
+        assert fields[p.name].type is p.kind and fields[p.name].default == p.default, p.name
+        core.check_param("fluid", p.name, float(p.default))
+    # the Python default of nnps was 2 and the core's 1; there is one default now
+    assert fluid.FluidConfig().nnps == 2 and fluid.FluidConfig().summation_density is True
+    with pytest.raises(core.CoreInputError, match=r"fluid: nnps = 3.0000000: must be 1 \(direct\) or 2 \(cells\)"):
+        core.check_param("fluid", "nnps", 3)
+    with pytest.raises(core.CoreInputError, match=r"fluid: gamma = 1.0000000: must be > 1"):
+        fluid.FluidConfig(gamma=1.0).validate()
+    with pytest.raises(core.CoreInputError, match="fluid: unknown parameter 'nosuch'"):
+        core.check_param("fluid", "nosuch", 1)
+    with pytest.raises(core.CoreError, match="unknown table 'gas'"):
+        core.params("gas")
+
+
+def test_an_erosion_sph_fluid_deck_is_read_by_name(tmp_path, erosion_sph):
+    """The &fluid group is set key by key through the core's table: several items on a line,
+    comments, an empty group; an unknown key or a bad value is an error naming it."""
+    import subprocess
+
+    from erosion.fluidrun import write_deck
+
+    deck = write_deck("shocktube-book", tmp_path / "deck", max_steps=2)
+    text = deck.read_text()
+    start, end = text.index("&fluid"), text.index("/", text.index("&fluid"))
+    body = [ln.strip() for ln in text[start + len("&fluid"):end].splitlines() if ln.strip()]
+    deck.write_text(text[:start] + "&fluid ! the book's switches\n  " + ", ".join(body) + "\n" + text[end:])
+    r = subprocess.run([str(erosion_sph), str(deck)], cwd=deck.parent, capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    for item, message in (("bogus = 1", "fluid: unknown parameter 'bogus'"),
+                          ("skf = 9", "fluid: skf = 9.0000000: must be 1 (cubic), 2 (gauss) or 3 (quintic)"),
+                          ("gamma = abc", "fluid: gamma = abc: not a number")):
+        deck.write_text(text[:start] + "&fluid\n  " + item + "\n" + text[end:])
+        r = subprocess.run([str(erosion_sph), str(deck)], cwd=deck.parent, capture_output=True, text=True,
+                           timeout=60)
+        assert r.returncode == 1 and message in r.stderr, r.stderr

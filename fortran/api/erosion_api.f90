@@ -139,14 +139,16 @@ subroutine api_names(which, names, ierr, errmsg)
   end if
 end subroutine api_names
 
-!> Parameter i (1, 2, ...) of the solid's table (sph_solid_params): name, kind (1 real,
-!> 2 integer, 3 boolean), default, allowed range lo..hi with rule ('[]', '(]', ...: which ends
-!> are allowed), the rule in words and, for a switch, the names of its values lo, lo + 1, ...
-!> (blank-separated); found = 0 past the last one.
-subroutine api_solid_param_info(i, name, kind, default, lo, hi, rule, words, choices, found)
+!> Parameter i (1, 2, ...) of a parameter table (which = 'solid': sph_solid_params, 'fluid':
+!> sph_fluid_params): name, kind (1 real, 2 integer, 3 boolean), default, allowed range lo..hi
+!> with rule ('[]', '(]', ...: which ends are allowed), the rule in words and, for a switch, the
+!> names of its values lo, lo + 1, ... (blank-separated); found = 0 past the last one.
+subroutine api_param_info(which, i, name, kind, default, lo, hi, rule, words, choices, found, ierr, errmsg)
   use iso_c_binding, only: c_double
-  use sph_solid_params, only: solid_param_info, PARAM_NAME_LEN, CHOICES_LEN
+  use sph_params, only: param_t, param_table, param_info, param_rule_text
+  use sph_tables, only: table_named
   implicit none
+  character(len=*), intent(in) :: which
   integer, intent(in) :: i
   character(len=32), intent(out) :: name
   integer, intent(out) :: kind, found
@@ -154,48 +156,80 @@ subroutine api_solid_param_info(i, name, kind, default, lo, hi, rule, words, cho
   character(len=2), intent(out) :: rule
   character(len=280), intent(out) :: words
   character(len=200), intent(out) :: choices
-  character(len=PARAM_NAME_LEN) :: nm
-  character(len=CHOICES_LEN) :: ch
+  integer, intent(out) :: ierr
+  character(len=512), intent(out) :: errmsg
+  procedure(param_table), pointer :: tab
+  type(param_t) :: p
   logical :: ok
-  call solid_param_info(i, nm, kind, default, lo, hi, rule, words, ch, ok)
-  name = nm
-  choices = ch
-  found = merge(1, 0, ok)
-end subroutine api_solid_param_info
+  ierr = 0
+  errmsg = ''
+  found = 0
+  call table_named(which, tab, ok)
+  if (.not. ok) then
+    ierr = 1
+    errmsg = "params: unknown table '"//trim(which)//"' (solid or fluid)"
+    return
+  end if
+  call param_info(tab, i, p, ok)
+  if (.not. ok) return
+  found = 1
+  name = p%name
+  kind = p%kind
+  default = p%value
+  lo = p%lo
+  hi = p%hi
+  rule = p%rule
+  words = param_rule_text(p)
+  choices = p%choices
+end subroutine api_param_info
 
-!> Check one parameter of the solid by name: ierr /= 0 with a message naming the key for an
-!> unknown key or a value its rule refuses (the same check api_solid_advance makes).
-subroutine api_solid_param_check(key, value, ierr, errmsg)
+!> Check one parameter of a table (which = 'solid' or 'fluid') by name: ierr /= 0 with a message
+!> naming the key for an unknown key or a value its rule refuses (the check the advance routines make).
+subroutine api_param_check(which, key, value, ierr, errmsg)
   use iso_c_binding, only: c_double
-  use sph_status, only: status_t
+  use sph_status, only: status_t, SPH_ERR_INPUT
+  use sph_params, only: param_table, param_set
+  use sph_tables, only: table_named
   use sph_solid, only: solid_config_t
-  use sph_solid_params, only: solid_config_set
+  use sph_fluid, only: fluid_config_t
   implicit none
-  character(len=*), intent(in) :: key
+  character(len=*), intent(in) :: which, key
   real(c_double), intent(in) :: value
   integer, intent(out) :: ierr
   character(len=512), intent(out) :: errmsg
-  type(solid_config_t) :: cfg
+  procedure(param_table), pointer :: tab
+  type(solid_config_t) :: scfg
+  type(fluid_config_t) :: fcfg
   type(status_t) :: st
-  call solid_config_set(cfg, key, value, st)
+  logical :: ok
+  call table_named(which, tab, ok)
+  if (.not. ok) then
+    ierr = SPH_ERR_INPUT
+    errmsg = "params: unknown table '"//trim(which)//"' (solid or fluid)"
+    return
+  end if
+  if (which == 'solid') then
+    call param_set(tab, scfg, key, value, st)
+  else
+    call param_set(tab, fcfg, key, value, st)
+  end if
   ierr = st%code
   errmsg = st%msg
-end subroutine api_solid_param_check
+end subroutine api_param_check
 
 !> Advance a fluid (Liu & Liu book physics) nsteps leapfrog steps.
-!> Switches are 0/1 integers; see sph_fluid's fluid_config_t for their meaning.
+!> params: the fluid's parameters in the order of the table of sph_fluid_params
+!> (api_param_info('fluid', ...)), each checked there (booleans as 0/1).
 subroutine api_fluid_advance(dim, n, x, v, mass, rho, p, u, c, h, itype, dvx, du, drho, av, &
-                             istep_in, nsteps, dt, skf, pa_sph, nnps, sle, nsym, summation_density, &
-                             nor_density, average_velocity, visc, visc_artificial, heat_artificial, &
-                             wall_force, virtual_part, book_sound_speed, book_xsph, alpha, beta, etq, &
-                             xsph_eps, gamma, c_water, eta_gas, eta_water, gravity, wall_r0, wall_d, &
-                             wall_p1, wall_p2, heat_g1, heat_g2, sle_fac, virt_rho, istep_out, ierr, errmsg)
+                             istep_in, nsteps, dt, np, params, istep_out, ierr, errmsg)
   use iso_c_binding, only: c_double
-  use sph_status, only: status_t
+  use sph_status, only: status_t, status_ok
   use sph_fluid, only: fluid_config_t
+  use sph_params, only: param_from_values
+  use sph_fluid_params, only: fluid_param
   use sph_integrator, only: fluid_advance
   implicit none
-  integer, intent(in) :: dim, n
+  integer, intent(in) :: dim, n, np
   real(c_double), intent(inout) :: x(dim, n), v(dim, n), mass(n), rho(n), p(n), u(n), c(n), h(n)
   integer, intent(in) :: itype(n)
   real(c_double), intent(inout) :: dvx(dim, n), du(n), drho(n), av(dim, n)
@@ -203,49 +237,21 @@ subroutine api_fluid_advance(dim, n, x, v, mass, rho, p, u, c, h, itype, dvx, du
   integer, intent(in) :: nsteps
   integer :: istep
   real(c_double), intent(in) :: dt
-  integer, intent(in) :: skf, pa_sph, nnps, sle, nsym, summation_density, nor_density, average_velocity, visc, &
-                         visc_artificial, heat_artificial, wall_force, virtual_part, book_sound_speed, book_xsph
-  real(c_double), intent(in) :: alpha, beta, etq, xsph_eps, gamma, c_water, eta_gas, eta_water, gravity, &
-                                wall_r0, wall_d, wall_p1, wall_p2, heat_g1, heat_g2, sle_fac, virt_rho
+  real(c_double), intent(in) :: params(np)
   integer, intent(out) :: istep_out !< steps done after this call
   integer, intent(out) :: ierr
   character(len=512), intent(out) :: errmsg
   !f2py threadsafe
   type(fluid_config_t) :: cfg
   type(status_t) :: st
+  istep_out = istep_in
   cfg%dim = dim
-  cfg%skf = skf
-  cfg%pa_sph = pa_sph
-  cfg%nnps = nnps
-  cfg%sle = sle
-  cfg%nsym = nsym
-  cfg%summation_density = summation_density /= 0
-  cfg%nor_density = nor_density /= 0
-  cfg%average_velocity = average_velocity /= 0
-  cfg%visc = visc /= 0
-  cfg%visc_artificial = visc_artificial /= 0
-  cfg%heat_artificial = heat_artificial /= 0
-  cfg%wall_force = wall_force /= 0
-  cfg%virtual_part = virtual_part /= 0
-  cfg%book_sound_speed = book_sound_speed /= 0
-  cfg%book_xsph = book_xsph /= 0
-  cfg%alpha = alpha
-  cfg%beta = beta
-  cfg%etq = etq
-  cfg%xsph_eps = xsph_eps
-  cfg%gamma = gamma
-  cfg%c_water = c_water
-  cfg%eta_gas = eta_gas
-  cfg%eta_water = eta_water
-  cfg%gravity = gravity
-  cfg%wall_r0 = wall_r0
-  cfg%wall_d = wall_d
-  cfg%wall_p1 = wall_p1
-  cfg%wall_p2 = wall_p2
-  cfg%heat_g1 = heat_g1
-  cfg%heat_g2 = heat_g2
-  cfg%sle_fac = sle_fac
-  cfg%virt_rho = virt_rho
+  call param_from_values(fluid_param, cfg, params, st)
+  if (.not. status_ok(st)) then
+    ierr = st%code
+    errmsg = st%msg
+    return
+  end if
   istep = istep_in
   call fluid_advance(cfg, dt, n, x, v, mass, rho, p, u, c, h, itype, dvx, du, drho, av, istep, nsteps, st)
   istep_out = istep
@@ -257,7 +263,7 @@ end subroutine api_fluid_advance
 !> clock = [steps done, time, dt of the last step]; bstate: the body's state,
 !> slots BODY_NAMES of sph_records; hist(NHIST, nsteps): the columns HIST_NAMES.
 !> params: the solid's parameters in the order of the table of sph_solid_params
-!> (api_solid_param_info), each checked there. Integers: body_mode 0 none, 1 free,
+!> (api_param_info('solid', ...)), each checked there. Integers: body_mode 0 none, 1 free,
 !> 2 prescribed. With the parameter damage = 1 (Johnson-Cook) the per-node damage
 !> dmg(n) is advanced; it is not touched with damage 0.
 subroutine api_solid_advance(dim, n, nb, x, v, mass, rho, e, p, c, h, itype, tau, eps_p, eps_rate, temp, &
@@ -268,7 +274,8 @@ subroutine api_solid_advance(dim, n, nb, x, v, mass, rho, e, p, c, h, itype, tau
   use iso_c_binding, only: c_double
   use sph_status, only: status_t, status_ok
   use sph_solid, only: solid_config_t
-  use sph_solid_params, only: solid_config_from_values
+  use sph_params, only: param_from_values
+  use sph_solid_params, only: solid_param
   use sph_contact, only: body_t
   use sph_records, only: NBSTATE, body_from_state, body_to_state
   use sph_solid_integrator, only: solid_advance, NHIST
@@ -305,7 +312,7 @@ subroutine api_solid_advance(dim, n, nb, x, v, mass, rho, e, p, c, h, itype, tau
     return
   end if
   cfg%dim = dim
-  call solid_config_from_values(params, cfg, st)
+  call param_from_values(solid_param, cfg, params, st)
   if (.not. status_ok(st)) then
     ierr = st%code
     errmsg = st%msg

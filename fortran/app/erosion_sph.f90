@@ -1,8 +1,9 @@
 !> erosion-sph: the SPH core without Python.
 !>
 !> Usage: erosion-sph DECK.nml
-!> The deck is a Fortran namelist file with the groups &run and &fluid
-!> (documented in docs/deck.md). Initial particles come from files in the
+!> The deck has the groups &run (a Fortran namelist) and &fluid (key = value
+!> items set by name in the core's table, sph_fluid_params; documented in
+!> docs/deck.md). Initial particles come from files in the
 !> Liu & Liu book's format (ini_xv.dat, ini_state.dat, ini_other.dat and, for
 !> virtual particles, xv_vp.dat, state_vp.dat, other_vp.dat) in `input_dir`;
 !> results are written in the same format (f_xv.dat, f_state.dat,
@@ -12,6 +13,8 @@ program erosion_sph
   use sph_kinds, only: rk
   use sph_status, only: status_t, status_ok
   use sph_fluid, only: fluid_config_t
+  use sph_fluid_params, only: fluid_param
+  use sph_app_deck, only: read_param_group
   use sph_integrator, only: fluid_advance
   use sph_app_solid, only: run_solid_deck
   use iso_fortran_env, only: error_unit, output_unit
@@ -21,17 +24,7 @@ program erosion_sph
   character(len=32) :: mode
   integer :: dim, nsteps, print_step, vp_save_step
   real(rk) :: dt
-  ! &fluid: the fields of fluid_config_t
-  integer :: skf, pa_sph, nnps, sle, nsym
-  logical :: summation_density, nor_density, average_velocity, visc, visc_artificial, heat_artificial, &
-             wall_force, virtual_part, book_sound_speed, book_xsph
-  real(rk) :: alpha, beta, etq, xsph_eps, gamma, c_water, eta_gas, eta_water, gravity, wall_r0, wall_d, &
-              wall_p1, wall_p2, heat_g1, heat_g2, sle_fac, virt_rho
   namelist /run/ mode, dim, nsteps, dt, input_dir, output_dir, print_step, vp_save_step
-  namelist /fluid/ skf, pa_sph, nnps, sle, nsym, summation_density, nor_density, average_velocity, visc, &
-    visc_artificial, heat_artificial, wall_force, virtual_part, book_sound_speed, book_xsph, alpha, beta, &
-    etq, xsph_eps, gamma, c_water, eta_gas, eta_water, gravity, wall_r0, wall_d, wall_p1, wall_p2, heat_g1, &
-    heat_g2, sle_fac, virt_rho
 
   type(fluid_config_t) :: cfg
   type(status_t) :: st
@@ -52,38 +45,6 @@ program erosion_sph
   output_dir = '.'
   print_step = 100
   vp_save_step = 0
-  skf = cfg%skf
-  pa_sph = cfg%pa_sph
-  nnps = cfg%nnps
-  sle = cfg%sle
-  nsym = cfg%nsym
-  summation_density = cfg%summation_density
-  nor_density = cfg%nor_density
-  average_velocity = cfg%average_velocity
-  visc = cfg%visc
-  visc_artificial = cfg%visc_artificial
-  heat_artificial = cfg%heat_artificial
-  wall_force = cfg%wall_force
-  virtual_part = cfg%virtual_part
-  book_sound_speed = cfg%book_sound_speed
-  book_xsph = cfg%book_xsph
-  alpha = cfg%alpha
-  beta = cfg%beta
-  etq = cfg%etq
-  xsph_eps = cfg%xsph_eps
-  gamma = cfg%gamma
-  c_water = cfg%c_water
-  eta_gas = cfg%eta_gas
-  eta_water = cfg%eta_water
-  gravity = cfg%gravity
-  wall_r0 = cfg%wall_r0
-  wall_d = cfg%wall_d
-  wall_p1 = cfg%wall_p1
-  wall_p2 = cfg%wall_p2
-  heat_g1 = cfg%heat_g1
-  heat_g2 = cfg%heat_g2
-  sle_fac = cfg%sle_fac
-  virt_rho = cfg%virt_rho
 
   open (newunit=unit, file=trim(deck), status='old', action='read', iostat=ios, iomsg=msg)
   if (ios /= 0) call fail('cannot open the deck '//trim(deck)//': '//trim(msg))
@@ -99,9 +60,8 @@ program erosion_sph
   end if
   read (unit, nml=run, iostat=ios, iomsg=msg)
   if (ios /= 0) call fail('malformed &run group in '//trim(deck)//': '//trim(msg))
-  rewind (unit)
-  read (unit, nml=fluid, iostat=ios, iomsg=msg)
-  if (ios /= 0) call fail('malformed or missing &fluid group in '//trim(deck)//': '//trim(msg))
+  call read_param_group(unit, 'fluid', fluid_param, cfg, ios, msg)  ! each key set and checked by name
+  if (ios /= 0) call fail(trim(msg))
   close (unit)
   ! Relative directories are relative to the deck's own directory.
   k = index(deck, '/', back=.true.)
@@ -116,18 +76,12 @@ program erosion_sph
   if (vp_save_step < 0) call fail('run: vp_save_step must be >= 0')
   if (.not. dt > 0.0_rk) call fail('run: dt must be > 0')
 
-  cfg = fluid_config_t(dim=dim, skf=skf, pa_sph=pa_sph, nnps=nnps, sle=sle, nsym=nsym, &
-    summation_density=summation_density, nor_density=nor_density, average_velocity=average_velocity, &
-    visc=visc, visc_artificial=visc_artificial, heat_artificial=heat_artificial, wall_force=wall_force, &
-    virtual_part=virtual_part, book_sound_speed=book_sound_speed, book_xsph=book_xsph, alpha=alpha, &
-    beta=beta, etq=etq, xsph_eps=xsph_eps, gamma=gamma, c_water=c_water, eta_gas=eta_gas, &
-    eta_water=eta_water, gravity=gravity, wall_r0=wall_r0, wall_d=wall_d, wall_p1=wall_p1, &
-    wall_p2=wall_p2, heat_g1=heat_g1, heat_g2=heat_g2, sle_fac=sle_fac, virt_rho=virt_rho)
+  cfg%dim = dim
 
   nreal = count_lines(trim(input_dir)//'/ini_xv.dat')
   if (nreal <= 0) call fail('no particles in '//trim(input_dir)//'/ini_xv.dat')
   nvirt = 0
-  if (virtual_part) nvirt = count_lines(trim(input_dir)//'/xv_vp.dat') - 1
+  if (cfg%virtual_part) nvirt = count_lines(trim(input_dir)//'/xv_vp.dat') - 1
   nvirt = max(nvirt, 0)
   n = nreal + nvirt
   allocate (x(dim, n), v(dim, n), mass(n), rho(n), p(n), u(n), c(n), h(n), itype(n), dvx(dim, n), du(n), &
@@ -155,7 +109,7 @@ program erosion_sph
   call write_particles(trim(output_dir), 'f_xv.dat', 'f_state.dat', 'f_other.dat', 1, nreal, .false.)
   if (nvirt > 0 .and. vp_save_step > 0) then
     if (mod(nsteps, vp_save_step) == 0 .and. nsteps > 0) then
-      if (virt_rho > 0.0_rk) rho(nreal + 1:n) = virt_rho
+      if (cfg%virt_rho > 0.0_rk) rho(nreal + 1:n) = cfg%virt_rho
       p(nreal + 1:n) = 0.0_rk
       call write_particles(trim(output_dir), 'xv_vp.dat', 'state_vp.dat', 'other_vp.dat', nreal + 1, n, .true.)
     end if

@@ -2,8 +2,8 @@
 !> `python -m erosion.run CASE.toml --deck DIR`, run without Python.
 !>
 !> Deck groups: &run (mode = 'solid', t_end, max_steps, n_frames, box), &solid
-!> (key = value lines, one per line, the keys of the core's parameter table:
-!> sph_solid_params, set and checked by name; an unknown key is an error) and &body (the rigid particle: mode, hb,
+!> (key = value items, the keys of the core's parameter table sph_solid_params,
+!> set and checked by name: sph_app_deck; an unknown key is an error) and &body (the rigid particle: mode, hb,
 !> mass, inertia, chi, mu, model, xc, yc, vx, vy, theta, omega). Input files in
 !> the deck's directory: target.dat (n, then per node: index, itype, x, y,
 !> vx, vy, mass, rho, e, h) and body.dat (nb, then per boundary point: x, y,
@@ -16,9 +16,10 @@
 !> --post DIR` turns them into results.h5, summary.json and the figures.
 module sph_app_solid
   use sph_kinds, only: rk
-  use sph_status, only: status_t, status_ok, SPH_ERR_INPUT
+  use sph_status, only: status_t, status_ok
   use sph_solid, only: solid_config_t
-  use sph_solid_params, only: solid_config_set
+  use sph_solid_params, only: solid_param
+  use sph_app_deck, only: read_param_group
   use sph_contact, only: body_t, body_check
   use sph_records, only: NHIST, NBSTATE, NFCOLS => NFRAME, F_X, F_Y, F_VX, F_VY, F_RHO, F_P, F_E, F_TAU_XX, F_TAU_YY, &
                          F_TAU_XY, F_TAU_ZZ, F_EPS_P, F_EPS_RATE, F_TEMP, body_to_state
@@ -83,12 +84,12 @@ contains
       msg = 'malformed &run group: '//trim(msg)
       goto 900
     end if
-    rewind (u)
-    call read_solid_group()
+    call read_param_group(u, 'solid', solid_param, cfg, ierr, msg)
     if (ierr /= 0) then
       close (u)
       return
     end if
+    cfg%dim = 2
     rewind (u)
     read (u, nml=body, iostat=io, iomsg=msg)
     if (io /= 0) then
@@ -258,74 +259,6 @@ contains
       ierr = 1
       msg = group//': '//key//' = '//trim(buf)//': must be '//rule
     end subroutine bad_int
-
-    !> The &solid group: 'key = value' lines up to '/', each set by name in the core's table
-    !> (booleans .true./.false.); the first unknown key, unreadable or bad value is the error.
-    subroutine read_solid_group()
-      character(len=512) :: line, key, text
-      type(status_t) :: pst
-      real(rk) :: value
-      integer :: eq, k
-      logical :: inside
-      inside = .false.
-      do
-        read (u, '(a)', iostat=io) line
-        if (io /= 0) exit
-        line = adjustl(line)
-        if (.not. inside) then
-          inside = lower(trim(line)) == '&solid'
-          cycle
-        end if
-        if (line(1:1) == '/') then
-          cfg%dim = 2
-          return
-        end if
-        if (len_trim(line) == 0 .or. line(1:1) == '!') cycle
-        eq = index(line, '=')
-        if (eq < 2) then
-          ierr = SPH_ERR_INPUT
-          msg = 'solid: expected key = value, got: '//trim(line)
-          return
-        end if
-        key = lower(trim(line(:eq - 1)))
-        text = adjustl(line(eq + 1:))
-        k = len_trim(text)
-        if (k > 0) then
-          if (text(k:k) == ',') text(k:k) = ' '
-        end if
-        select case (lower(trim(text)))
-        case ('.true.', 't', '.t.', 'true')
-          value = 1.0_rk
-        case ('.false.', 'f', '.f.', 'false')
-          value = 0.0_rk
-        case default
-          read (text, *, iostat=io) value
-          if (io /= 0) then
-            ierr = SPH_ERR_INPUT
-            msg = 'solid: '//trim(key)//' = '//trim(text)//': not a number'
-            return
-          end if
-        end select
-        call solid_config_set(cfg, trim(key), value, pst)
-        if (.not. status_ok(pst)) then
-          ierr = pst%code
-          msg = pst%msg
-          return
-        end if
-      end do
-      ierr = 5
-      msg = 'malformed or missing &solid group (no &solid ... / in the deck)'
-    end subroutine read_solid_group
-
-    pure function lower(t) result(r)
-      character(len=*), intent(in) :: t
-      character(len=len(t)) :: r
-      integer :: i
-      r = t
-      do i = 1, len(t)
-        if (t(i:i) >= 'A' .and. t(i:i) <= 'Z') r(i:i) = achar(iachar(t(i:i)) + 32)
-      end do
-    end function lower
 
     subroutine write_frame()
       integer :: uf, j

@@ -150,21 +150,25 @@ def neighbour_pairs(x, h, kappa: float, method: str = "cells"):
     raise CoreError(ERR_SIZE, "neighbour search: pair capacity kept growing")
 
 
-def config_kwargs(cfg) -> dict:
-    """A configuration dataclass as keyword arguments of a core routine.
-
-    Every field but ``dim`` (the core takes it from the array shapes); bools
-    and ints become C ints, the rest C doubles.
-    """
+def config_class(name: str, which: str, dim: int, methods: type, module: str, doc: str) -> type:
+    """The configuration dataclass of the core's table ``which``: ``dim`` (default ``dim``;
+    the core takes it from the arrays) and one field per parameter, with its kind and
+    default, in the table's order; the methods of ``methods``, and ``values()``: the
+    parameters as the core's advance routine takes them (one float each, in that order).
+    A parameter added to the table is a field here without an edit."""
     import dataclasses
 
-    out = {}
-    for f in dataclasses.fields(cfg):
-        if f.name == "dim":
-            continue
-        v = getattr(cfg, f.name)
-        out[f.name] = int(v) if isinstance(v, (bool, int)) else float(v)
-    return out
+    table = params(which)
+    names = tuple(p.name for p in table)
+
+    def values(self) -> np.ndarray:
+        return np.array([float(getattr(self, n)) for n in names])
+
+    fields = [("dim", int, dataclasses.field(default=dim))]
+    fields += [(p.name, p.kind, dataclasses.field(default=p.default)) for p in table]
+    cls = dataclasses.make_dataclass(name, fields, bases=(methods,), namespace={"values": values})
+    cls.__module__, cls.__doc__ = module, doc
+    return cls
 
 
 def names(which: str) -> tuple:
@@ -181,7 +185,7 @@ def names(which: str) -> tuple:
 
 @dataclass(frozen=True)
 class Param:
-    """One parameter of the core's table (fortran/sph_solid_params.f90)."""
+    """One parameter of a table of the core (fortran/sph_solid_params.f90, sph_fluid_params.f90)."""
 
     name: str
     kind: type          # float, int or bool
@@ -200,13 +204,14 @@ class Param:
 _KINDS = {1: float, 2: int, 3: bool}
 
 
-def solid_params() -> tuple:
-    """The solid's parameters as the core defines them: names, kinds, defaults and rules
-    (one :class:`Param` each, in the order of the core's table)."""
+def params(which: str) -> tuple:
+    """The parameters of one of the core's tables, ``"solid"`` or ``"fluid"``: names, kinds,
+    defaults and rules (one :class:`Param` each, in the order of the table)."""
     out = []
     i = 1
     while True:
-        name, kind, default, lo, hi, rule, words, choices, found = _core.api_solid_param_info(i)
+        name, kind, default, lo, hi, rule, words, choices, found, ierr, msg = _core.api_param_info(str(which), i)
+        check(ierr, msg)
         if not found:
             return tuple(out)
         typ = _KINDS[int(kind)]
@@ -215,11 +220,21 @@ def solid_params() -> tuple:
         i += 1
 
 
-def check_solid_param(key: str, value) -> None:
-    """The core's check of one solid parameter by name: CoreInputError naming the key for an
-    unknown key or a value its rule refuses."""
-    ierr, msg = _core.api_solid_param_check(str(key), float(value))
+def solid_params() -> tuple:
+    """The solid's parameters (:func:`params` of ``"solid"``)."""
+    return params("solid")
+
+
+def check_param(which: str, key: str, value) -> None:
+    """The core's check of one parameter of table ``which`` by name: CoreInputError naming the
+    key for an unknown key or a value its rule refuses."""
+    ierr, msg = _core.api_param_check(str(which), str(key), float(value))
     check(ierr, msg)
+
+
+def check_solid_param(key: str, value) -> None:
+    """:func:`check_param` of the solid's table."""
+    check_param("solid", key, value)
 
 
 def env_threads() -> int | None:

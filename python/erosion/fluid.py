@@ -15,70 +15,33 @@ import numpy as np
 
 from . import core
 
-KERNELS = {"cubic": 1, "gauss": 2, "quintic": 3}
+#: the fluid's parameters as the core defines them (names, kinds, defaults, rules)
+PARAMS = core.params("fluid")
+PARAM_NAMES = tuple(p.name for p in PARAMS)
 
 
-@dataclass
-class FluidConfig:
-    """Switches and constants of a fluid run (names as in the book's param.inc)."""
-
-    dim: int = 1
-    skf: int = 1                     # 1 cubic spline, 2 Gauss, 3 quintic
-    pa_sph: int = 2                  # momentum form 1 or 2
-    nnps: int = 2                    # 1 direct search, 2 cell list
-    sle: int = 0                     # smoothing-length update 0, 1, 2
-    nsym: int = 0                    # 1D symmetry: 0 none, 1 axial, 2 central (the book's nsym)
-    summation_density: bool = True
-    nor_density: bool = False
-    average_velocity: bool = False   # XSPH
-    visc: bool = False               # physical viscosity
-    visc_artificial: bool = True
-    heat_artificial: bool = False
-    wall_force: bool = False         # the book's repulsive wall force (its ex_force)
-    virtual_part: bool = False
-    book_sound_speed: bool = False   # book defect 1: c = sqrt((gamma-1) u)
-    book_xsph: bool = False          # book defect 3: XSPH added to the stored velocity
-    alpha: float = 1.0
-    beta: float = 1.0
-    etq: float = 0.1
-    xsph_eps: float = 0.3
-    gamma: float = 1.4
-    c_water: float = 0.01
-    eta_gas: float = 0.0
-    eta_water: float = 1.0e-3
-    gravity: float = 0.0
-    wall_r0: float = 1.25e-5
-    wall_d: float = 1.0e-2
-    wall_p1: float = 12.0
-    wall_p2: float = 4.0
-    heat_g1: float = 0.1
-    heat_g2: float = 1.0
-    sle_fac: float = 2.0
-    virt_rho: float = 0.0
-
+class _FluidConfigMethods:
     def validate(self) -> None:
-        """Raise ValueError naming the key and what is allowed."""
-        allowed = {"dim": (1, 2, 3), "skf": (1, 2, 3), "pa_sph": (1, 2), "nnps": (1, 2), "sle": (0, 1, 2),
-                   "nsym": (0, 1, 2)}
-        for key, values in allowed.items():
-            if getattr(self, key) not in values:
-                raise ValueError(f"{key} = {getattr(self, key)!r}: allowed values are {values}")
+        """Raise ValueError naming the key and what is allowed: the core's check of every
+        parameter (fortran/sph_fluid_params.f90), and dim and its use by nsym."""
+        if self.dim not in (1, 2, 3):
+            raise ValueError(f"dim = {self.dim!r}: allowed values are (1, 2, 3)")
         if self.nsym and self.dim != 1:
             raise ValueError(f"nsym = {self.nsym}: the symmetry terms need dim = 1")
-        if not self.gamma > 1.0:
-            raise ValueError(f"gamma = {self.gamma!r}: must be > 1")
-        for key in ("alpha", "beta", "xsph_eps", "c_water", "eta_gas", "eta_water"):
-            if not getattr(self, key) >= 0.0:
-                raise ValueError(f"{key} = {getattr(self, key)!r}: must be >= 0")
-        if not self.etq > 0.0:
-            raise ValueError(f"etq = {self.etq!r}: must be > 0")
-
-    def core_kwargs(self) -> dict:
-        """Keyword arguments of the core's advance routine."""
-        return core.config_kwargs(self)
+        for p in PARAMS:
+            core.check_param("fluid", p.name, getattr(self, p.name))
 
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
+
+
+#: Switches and constants of a fluid run (the names of the book's param.inc, and the constants
+#: the book hard-wires): dim, then the core's parameters (fortran/sph_fluid_params.f90: names,
+#: kinds, defaults and allowed values; the same in an erosion-sph deck's &fluid group).
+FluidConfig = core.config_class(
+    "FluidConfig", "fluid", 1, _FluidConfigMethods, __name__,
+    f"Switches and constants of a fluid run: dim, then the core's parameters ({', '.join(PARAM_NAMES)}); "
+    "names, defaults and allowed values: fortran/sph_fluid_params.f90.")
 
 
 @dataclass
@@ -159,7 +122,7 @@ def advance(cfg: FluidConfig, state: FluidState, dt: float, nsteps: int) -> None
     core.require("itype", s.itype, (n,), dtype=np.intc)
     istep, ierr, msg = core._core.api_fluid_advance(
         s.x, s.v, s.mass, s.rho, s.p, s.u, s.c, s.h, s.itype, s.dvx, s.du, s.drho, s.av,
-        int(s.step), int(nsteps), float(dt), **cfg.core_kwargs())
+        int(s.step), int(nsteps), float(dt), cfg.values())
     done = int(istep) - s.step
     s.step = int(istep)
     s.time += done * dt

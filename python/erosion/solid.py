@@ -74,10 +74,6 @@ class _SolidConfigMethods:
     def longitudinal_speed(self) -> float:
         return float(np.sqrt((self.bulk_modulus + 4.0 * self.shear_modulus / 3.0) / self.rho0))
 
-    def values(self) -> np.ndarray:
-        """The parameters as the core takes them: one number each, in the order of its table."""
-        return np.array([float(getattr(self, name)) for name in PARAM_NAMES])
-
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
 
@@ -86,12 +82,10 @@ class _SolidConfigMethods:
 #: (fortran/sph_solid_params.f90: the names, kinds, defaults and allowed values;
 #: docs/architecture.md). Built from the core's table, so a parameter added there
 #: is a field here without an edit.
-SolidConfig = dataclasses.make_dataclass(
-    "SolidConfig", [("dim", int, field(default=2))] + [(p.name, p.kind, field(default=p.default)) for p in PARAMS],
-    bases=(_SolidConfigMethods,))
-SolidConfig.__module__ = __name__
-SolidConfig.__doc__ = ("Material and numerics of a solid: dim, then the core's parameters "
-                       f"({', '.join(PARAM_NAMES)}); names, defaults and allowed values: fortran/sph_solid_params.f90.")
+SolidConfig = core.config_class(
+    "SolidConfig", "solid", 2, _SolidConfigMethods, __name__,
+    f"Material and numerics of a solid: dim, then the core's parameters ({', '.join(PARAM_NAMES)}); "
+    "names, defaults and allowed values: fortran/sph_solid_params.f90.")
 
 
 @dataclass
