@@ -186,14 +186,14 @@ def impact_summary(s, frames, hist) -> dict:
     removed = float(np.sum(f["mass"][~body]) * bt)
     from .solid import BODY as B
 
-    b0 = frames[0][3]
+    b0 = frames[0].body
     v_i, w_i = np.hypot(b0[B.vx], b0[B.vy]), b0[B.omega]
     v_r, w_r = np.hypot(b[B.vx], b[B.vy]), b[B.omega]
     e_i = 0.5 * s.mass * v_i**2 + 0.5 * s.inertia * w_i**2
     e_r = 0.5 * s.mass * v_r**2 + 0.5 * s.inertia * w_r**2
     direction = 1.0 if b0[B.vx] >= 0 else -1.0
     eps = contact_episodes(hist["contacts"], hist["time"], min_gap=5e-6)
-    feet = footprints(frames[0][2]["x"], s.state.tcon, s.d)
+    feet = footprints(frames[0].fields["x"], s.state.tcon, s.d)
     hits = vertex_impacts(hist["corners"], hist["time"]) if "corners" in hist else []
     desc = s.descriptors
     e_target0 = float(hist["target_kinetic"][0] + hist["target_internal"][0]) if hist["time"].size else 0.0

@@ -69,10 +69,11 @@ class ContactFrames:
         return len(self.steps)
 
     def __getitem__(self, k: int):
-        """(step, time, {"x", "eps_p"}, body_state) of frame k (in step order), read from its file."""
+        """io.FrameRecord (step, time, {"x", "eps_p"}, body) of frame k (in step order), read from its file."""
         s = self.steps[k]
         with np.load(self._path(s)) as z:
-            return s, float(z["time"]), {"x": z["x"].astype(float), "eps_p": z["eps_p"].astype(float)}, z["body"]
+            return io.FrameRecord(s, float(z["time"]), {"x": z["x"].astype(float), "eps_p": z["eps_p"].astype(float)},
+                                  z["body"])
 
     def clear(self) -> None:
         for f in self.dir.glob("anim_*.npz"):

@@ -25,7 +25,7 @@ def chip_figure(path, s, frames, summary, body=None, title: str = ""):
                            V_AWAY * s.case["impact"]["speed"])
     x = np.asarray(f["x"]) * 1e3
     dmg = np.asarray(f.get("damage", np.zeros(x.shape[1])))
-    x0 = np.asarray(frames[0][2]["x"]) * 1e3
+    x0 = np.asarray(frames[0].fields["x"]) * 1e3
     hit = s.state.tcon[0] >= 0
     xs = x0[0][hit] if np.any(hit) else x0[0]
     x_lo, x_hi = xs.min() - 1.0, xs.max() + 1.0

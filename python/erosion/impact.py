@@ -528,9 +528,10 @@ def post(deck_dir, out=None, figures: bool = True) -> dict:
         st.clock[0:2] = [row[1], row[2]]
         bstate = np.asarray(row[3:3 + nb], dtype=float)
         f = frame_fields(st)
-        frames.append((int(row[1]), float(row[2]), {k: np.array(v, copy=True) for k, v in f.items()}, bstate))
+        frames.append(io.FrameRecord(int(row[1]), float(row[2]), {k: np.array(v, copy=True) for k, v in f.items()},
+                                     bstate))
     st.tcon[...] = read_rows(d / "contact.dat", "--post contact", 3, nrows=st.n).T
-    s.body.state[...] = frames[-1][3]
+    s.body.state[...] = frames[-1].body
     run = ImpactRun(s, out or d, quiet=True)
     run.frames = frames
     run.hist = [read_rows(d / "history.dat", "--post history", len(solid.HIST_NAMES))]

@@ -19,6 +19,7 @@ import math
 import os
 import tempfile
 from collections.abc import Mapping, Sequence
+from typing import NamedTuple
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -200,8 +201,19 @@ def sequence_index(k: int, n: int) -> int:
     return k
 
 
+class FrameRecord(NamedTuple):
+    """One stored frame of a run: ``step``, ``time``, its per-node ``fields`` (by name)
+    and the rigid ``body`` state (the core's slots ``solid.BODY_NAMES``; None without a
+    body). A tuple, so ``step, t, fields, body = frame`` works as well."""
+
+    step: int
+    time: float
+    fields: Mapping
+    body: np.ndarray
+
+
 class FrameStore(Sequence):
-    """The output frames of a run as a sequence of (step, time, fields, body_state), kept
+    """The output frames of a run as a sequence of :class:`FrameRecord`, kept
     on disk: one .npz file per frame in ``directory`` (each written atomically), with
     only the steps, times and body states in memory. The fields of a frame are read
     when they are first used, so a run holds one frame's fields instead of all of them.
@@ -278,7 +290,7 @@ class FrameStore(Sequence):
             return [self[i] for i in range(*k.indices(len(self)))]
         k = sequence_index(k, len(self))
         step, t, body = self._meta[k]
-        return step, t, _FrameFields(self._path(k)), body
+        return FrameRecord(step, t, _FrameFields(self._path(k)), body)
 
 
 def body_states(frames) -> np.ndarray:

@@ -216,7 +216,7 @@ def impact_figures(out, s, frames, hist, prof, summary, gif=True, anim=None):
 
     out = Path(out)
     xc, ys = prof
-    crater_figure(out / "crater_profile.png", xc, ys, s.d, frames[-1][2]["x"], summary)
+    crater_figure(out / "crater_profile.png", xc, ys, s.d, frames[-1].fields["x"], summary)
     # trajectory (paper Fig. 13)
     fig, ax = plt.subplots(figsize=(9, 5))
     ax.plot(xc * 1e3, ys * 1e3, "k-", lw=1.2)
@@ -228,11 +228,11 @@ def impact_figures(out, s, frames, hist, prof, summary, gif=True, anim=None):
     ax.set_aspect("equal")
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
-    ax.set_title(f"trajectory ({picks[0][1] * 1e6:.0f} to {picks[-1][1] * 1e6:.0f} us); dots: centroid")
+    ax.set_title(f"trajectory ({picks[0].time * 1e6:.0f} to {picks[-1].time * 1e6:.0f} us); dots: centroid")
     fig.tight_layout()
     _save(fig, out / "trajectory.png")
     # angular velocity (paper Fig. 14): positive = backward rotation
-    direction = 1.0 if frames[0][3][2] >= 0 else -1.0
+    direction = 1.0 if frames[0].body[BODY.vx] >= 0 else -1.0
     fig, ax = plt.subplots(figsize=(7, 4))
     ax.plot(hist["time"] * 1e6, direction * hist["omega"], "-", lw=1.2)
     ax2 = ax.twinx()
@@ -257,7 +257,7 @@ def contact_window(s, frames) -> tuple:
     """(x0, x1, y0, y1) [m] of the contact zone: the target nodes the particle touched
     (their initial x), widened by half their span (at least 10 d) on each side; the
     height is half the width, two thirds of it below the initial surface."""
-    x0 = np.asarray(frames[0][2]["x"])
+    x0 = np.asarray(frames[0].fields["x"])
     touched = np.asarray(s.state.tcon[0]) >= 0.0
     if np.any(touched):
         a, b = float(x0[0][touched].min()), float(x0[0][touched].max())
@@ -280,7 +280,7 @@ def impact_gif(path, s, frames, anim=None, fps=12, n_before=10):
     seq = []
     if anim is not None and len(anim):
         first = anim.steps[0]
-        before = [k for k in range(len(frames)) if frames[k][0] < first]
+        before = [k for k in range(len(frames)) if frames[k].step < first]
         for k in before[-n_before:]:
             seq.append(("store", k))
         seq += [("anim", k) for k in range(len(anim))]
@@ -289,7 +289,7 @@ def impact_gif(path, s, frames, anim=None, fps=12, n_before=10):
     a, b, lo, hi = contact_window(s, frames)
     sc_, unit = _length_unit(b - a)
     fig, ax = plt.subplots(figsize=(8, 4.6))
-    vmax = max(float(frames[-1][2]["eps_p"].max()), 1e-6)
+    vmax = max(float(frames[-1].fields["eps_p"].max()), 1e-6)
     sc = ax.scatter([], [], c=[], s=2.0, cmap="inferno", vmin=0, vmax=vmax, linewidths=0)
     (line,) = ax.plot([], [], "c-", lw=1.2)
     ax.axhline(0.0, color="0.6", ls="--", lw=0.6)

@@ -105,13 +105,13 @@ def removal_summary(s, frames, hist, body: np.ndarray, impacts: list, direction:
     dmg = f.get("damage")
     failed = np.zeros(body.size, dtype=bool) if dmg is None else np.asarray(dmg) >= 1.0
     removed = ~body
-    x0 = frames[0][2]["x"]
+    x0 = frames[0].fields["x"]
     ch = chips(x0, f["x"], removed, f["mass"], s.state.tcon, s.node_spacing, impacts, direction)
     formed = [c for c in ch if c["impact"] > 0]
     m = f["mass"]
     ke = 0.5 * m * np.sum(np.asarray(f["v"]) ** 2, axis=0)
     ie = m * np.asarray(f["e"])
-    e0 = frames[0][2]
+    e0 = frames[0].fields
     ke0 = 0.5 * m * np.sum(np.asarray(e0["v"]) ** 2, axis=0)
     ie0 = m * np.asarray(e0["e"])
     out = {

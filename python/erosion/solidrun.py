@@ -48,8 +48,8 @@ class SolidRun:
 
         def store():
             f = frame_fields(st)
-            self.frames.append((st.step, st.time, {k: np.array(a, copy=True) for k, a in f.items()},
-                                None if self.body is None else self.body.state.copy()))
+            self.frames.append(io.FrameRecord(st.step, st.time, {k: np.array(a, copy=True) for k, a in f.items()},
+                                              None if self.body is None else self.body.state.copy()))
             if writer is not None:
                 writer.add_frame(st.step, st.time, f)
 
@@ -70,7 +70,7 @@ class SolidRun:
             prog.update(st.step - steps0, st.time, fraction=frac)
             if stop is not None and stop(self):
                 break
-        if self.frames[-1][0] != st.step:
+        if self.frames[-1].step != st.step:
             store()
         self.wall = time.perf_counter() - t0
         prog.close(st.step - steps0, st.time)
