@@ -135,10 +135,10 @@ class Body:
         return float(self.state[BODY.omega])
 
     def outline_world(self) -> np.ndarray:
-        """Boundary points in the world frame, (2, nb)."""
-        c, s = np.cos(self.theta), np.sin(self.theta)
-        rot = np.array([[c, -s], [s, c]])
-        return rot @ self.points + self.xc[:, None]
+        """Boundary points in the world frame, (2, nb) (geometry.pose: the one pose of the particle)."""
+        from .geometry import pose
+
+        return pose(self.points.T, *body_pose(self.state)).T
 
 
 def body_pose(bstate) -> tuple:
