@@ -7,12 +7,17 @@ core_sources = files(
   'sph_neighbours.f90',
   'sph_pairsum.f90',
   'sph_fluid.f90',
+  'sph_params.f90',
+  'sph_fluid_params.f90',
   'sph_integrator.f90',
   'sph_eos.f90',
   'sph_strength.f90',
   'sph_damage.f90',
   'sph_solid.f90',
+  'sph_solid_params.f90',
+  'sph_tables.f90',
   'sph_contact.f90',
+  'sph_records.f90',
   'sph_solid_integrator.f90',
   'sph_rigidplastic.f90',
 )
@@ -44,7 +49,7 @@ py.extension_module('_core',
 
 # The program uses F2018's `error stop ..., quiet=` for a clean exit status.
 app_fflags = fc.get_supported_arguments('-std=f2018', '-Wall', '-fimplicit-none', '-O2', '-fno-backtrace')
-executable('erosion-sph', 'app/erosion_sph.f90', 'app/sph_app_solid.f90',
+executable('erosion-sph', 'app/erosion_sph.f90', 'app/sph_app_solid.f90', 'app/sph_app_deck.f90',
   link_with: core_lib,
   fortran_args: app_fflags,
   dependencies: omp,

@@ -118,20 +118,118 @@ subroutine api_neighbours(nnps, dim, n, x, h, kappa, cap, npairs, pi, pj, ierr, 
   end do
 end subroutine api_neighbours
 
-!> Advance a fluid (Liu & Liu book physics) nsteps leapfrog steps.
-!> Switches are 0/1 integers; see sph_fluid's fluid_config_t for their meaning.
-subroutine api_fluid_advance(dim, n, x, v, mass, rho, p, u, c, h, itype, dvx, du, drho, av, &
-                             istep_in, nsteps, dt, skf, pa_sph, nnps, sle, nsym, summation_density, &
-                             nor_density, average_velocity, visc, visc_artificial, heat_artificial, &
-                             wall_force, virtual_part, book_sound_speed, book_xsph, alpha, beta, etq, &
-                             xsph_eps, gamma, c_water, eta_gas, eta_water, gravity, wall_r0, wall_d, &
-                             wall_p1, wall_p2, heat_g1, heat_g2, sle_fac, virt_rho, istep_out, ierr, errmsg)
+!> The names of a record of the core, blank-separated: which = 'history' (the
+!> columns of hist), 'body' (the slots of bstate), 'frame' (the per-node
+!> columns of erosion-sph's frame files; sph_records defines these three) or
+!> 'contact' (the contact laws, models 1, 2, ...: sph_contact).
+subroutine api_names(which, names, ierr, errmsg)
+  use sph_records, only: records_names
+  implicit none
+  character(len=*), intent(in) :: which
+  character(len=1024), intent(out) :: names
+  integer, intent(out) :: ierr
+  character(len=512), intent(out) :: errmsg
+  logical :: ok
+  ierr = 0
+  errmsg = ''
+  call records_names(which, names, ok)
+  if (.not. ok) then
+    ierr = 1
+    errmsg = "names: unknown record '"//trim(which)//"' (history, body, frame or contact)"
+  end if
+end subroutine api_names
+
+!> Parameter i (1, 2, ...) of a parameter table (which = 'solid': sph_solid_params, 'fluid':
+!> sph_fluid_params): name, kind (1 real, 2 integer, 3 boolean), default, allowed range lo..hi
+!> with rule ('[]', '(]', ...: which ends are allowed), the rule in words and, for a switch, the
+!> names of its values lo, lo + 1, ... (blank-separated); found = 0 past the last one.
+subroutine api_param_info(which, i, name, kind, default, lo, hi, rule, words, choices, found, ierr, errmsg)
   use iso_c_binding, only: c_double
-  use sph_status, only: status_t
+  use sph_params, only: param_t, param_table, param_info, param_rule_text
+  use sph_tables, only: table_named
+  implicit none
+  character(len=*), intent(in) :: which
+  integer, intent(in) :: i
+  character(len=32), intent(out) :: name
+  integer, intent(out) :: kind, found
+  real(c_double), intent(out) :: default, lo, hi
+  character(len=2), intent(out) :: rule
+  character(len=280), intent(out) :: words
+  character(len=200), intent(out) :: choices
+  integer, intent(out) :: ierr
+  character(len=512), intent(out) :: errmsg
+  procedure(param_table), pointer :: tab
+  type(param_t) :: p
+  logical :: ok
+  ierr = 0
+  errmsg = ''
+  found = 0
+  call table_named(which, tab, ok)
+  if (.not. ok) then
+    ierr = 1
+    errmsg = "params: unknown table '"//trim(which)//"' (solid or fluid)"
+    return
+  end if
+  call param_info(tab, i, p, ok)
+  if (.not. ok) return
+  found = 1
+  name = p%name
+  kind = p%kind
+  default = p%value
+  lo = p%lo
+  hi = p%hi
+  rule = p%rule
+  words = param_rule_text(p)
+  choices = p%choices
+end subroutine api_param_info
+
+!> Check one parameter of a table (which = 'solid' or 'fluid') by name: ierr /= 0 with a message
+!> naming the key for an unknown key or a value its rule refuses (the check the advance routines make).
+subroutine api_param_check(which, key, value, ierr, errmsg)
+  use iso_c_binding, only: c_double
+  use sph_status, only: status_t, SPH_ERR_INPUT
+  use sph_params, only: param_table, param_set
+  use sph_tables, only: table_named
+  use sph_solid, only: solid_config_t
   use sph_fluid, only: fluid_config_t
+  implicit none
+  character(len=*), intent(in) :: which, key
+  real(c_double), intent(in) :: value
+  integer, intent(out) :: ierr
+  character(len=512), intent(out) :: errmsg
+  procedure(param_table), pointer :: tab
+  type(solid_config_t) :: scfg
+  type(fluid_config_t) :: fcfg
+  type(status_t) :: st
+  logical :: ok
+  call table_named(which, tab, ok)
+  if (.not. ok) then
+    ierr = SPH_ERR_INPUT
+    errmsg = "params: unknown table '"//trim(which)//"' (solid or fluid)"
+    return
+  end if
+  if (which == 'solid') then
+    call param_set(tab, scfg, key, value, st)
+  else
+    call param_set(tab, fcfg, key, value, st)
+  end if
+  ierr = st%code
+  errmsg = st%msg
+end subroutine api_param_check
+
+!> Advance a fluid (Liu & Liu book physics) nsteps leapfrog steps.
+!> params: the fluid's parameters in the order of the table of sph_fluid_params
+!> (api_param_info('fluid', ...)), each checked there (booleans as 0/1).
+subroutine api_fluid_advance(dim, n, x, v, mass, rho, p, u, c, h, itype, dvx, du, drho, av, &
+                             istep_in, nsteps, dt, np, params, istep_out, ierr, errmsg)
+  use iso_c_binding, only: c_double
+  use sph_status, only: status_t, status_ok
+  use sph_fluid, only: fluid_config_t
+  use sph_params, only: param_from_values
+  use sph_fluid_params, only: fluid_param
   use sph_integrator, only: fluid_advance
   implicit none
-  integer, intent(in) :: dim, n
+  integer, intent(in) :: dim, n, np
   real(c_double), intent(inout) :: x(dim, n), v(dim, n), mass(n), rho(n), p(n), u(n), c(n), h(n)
   integer, intent(in) :: itype(n)
   real(c_double), intent(inout) :: dvx(dim, n), du(n), drho(n), av(dim, n)
@@ -139,49 +237,21 @@ subroutine api_fluid_advance(dim, n, x, v, mass, rho, p, u, c, h, itype, dvx, du
   integer, intent(in) :: nsteps
   integer :: istep
   real(c_double), intent(in) :: dt
-  integer, intent(in) :: skf, pa_sph, nnps, sle, nsym, summation_density, nor_density, average_velocity, visc, &
-                         visc_artificial, heat_artificial, wall_force, virtual_part, book_sound_speed, book_xsph
-  real(c_double), intent(in) :: alpha, beta, etq, xsph_eps, gamma, c_water, eta_gas, eta_water, gravity, &
-                                wall_r0, wall_d, wall_p1, wall_p2, heat_g1, heat_g2, sle_fac, virt_rho
+  real(c_double), intent(in) :: params(np)
   integer, intent(out) :: istep_out !< steps done after this call
   integer, intent(out) :: ierr
   character(len=512), intent(out) :: errmsg
   !f2py threadsafe
   type(fluid_config_t) :: cfg
   type(status_t) :: st
+  istep_out = istep_in
   cfg%dim = dim
-  cfg%skf = skf
-  cfg%pa_sph = pa_sph
-  cfg%nnps = nnps
-  cfg%sle = sle
-  cfg%nsym = nsym
-  cfg%summation_density = summation_density /= 0
-  cfg%nor_density = nor_density /= 0
-  cfg%average_velocity = average_velocity /= 0
-  cfg%visc = visc /= 0
-  cfg%visc_artificial = visc_artificial /= 0
-  cfg%heat_artificial = heat_artificial /= 0
-  cfg%wall_force = wall_force /= 0
-  cfg%virtual_part = virtual_part /= 0
-  cfg%book_sound_speed = book_sound_speed /= 0
-  cfg%book_xsph = book_xsph /= 0
-  cfg%alpha = alpha
-  cfg%beta = beta
-  cfg%etq = etq
-  cfg%xsph_eps = xsph_eps
-  cfg%gamma = gamma
-  cfg%c_water = c_water
-  cfg%eta_gas = eta_gas
-  cfg%eta_water = eta_water
-  cfg%gravity = gravity
-  cfg%wall_r0 = wall_r0
-  cfg%wall_d = wall_d
-  cfg%wall_p1 = wall_p1
-  cfg%wall_p2 = wall_p2
-  cfg%heat_g1 = heat_g1
-  cfg%heat_g2 = heat_g2
-  cfg%sle_fac = sle_fac
-  cfg%virt_rho = virt_rho
+  call param_from_values(fluid_param, cfg, params, st)
+  if (.not. status_ok(st)) then
+    ierr = st%code
+    errmsg = st%msg
+    return
+  end if
   istep = istep_in
   call fluid_advance(cfg, dt, n, x, v, mass, rho, p, u, c, h, itype, dvx, du, drho, av, istep, nsteps, st)
   istep_out = istep
@@ -190,26 +260,27 @@ subroutine api_fluid_advance(dim, n, x, v, mass, rho, p, u, c, h, itype, dvx, du
 end subroutine api_fluid_advance
 
 !> Advance the elastic-plastic solid (and the rigid body, if any) nsteps steps.
-!> clock = [steps done, time, dt of the last step]; bstate = [xc, yc, vx, vy,
-!> theta, omega, fx, fy, torque, contacts] of the body; hist(18, nsteps) as
-!> in sph_solid_integrator. Integers: body_mode 0 none, 1 free, 2 prescribed.
-!> damage 0 none, 1 Johnson-Cook (constants jc_d1..jc_d5, per-node damage dmg(n);
-!> dmg is not touched with damage 0).
+!> clock = [steps done, time, dt of the last step]; bstate: the body's state,
+!> slots BODY_NAMES of sph_records; hist(NHIST, nsteps): the columns HIST_NAMES.
+!> params: the solid's parameters in the order of the table of sph_solid_params
+!> (api_param_info('solid', ...)), each checked there. Integers: body_mode 0 none, 1 free,
+!> 2 prescribed. With the parameter damage = 1 (Johnson-Cook) the per-node damage
+!> dmg(n) is advanced; it is not touched with damage 0.
 subroutine api_solid_advance(dim, n, nb, x, v, mass, rho, e, p, c, h, itype, tau, eps_p, eps_rate, temp, &
-                             dv, drho, de, dtau, tcon, clock, nsteps, dt_fixed, dt_max, box, &
-                             skf, form, alpha, beta, etq, art_stress, as_eps, as_n, as_dp, xsph, xsph_eps, &
-                             eos, rho0, c0, s, gamma0, shear_modulus, strength, jc_a, jc_b, jc_n, jc_c, jc_m, &
-                             t_ref, t_melt, eps_rate_0, cv, beta_tq, cfl, &
+                             dv, drho, de, dtau, tcon, clock, nsteps, dt_fixed, dt_max, box, np, params, &
                              body_mode, pb, nbf, corner, hb, body_mass, body_inertia, chi, mu, contact_model, &
-                             contact_range, bstate, &
-                             hist, ierr, errmsg, damage, jc_d1, jc_d2, jc_d3, jc_d4, jc_d5, dmg)
+                             contact_range, bslots, bstate, &
+                             hcols, hist, ierr, errmsg, dmg)
   use iso_c_binding, only: c_double
-  use sph_status, only: status_t
+  use sph_status, only: status_t, status_ok
   use sph_solid, only: solid_config_t
+  use sph_params, only: param_from_values
+  use sph_solid_params, only: solid_param
   use sph_contact, only: body_t
+  use sph_records, only: NBSTATE, body_from_state, body_to_state
   use sph_solid_integrator, only: solid_advance, NHIST
   implicit none
-  integer, intent(in) :: dim, n, nb
+  integer, intent(in) :: dim, n, nb, np, bslots, hcols
   real(c_double), intent(inout) :: x(dim, n), v(dim, n), mass(n), rho(n), e(n), p(n), c(n), h(n)
   integer, intent(in) :: itype(n)
   real(c_double), intent(inout) :: tau(4, n), eps_p(n), eps_rate(n), temp(n)
@@ -218,18 +289,15 @@ subroutine api_solid_advance(dim, n, nb, x, v, mass, rho, e, p, c, h, itype, tau
   real(c_double), intent(inout) :: clock(3)
   integer, intent(in) :: nsteps
   real(c_double), intent(in) :: dt_fixed, dt_max, box(4)
-  integer, intent(in) :: skf, form, art_stress, xsph, eos, strength, body_mode, contact_model
-  real(c_double), intent(in) :: alpha, beta, etq, as_eps, as_n, as_dp, xsph_eps, rho0, c0, s, gamma0, shear_modulus
-  real(c_double), intent(in) :: jc_a, jc_b, jc_n, jc_c, jc_m, t_ref, t_melt, eps_rate_0, cv, beta_tq, cfl
+  real(c_double), intent(in) :: params(np)
+  integer, intent(in) :: body_mode, contact_model
   integer, intent(in) :: corner(nb)
   real(c_double), intent(in) :: pb(2, nb), nbf(2, nb), hb, body_mass, body_inertia, chi, mu
   real(c_double), intent(in) :: contact_range
-  real(c_double), intent(inout) :: bstate(10)
-  real(c_double), intent(out) :: hist(18, nsteps)
+  real(c_double), intent(inout) :: bstate(bslots)  !< NBSTATE slots
+  real(c_double), intent(out) :: hist(hcols, nsteps)  !< NHIST columns
   integer, intent(out) :: ierr
   character(len=512), intent(out) :: errmsg
-  integer, intent(in) :: damage
-  real(c_double), intent(in) :: jc_d1, jc_d2, jc_d3, jc_d4, jc_d5
   real(c_double), intent(inout) :: dmg(n)
   !f2py threadsafe
   type(solid_config_t) :: cfg
@@ -237,13 +305,19 @@ subroutine api_solid_advance(dim, n, nb, x, v, mass, rho, e, p, c, h, itype, tau
   type(status_t) :: st
   integer :: istep
   real(c_double) :: time, dt_prev
-  cfg = solid_config_t(dim=dim, skf=skf, form=form, alpha=alpha, beta=beta, etq=etq, art_stress=art_stress /= 0, &
-                       as_eps=as_eps, as_n=as_n, as_dp=as_dp, xsph=xsph /= 0, xsph_eps=xsph_eps, &
-                       eos=eos, rho0=rho0, c0=c0, s=s, gamma0=gamma0, &
-                       shear_modulus=shear_modulus, strength=strength, jc_a=jc_a, jc_b=jc_b, jc_n=jc_n, &
-                       jc_c=jc_c, jc_m=jc_m, t_ref=t_ref, t_melt=t_melt, eps_rate_0=eps_rate_0, cv=cv, &
-                       beta_tq=beta_tq, cfl=cfl, damage=damage, jc_d1=jc_d1, jc_d2=jc_d2, jc_d3=jc_d3, &
-                       jc_d4=jc_d4, jc_d5=jc_d5)
+  if (bslots /= NBSTATE .or. hcols /= NHIST) then
+    ierr = 2
+    write (errmsg, '(a,i0,a,i0,a)') 'bstate must have ', NBSTATE, ' slots and hist ', NHIST, &
+      ' rows (the names of api_names)'
+    return
+  end if
+  cfg%dim = dim
+  call param_from_values(solid_param, cfg, params, st)
+  if (.not. status_ok(st)) then
+    ierr = st%code
+    errmsg = st%msg
+    return
+  end if
   body%mode = body_mode
   body%nb = nb
   allocate (body%pb(2, nb), body%nbf(2, nb), body%corner(nb))
@@ -257,24 +331,14 @@ subroutine api_solid_advance(dim, n, nb, x, v, mass, rho, e, p, c, h, itype, tau
   body%mu = mu
   body%model = contact_model
   body%range = contact_range
-  body%xc = bstate(1:2)
-  body%vc = bstate(3:4)
-  body%theta = bstate(5)
-  body%omega = bstate(6)
-  body%force = bstate(7:8)
-  body%torque = bstate(9)
+  call body_from_state(bstate, body)
   istep = nint(clock(1))
   time = clock(2)
   dt_prev = clock(3)
-  if (size(hist, 1) /= NHIST) then
-    ierr = 2
-    errmsg = 'hist must have 18 rows'
-    return
-  end if
   call solid_advance(cfg, n, x, v, mass, rho, e, p, c, h, itype, tau, eps_p, eps_rate, temp, dv, drho, de, &
                      dtau, tcon, body, istep, time, dt_prev, nsteps, dt_fixed, dt_max, box, hist, st, dmg)
   clock = [real(istep, c_double), time, dt_prev]
-  bstate = [body%xc, body%vc, body%theta, body%omega, body%force, body%torque, real(body%ncontact, c_double)]
+  call body_to_state(body, bstate)
   ierr = st%code
   errmsg = st%msg
 end subroutine api_solid_advance

@@ -4,47 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import core
-
-
-def connected_components(x: np.ndarray, radius: float) -> np.ndarray:
-    """Label of the connected group of every particle (particles closer than radius are linked).
-
-    x has shape (dim, n). Labels are the smallest index in each group.
-    """
-    n = x.shape[1]
-    # radius: one for all, or per particle (then pairs closer than the mean of theirs are linked)
-    pairs = core.neighbour_pairs(np.asfortranarray(x), np.broadcast_to(np.asarray(radius, dtype=float), (n,)),
-                                 1.0, "cells")
-    parent = np.arange(n)
-
-    def find(a):
-        root = a
-        while parent[root] != root:
-            root = parent[root]
-        while parent[a] != root:
-            parent[a], a = root, parent[a]
-        return root
-
-    for i, j in pairs:
-        ri, rj = find(i), find(j)
-        if ri != rj:
-            if ri < rj:
-                parent[rj] = ri
-            else:
-                parent[ri] = rj
-    return np.array([find(i) for i in range(n)])
-
-
-def main_body(x: np.ndarray, itype: np.ndarray, d) -> np.ndarray:
-    """Mask of the target's connected body: the group that holds the fixed layers (d: spacing, or per node)."""
-    lab = connected_components(x, 1.5 * d)
-    fixed = itype <= 0
-    if np.any(fixed):
-        vals, counts = np.unique(lab[fixed], return_counts=True)
-    else:
-        vals, counts = np.unique(lab, return_counts=True)
-    return lab == vals[np.argmax(counts)]
+from .components import connected_components, main_body  # noqa: F401  (erosion.analysis.main_body)
 
 
 def crater_profile(x: np.ndarray, body: np.ndarray, d: float, x0: float, x1: float, spacing=None,
@@ -224,22 +184,24 @@ def impact_summary(s, frames, hist) -> dict:
     m = crater_measures(xc, ys, s.d)
     bt = s.thickness
     removed = float(np.sum(f["mass"][~body]) * bt)
-    b0 = frames[0][3]
-    v_i, w_i = np.hypot(b0[2], b0[3]), b0[5]
-    v_r, w_r = np.hypot(b[2], b[3]), b[5]
+    from .solid import BODY as B
+
+    b0 = frames[0].body
+    v_i, w_i = np.hypot(b0[B.vx], b0[B.vy]), b0[B.omega]
+    v_r, w_r = np.hypot(b[B.vx], b[B.vy]), b[B.omega]
     e_i = 0.5 * s.mass * v_i**2 + 0.5 * s.inertia * w_i**2
     e_r = 0.5 * s.mass * v_r**2 + 0.5 * s.inertia * w_r**2
-    direction = 1.0 if b0[2] >= 0 else -1.0
+    direction = 1.0 if b0[B.vx] >= 0 else -1.0
     eps = contact_episodes(hist["contacts"], hist["time"], min_gap=5e-6)
-    feet = footprints(frames[0][2]["x"], s.state.tcon, s.d)
+    feet = footprints(frames[0].fields["x"], s.state.tcon, s.d)
     hits = vertex_impacts(hist["corners"], hist["time"]) if "corners" in hist else []
     desc = s.descriptors
     e_target0 = float(hist["target_kinetic"][0] + hist["target_internal"][0]) if hist["time"].size else 0.0
     summary = {
         "rebound_speed": float(v_r),
-        "rebound_angle_deg": float(np.degrees(np.arctan2(b[3], direction * b[2]))),
+        "rebound_angle_deg": float(np.degrees(np.arctan2(b[B.vy], direction * b[B.vx]))),
         "rebound_omega": float(direction * w_r),
-        "rebound_velocity": [float(b[2]), float(b[3])],
+        "rebound_velocity": [float(b[B.vx]), float(b[B.vy])],
         "energy_loss": float(1.0 - e_r / e_i),
         "particle_energy_initial_per_thickness": float(e_i),
         "particle_energy_final_per_thickness": float(e_r),

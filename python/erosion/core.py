@@ -16,6 +16,7 @@ Conventions (kept by every caller):
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -154,21 +155,91 @@ def neighbour_pairs(x, h, kappa: float, method: str = "cells"):
     raise CoreError(ERR_SIZE, "neighbour search: pair capacity kept growing")
 
 
-def config_kwargs(cfg) -> dict:
-    """A configuration dataclass as keyword arguments of a core routine.
-
-    Every field but ``dim`` (the core takes it from the array shapes); bools
-    and ints become C ints, the rest C doubles.
-    """
+def config_class(name: str, which: str, dim: int, methods: type, module: str, doc: str) -> type:
+    """The configuration dataclass of the core's table ``which``: ``dim`` (default ``dim``;
+    the core takes it from the arrays) and one field per parameter, with its kind and
+    default, in the table's order; the methods of ``methods``, and ``values()``: the
+    parameters as the core's advance routine takes them (one float each, in that order).
+    A parameter added to the table is a field here without an edit."""
     import dataclasses
 
-    out = {}
-    for f in dataclasses.fields(cfg):
-        if f.name == "dim":
-            continue
-        v = getattr(cfg, f.name)
-        out[f.name] = int(v) if isinstance(v, (bool, int)) else float(v)
-    return out
+    table = params(which)
+    names = tuple(p.name for p in table)
+
+    def values(self) -> np.ndarray:
+        return np.array([float(getattr(self, n)) for n in names])
+
+    fields = [("dim", int, dataclasses.field(default=dim))]
+    fields += [(p.name, p.kind, dataclasses.field(default=p.default)) for p in table]
+    cls = dataclasses.make_dataclass(name, fields, bases=(methods,), namespace={"values": values})
+    cls.__module__, cls.__doc__ = module, doc
+    return cls
+
+
+def names(which: str) -> tuple:
+    """The names the core gives the slots of one of its records, in the core's order:
+    ``"history"`` (the columns of the per-step history), ``"body"`` (the slots of the
+    rigid body's state vector) or ``"frame"`` (the per-node columns of erosion-sph's
+    frame files), all three defined in fortran/sph_records.f90; or ``"contact"``, the
+    contact laws (models 1, 2, ...; fortran/sph_contact.f90). Python indexes these
+    records by these names only."""
+    raw, ierr, msg = _core.api_names(str(which))
+    check(ierr, msg)
+    return tuple(_message(raw).split())
+
+
+@dataclass(frozen=True)
+class Param:
+    """One parameter of a table of the core (fortran/sph_solid_params.f90, sph_fluid_params.f90)."""
+
+    name: str
+    kind: type          # float, int or bool
+    default: object
+    lo: float
+    hi: float
+    rule: str           # which ends of [lo, hi] are allowed: "[]", "(]", "[)" or "()"
+    words: str          # the rule in words ("in (0, 1]")
+    choices: tuple = ()  # a switch: the names of its values lo, lo + 1, ...
+
+    def codes(self) -> dict:
+        """A switch's value names -> the numbers the core takes ({"elastic": 0, ...})."""
+        return {name: int(self.lo) + k for k, name in enumerate(self.choices)}
+
+
+_KINDS = {1: float, 2: int, 3: bool}
+
+
+def params(which: str) -> tuple:
+    """The parameters of one of the core's tables, ``"solid"`` or ``"fluid"``: names, kinds,
+    defaults and rules (one :class:`Param` each, in the order of the table)."""
+    out = []
+    i = 1
+    while True:
+        name, kind, default, lo, hi, rule, words, choices, found, ierr, msg = _core.api_param_info(str(which), i)
+        check(ierr, msg)
+        if not found:
+            return tuple(out)
+        typ = _KINDS[int(kind)]
+        out.append(Param(_message(name), typ, typ(default), float(lo), float(hi), _message(rule), _message(words),
+                         tuple(_message(choices).split())))
+        i += 1
+
+
+def solid_params() -> tuple:
+    """The solid's parameters (:func:`params` of ``"solid"``)."""
+    return params("solid")
+
+
+def check_param(which: str, key: str, value) -> None:
+    """The core's check of one parameter of table ``which`` by name: CoreInputError naming the
+    key for an unknown key or a value its rule refuses."""
+    ierr, msg = _core.api_param_check(str(which), str(key), float(value))
+    check(ierr, msg)
+
+
+def check_solid_param(key: str, value) -> None:
+    """:func:`check_param` of the solid's table."""
+    check_param("solid", key, value)
 
 
 def env_threads() -> int | None:

@@ -211,27 +211,28 @@ def impact_figures(out, s, frames, hist, prof, summary, gif=True, anim=None):
     """The figures of one impact: crater, trajectory, omega(t), plastic strain, GIF."""
     from pathlib import Path
 
-    from .impact import body_vertices
+    from .geometry import pose
+    from .solid import BODY, body_pose
 
     out = Path(out)
     xc, ys = prof
-    crater_figure(out / "crater_profile.png", xc, ys, s.d, frames[-1][2]["x"], summary)
+    crater_figure(out / "crater_profile.png", xc, ys, s.d, frames[-1].fields["x"], summary)
     # trajectory (paper Fig. 13)
     fig, ax = plt.subplots(figsize=(9, 5))
     ax.plot(xc * 1e3, ys * 1e3, "k-", lw=1.2)
     picks = frames[:: max(1, len(frames) // 10)] + [frames[-1]]
     cmap = plt.get_cmap("viridis")
     for k, (_, t, _, b) in enumerate(picks):
-        _outline(ax, body_vertices(s, b), color=cmap(k / max(len(picks) - 1, 1)), lw=1)
-        ax.plot(b[0] * 1e3, b[1] * 1e3, ".", color=cmap(k / max(len(picks) - 1, 1)), ms=3)
+        _outline(ax, pose(s.polygon.vertices, *body_pose(b)), color=cmap(k / max(len(picks) - 1, 1)), lw=1)
+        ax.plot(b[BODY.xc] * 1e3, b[BODY.yc] * 1e3, ".", color=cmap(k / max(len(picks) - 1, 1)), ms=3)
     ax.set_aspect("equal")
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
-    ax.set_title(f"trajectory ({picks[0][1] * 1e6:.0f} to {picks[-1][1] * 1e6:.0f} us); dots: centroid")
+    ax.set_title(f"trajectory ({picks[0].time * 1e6:.0f} to {picks[-1].time * 1e6:.0f} us); dots: centroid")
     fig.tight_layout()
     _save(fig, out / "trajectory.png")
     # angular velocity (paper Fig. 14): positive = backward rotation
-    direction = 1.0 if frames[0][3][2] >= 0 else -1.0
+    direction = 1.0 if frames[0].body[BODY.vx] >= 0 else -1.0
     fig, ax = plt.subplots(figsize=(7, 4))
     ax.plot(hist["time"] * 1e6, direction * hist["omega"], "-", lw=1.2)
     ax2 = ax.twinx()
@@ -247,7 +248,7 @@ def impact_figures(out, s, frames, hist, prof, summary, gif=True, anim=None):
     # plastic strain snapshot
     _, t, f, b = frames[-1]
     target_field(out / "plastic_strain.png", f["x"], f["eps_p"], "equivalent plastic strain",
-                 f"t = {t * 1e6:.1f} us", outline=body_vertices(s, b).T, cmap="inferno", vmin=0)
+                 f"t = {t * 1e6:.1f} us", outline=pose(s.polygon.vertices, *body_pose(b)).T, cmap="inferno", vmin=0)
     if gif:
         impact_gif(out / "impact.gif", s, frames, anim)
 
@@ -256,7 +257,7 @@ def contact_window(s, frames) -> tuple:
     """(x0, x1, y0, y1) [m] of the contact zone: the target nodes the particle touched
     (their initial x), widened by half their span (at least 10 d) on each side; the
     height is half the width, two thirds of it below the initial surface."""
-    x0 = np.asarray(frames[0][2]["x"])
+    x0 = np.asarray(frames[0].fields["x"])
     touched = np.asarray(s.state.tcon[0]) >= 0.0
     if np.any(touched):
         a, b = float(x0[0][touched].min()), float(x0[0][touched].max())
@@ -273,12 +274,13 @@ def impact_gif(path, s, frames, anim=None, fps=12, n_before=10):
     animation.ContactFrames); the stored frames alone without it."""
     from matplotlib.animation import FuncAnimation, PillowWriter
 
-    from .impact import body_vertices
+    from .geometry import pose
+    from .solid import body_pose
 
     seq = []
     if anim is not None and len(anim):
         first = anim.steps[0]
-        before = [k for k in range(len(frames)) if frames[k][0] < first]
+        before = [k for k in range(len(frames)) if frames[k].step < first]
         for k in before[-n_before:]:
             seq.append(("store", k))
         seq += [("anim", k) for k in range(len(anim))]
@@ -287,7 +289,7 @@ def impact_gif(path, s, frames, anim=None, fps=12, n_before=10):
     a, b, lo, hi = contact_window(s, frames)
     sc_, unit = _length_unit(b - a)
     fig, ax = plt.subplots(figsize=(8, 4.6))
-    vmax = max(float(frames[-1][2]["eps_p"].max()), 1e-6)
+    vmax = max(float(frames[-1].fields["eps_p"].max()), 1e-6)
     sc = ax.scatter([], [], c=[], s=2.0, cmap="inferno", vmin=0, vmax=vmax, linewidths=0)
     (line,) = ax.plot([], [], "c-", lw=1.2)
     ax.axhline(0.0, color="0.6", ls="--", lw=0.6)
@@ -313,7 +315,7 @@ def impact_gif(path, s, frames, anim=None, fps=12, n_before=10):
         w = (x[0] >= a) & (x[0] <= b) & (x[1] >= lo) & (x[1] <= hi)
         sc.set_offsets(np.c_[x[0][w] * sc_, x[1][w] * sc_])
         sc.set_array(ep[w])
-        v = body_vertices(s, bst)
+        v = pose(s.polygon.vertices, *body_pose(bst))
         v = np.vstack([v, v[:1]])
         line.set_data(v[:, 0] * sc_, v[:, 1] * sc_)
         title.set_text(f"t = {t * 1e6:.2f} us" + (" (contact frames: %d)" % n_anim if n_anim else ""))
