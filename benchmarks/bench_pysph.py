@@ -48,7 +48,7 @@ PySPH's profiler (``--profile`` on the warm-up run: calls of
 acceleration_eval_0 / steps). The timed region then holds 2N + 1 RHS
 evaluations (Solver.solve calls initial_acceleration once first), which is
 what particle_rhs_per_s counts for PySPH.
-erosion: the solid leapfrog (fortran/sph_solid_integrator.f90) does one full
+erosion: the solid leapfrog (fortran/solid/sph_solid_integrator.f90) does one full
 rate evaluation (``solid_rates``: two pair passes, velocity gradient then
 forces) per step, plus a cheaper energy-only pair pass
 (``solid_energy_rate``, the de/dt with the time-centred velocity, reusing the

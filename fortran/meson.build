@@ -1,25 +1,34 @@
 # The Fortran core: one static library, the f2py extension erosion._core, and
 # the standalone program erosion-sph, all from the same sources.
+# One folder per layer; a module uses only modules of its own folder or of the
+# folders above it in this list (docs/architecture.md).
 core_sources = files(
-  'sph_kinds.f90',
-  'sph_status.f90',
-  'sph_kernels.f90',
-  'sph_neighbours.f90',
-  'sph_pairsum.f90',
-  'sph_fluid.f90',
-  'sph_params.f90',
-  'sph_fluid_params.f90',
-  'sph_integrator.f90',
-  'sph_eos.f90',
-  'sph_strength.f90',
-  'sph_damage.f90',
-  'sph_solid.f90',
-  'sph_solid_params.f90',
-  'sph_tables.f90',
-  'sph_contact.f90',
-  'sph_records.f90',
-  'sph_solid_integrator.f90',
-  'sph_rigidplastic.f90',
+  # base: kinds, status codes, kernels, neighbour search, block sums, parameter tables
+  'base/sph_kinds.f90',
+  'base/sph_status.f90',
+  'base/sph_kernels.f90',
+  'base/sph_neighbours.f90',
+  'base/sph_pairsum.f90',
+  'base/sph_params.f90',
+  # material: equation of state, strength, damage
+  'material/sph_eos.f90',
+  'material/sph_strength.f90',
+  'material/sph_damage.f90',
+  # contact: the rigid body and its contact laws
+  'contact/sph_contact.f90',
+  # solid: configuration and its parameter table, rates, named records, time step
+  'solid/sph_solid.f90',
+  'solid/sph_solid_params.f90',
+  'solid/sph_records.f90',
+  'solid/sph_solid_integrator.f90',
+  # book: the Liu & Liu fluid reproduction
+  'book/sph_fluid.f90',
+  'book/sph_fluid_params.f90',
+  'book/sph_integrator.f90',
+  # rigidplastic: the second, rigid-plastic model of the impact
+  'rigidplastic/sph_rigidplastic.f90',
+  # api: the parameter tables by name (for the f2py routines and the program)
+  'api/sph_tables.f90',
 )
 
 core_lib = static_library('erosion_core', core_sources,
@@ -55,3 +64,14 @@ executable('erosion-sph', 'app/erosion_sph.f90', 'app/sph_app_solid.f90', 'app/s
   dependencies: omp,
   link_language: 'fortran',
   install: true)
+
+# The Fortran unit tests of the material laws: `meson test -C BUILD` (not built by pip;
+# tests/test_material_laws.py compiles and runs the same program).
+test_material_laws = executable('test_material_laws', 'tests/test_material_laws.f90',
+  link_with: core_lib,
+  fortran_args: own_fflags,
+  dependencies: omp,
+  link_language: 'fortran',
+  build_by_default: false,
+  install: false)
+test('material-laws', test_material_laws, timeout: 300)

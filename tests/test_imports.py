@@ -99,3 +99,30 @@ def test_production_modules_do_not_import_the_verification_cases():
     assert "verification" in _reachable(graph, "run")  # the check can fail
     for m in ("impact", "sweep", "converge", "analysis", "rigidplastic", "results", "lattice"):
         assert "verification" not in _reachable(graph, m), m
+
+
+# ---------------------------------------------------------------- the Fortran core's folders
+FORTRAN = PKG.parents[1] / "fortran"
+#: the core's folders, lowest first: a module may use modules of its own folder or of lower ones
+LAYERS = ("base", "material", "contact", "solid", "book", "rigidplastic", "api", "app", "tests")
+
+
+def test_fortran_modules_use_only_their_own_or_lower_folders():
+    import re
+
+    where, uses = {}, {}
+    for layer in LAYERS:
+        for f in sorted((FORTRAN / layer).glob("*.f90")):
+            text = f.read_text(encoding="utf-8").lower()
+            for m in re.findall(r"^\s*module\s+(\w+)\s*$", text, flags=re.M):
+                where[m] = layer
+            uses[f] = (layer, set(re.findall(r"^\s*use\s+(sph_\w+)", text, flags=re.M)))
+    stray = sorted(p.name for p in FORTRAN.glob("*.f90"))
+    assert not stray, f"Fortran files outside the layer folders: {stray}"
+    assert len(uses) > 15 and "sph_kinds" in where
+    bad = [f"{f.relative_to(FORTRAN)} ({layer}) uses {m} ({where[m]})"
+           for f, (layer, ms) in uses.items() for m in sorted(ms)
+           if m in where and LAYERS.index(where[m]) > LAYERS.index(layer)]
+    unknown = sorted({m for _, ms in uses.values() for m in ms} - set(where))
+    assert not unknown, f"modules used but defined in no layer folder: {unknown}"
+    assert not bad, "a module uses one of a higher folder:\n" + "\n".join(bad)

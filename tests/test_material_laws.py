@@ -2,7 +2,8 @@
 values and single material points driven by a prescribed velocity gradient.
 
 The checks live in a Fortran program (fortran/tests/test_material_laws.f90)
-compiled here against the core's own modules.
+compiled here against the core's own modules; `meson test -C BUILD` builds and
+runs the same program (fortran/meson.build).
 """
 
 import shutil
@@ -20,7 +21,8 @@ def program(tmp_path_factory):
     if fc is None:
         pytest.skip("gfortran is not installed")
     d = tmp_path_factory.mktemp("mlaws")
-    srcs = [FORTRAN / f for f in ("sph_kinds.f90", "sph_eos.f90", "sph_strength.f90", "sph_damage.f90")]
+    srcs = [FORTRAN / f for f in ("base/sph_kinds.f90", "material/sph_eos.f90", "material/sph_strength.f90",
+                                  "material/sph_damage.f90")]
     srcs.append(FORTRAN / "tests" / "test_material_laws.f90")
     exe = d / "test_material_laws"
     r = subprocess.run([fc, "-std=f2008", "-O2", "-fimplicit-none", *map(str, srcs), "-o", str(exe)],

@@ -197,7 +197,7 @@ def _check_choices(c: dict) -> None:
     if c["target"]["material"] not in materials.target_names():
         raise CaseError(f"target.material = {c['target']['material']!r}: allowed values are "
                         f"{', '.join(materials.target_names())}")
-    # the laws' names are the core's (solid.STRENGTH, ...: fortran/sph_solid_params.f90, sph_contact.f90)
+    # the laws' names are the core's (solid.STRENGTH, ...: fortran/solid/sph_solid_params.f90, sph_contact.f90)
     for key, allowed in (("target.strength", tuple(solid.STRENGTH)), ("target.damage", tuple(solid.DAMAGE)),
                          ("numerics.kernel", tuple(solid.KERNEL)),
                          ("contact.model", tuple(solid.CONTACT)), ("contact.range", ("h", "spacing"))):

@@ -27,7 +27,7 @@ if ompenv.choice is None:  # before libgomp is loaded, which reads the variables
 
 from . import _core  # noqa: E402
 
-#: Status codes of fortran/sph_status.f90.
+#: Status codes of fortran/base/sph_status.f90.
 OK, ERR_INPUT, ERR_SIZE, ERR_NONFINITE, ERR_RUNAWAY, ERR_IO, ERR_ALLOC = range(7)
 
 
@@ -180,8 +180,8 @@ def names(which: str) -> tuple:
     """The names the core gives the slots of one of its records, in the core's order:
     ``"history"`` (the columns of the per-step history), ``"body"`` (the slots of the
     rigid body's state vector) or ``"frame"`` (the per-node columns of erosion-sph's
-    frame files), all three defined in fortran/sph_records.f90; or ``"contact"``, the
-    contact laws (models 1, 2, ...; fortran/sph_contact.f90). Python indexes these
+    frame files), all three defined in fortran/solid/sph_records.f90; or ``"contact"``, the
+    contact laws (models 1, 2, ...; fortran/contact/sph_contact.f90). Python indexes these
     records by these names only."""
     raw, ierr, msg = _core.api_names(str(which))
     check(ierr, msg)
@@ -190,7 +190,7 @@ def names(which: str) -> tuple:
 
 @dataclass(frozen=True)
 class Param:
-    """One parameter of a table of the core (fortran/sph_solid_params.f90, sph_fluid_params.f90)."""
+    """One parameter of a table of the core (fortran/solid/sph_solid_params.f90, sph_fluid_params.f90)."""
 
     name: str
     kind: type          # float, int or bool

@@ -23,7 +23,7 @@ PARAM_NAMES = tuple(p.name for p in PARAMS)
 class _FluidConfigMethods:
     def validate(self) -> None:
         """Raise ValueError naming the key and what is allowed: the core's check of every
-        parameter (fortran/sph_fluid_params.f90), and dim and its use by nsym."""
+        parameter (fortran/book/sph_fluid_params.f90), and dim and its use by nsym."""
         if self.dim not in (1, 2, 3):
             raise ValueError(f"dim = {self.dim!r}: allowed values are (1, 2, 3)")
         if self.nsym and self.dim != 1:
@@ -36,12 +36,12 @@ class _FluidConfigMethods:
 
 
 #: Switches and constants of a fluid run (the names of the book's param.inc, and the constants
-#: the book hard-wires): dim, then the core's parameters (fortran/sph_fluid_params.f90: names,
+#: the book hard-wires): dim, then the core's parameters (fortran/book/sph_fluid_params.f90: names,
 #: kinds, defaults and allowed values; the same in an erosion-sph deck's &fluid group).
 FluidConfig = core.config_class(
     "FluidConfig", "fluid", 1, _FluidConfigMethods, __name__,
     f"Switches and constants of a fluid run: dim, then the core's parameters ({', '.join(PARAM_NAMES)}); "
-    "names, defaults and allowed values: fortran/sph_fluid_params.f90.")
+    "names, defaults and allowed values: fortran/book/sph_fluid_params.f90.")
 
 
 @dataclass

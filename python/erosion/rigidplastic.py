@@ -360,7 +360,7 @@ class Result:
     state: np.ndarray = field(repr=False)
 
 
-#: the integrators of simulate(): the compiled kernel (fortran/sph_rigidplastic.f90, the default) and this
+#: the integrators of simulate(): the compiled kernel (fortran/rigidplastic/sph_rigidplastic.f90, the default) and this
 #: module's numpy code, the reference it is tested against (the same algorithm)
 ENGINES = ("fortran", "python")
 _STOPS = {2: "the particle came to rest in the target",

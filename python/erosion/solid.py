@@ -1,7 +1,7 @@
 """Elastic-plastic solid runs: configuration, state, rigid body, stepping.
 
 The state arrays are owned here (float64, Fortran order) and advanced in
-place by the core (fortran/sph_solid*.f90, sph_contact.f90). Stress is
+place by the core (fortran/solid/sph_solid*.f90, sph_contact.f90). Stress is
 stored as tau (4, n): the deviatoric xx, yy, xy, zz components (plane strain
 carries tau_zz = -(tau_xx + tau_yy)).
 """
@@ -18,7 +18,7 @@ from . import core, materials, sharing
 DAMAGE_KEYS = ("jc_d1", "jc_d2", "jc_d3", "jc_d4", "jc_d5")
 class Slots:
     """The positions of a core record's named slots, read from the core
-    (fortran/sph_records.f90): ``HIST.contacts`` is the history column named
+    (fortran/solid/sph_records.f90): ``HIST.contacts`` is the history column named
     "contacts", ``BODY.theta`` the body-state slot named "theta"."""
 
     def __init__(self, names):
@@ -79,13 +79,13 @@ class _SolidConfigMethods:
 
 
 #: Material and numerics of a solid: ``dim`` and the core's parameters
-#: (fortran/sph_solid_params.f90: the names, kinds, defaults and allowed values;
+#: (fortran/solid/sph_solid_params.f90: the names, kinds, defaults and allowed values;
 #: docs/architecture.md). Built from the core's table, so a parameter added there
 #: is a field here without an edit.
 SolidConfig = core.config_class(
     "SolidConfig", "solid", 2, _SolidConfigMethods, __name__,
     f"Material and numerics of a solid: dim, then the core's parameters ({', '.join(PARAM_NAMES)}); "
-    "names, defaults and allowed values: fortran/sph_solid_params.f90.")
+    "names, defaults and allowed values: fortran/solid/sph_solid_params.f90.")
 
 
 @dataclass
