@@ -39,6 +39,9 @@ contains
   !> energy, the force on the fixed layers, the largest contact penetration and
   !> the bit mask of the polygon vertices in contact (bit v: vertex v + 1). dmg: the damage D
   !> of each node, needed when cfg%damage /= DAMAGE_NONE (not touched otherwise).
+  !> One step is the routines below in this order: solid_predict and body_predict, solid_rates,
+  !> solid_time_step, solid_contact, solid_velocities and solid_energy_rate, solid_correct,
+  !> body_advance, history_row and solid_check_state.
   subroutine solid_advance(cfg, n, x, v, mass, rho, e, p, c, h, itype, tau, eps_p, eps_rate, temp, &
                            dv, drho, de, dtau, tcon, body, istep, time, dt_prev, nsteps, dt_fixed, dt_max, &
                            box, hist, st, dmg)
@@ -58,23 +61,14 @@ contains
     type(solid_work_t) :: ws
     real(rk), allocatable :: vp(:, :), rhop(:), ep(:), taup(:, :), fnode(:, :), vbar(:, :), bsum(:, :)
     integer, allocatable :: idxbuf(:), bbad(:, :)
-    real(rk) :: dt, dtbar, half, sy, deps, vb_min(2), om_min, vmag, dtc, dta, amag, vnew(2)
-    integer :: s, i, m, dim, ibad, b, nb
-    real(rk) :: ekin, eint
-    character(len=200) :: buf
-    logical :: dmgon, failed
+    real(rk) :: dt, dtbar, vb_min(2), om_min
+    integer :: s, dim, nb
+    logical :: dmgon
 
     dim = cfg%dim
-    hist = 0.0_rk
-    call solid_check(cfg, st)
-    if (nsteps < 0) call status_set(st, SPH_ERR_INPUT, 'nsteps must be >= 0')
-    if (.not. dt_max > 0.0_rk) call status_set(st, SPH_ERR_INPUT, 'dt_max must be > 0')
-    call body_check(body, st)
-    if (body%mode /= BODY_NONE .and. dim /= 2) call status_set(st, SPH_ERR_INPUT, 'a rigid body needs dim = 2')
-    if (body%mode == BODY_FREE .and. .not. (body%mass > 0.0_rk .and. body%inertia > 0.0_rk)) &
-      call status_set(st, SPH_ERR_INPUT, 'body mass and inertia must be > 0')
     dmgon = cfg%damage /= DAMAGE_NONE
-    if (dmgon .and. .not. present(dmg)) call status_set(st, SPH_ERR_INPUT, 'damage: the damage array is missing')
+    hist = 0.0_rk
+    call advance_check(cfg, body, nsteps, dt_max, present(dmg), st)
     if (.not. status_ok(st)) return
     allocate (vp(dim, n), rhop(n), ep(n), taup(4, n), fnode(2, n), vbar(dim, n), idxbuf(256))
     ! The sums of the history and the state check go by fixed blocks of particles, added
@@ -86,224 +80,356 @@ contains
 
     do s = 1, nsteps
       istep = istep + 1
-      half = 0.5_rk*dt_prev
-      ! Predictor to t_n, into vp, rhop, ep, taup (v, rho, e, tau stay at t_{n-1/2});
-      ! nothing to predict before the first step: the rates are at t_0.
-      !$omp parallel do default(shared) private(i, sy, deps) schedule(static)
-      do i = 1, n
-        if (dt_prev > 0.0_rk) then
-          if (itype(i) > 0) then
-            vp(:, i) = v(:, i) + half*dv(:, i)
-          else
-            vp(:, i) = v(:, i)
-          end if
-          rhop(i) = rho(i) + half*drho(i)
-          ep(i) = e(i) + half*de(i)
-          taup(:, i) = tau(:, i) + half*dtau(:, i)
-          if (dmgon) then
-            if (dmg(i) >= 1.0_rk) taup(:, i) = 0.0_rk
-          end if
-          if (cfg%strength /= STRENGTH_ELASTIC) then
-            sy = solid_yield_stress(cfg, eps_p(i), eps_rate(i), temp(i))
-            call radial_return(taup(1, i), taup(2, i), taup(3, i), taup(4, i), sy, cfg%shear_modulus, deps)
-          end if
-        else
-          vp(:, i) = v(:, i)
-          rhop(i) = rho(i)
-          ep(i) = e(i)
-          taup(:, i) = tau(:, i)
-        end if
-      end do
-      !$omp end parallel do
+      call solid_predict(cfg, n, itype, dt_prev, v, rho, e, tau, dv, drho, de, dtau, eps_p, eps_rate, temp, &
+                         vp, rhop, ep, taup, dmg)
       vb_min = body%vc
       om_min = body%omega
-      if (body%mode == BODY_FREE .and. dt_prev > 0.0_rk) then
-        body%vc = body%vc + half*body%force/body%mass
-        body%omega = body%omega + half*body%torque/body%inertia
-      end if
-
+      call body_predict(body, dt_prev)
       if (dmgon) then
         call solid_rates(cfg, n, x, vp, mass, rhop, ep, taup, h, itype, dv, drho, dtau, p, c, ws, st, dmg)
       else
         call solid_rates(cfg, n, x, vp, mass, rhop, ep, taup, h, itype, dv, drho, dtau, p, c, ws, st)
       end if
       if (.not. status_ok(st)) return
-
-      ! Time step.
-      if (dt_fixed > 0.0_rk) then
-        dt = dt_fixed
-      else
-        dtc = huge(1.0_rk)
-        dta = huge(1.0_rk)
-        !$omp parallel do default(shared) private(i, vmag, amag) reduction(min:dtc, dta) schedule(static)
-        do i = 1, n
-          if (itype(i) <= 0) cycle
-          vmag = sqrt(sum(vp(:, i)**2))
-          dtc = min(dtc, h(i)/(c(i) + vmag))
-          amag = sqrt(sum(dv(:, i)**2))
-          if (amag > 0.0_rk) dta = min(dta, sqrt(h(i)/amag))
-        end do
-        !$omp end parallel do
-        ! CFL on sound speed and velocity, and the acceleration criterion (Monaghan 1992)
-        dt = min(cfg%cfl*dtc, cfg%cfl*dta, dt_max)
-      end if
+      dt = solid_time_step(cfg, n, itype, vp, dv, c, h, dt_fixed, dt_max)
       if (dt_prev > 0.0_rk) then
         dtbar = 0.5_rk*(dt_prev + dt)
       else
         dtbar = 0.5_rk*dt
       end if
-
-      ! Contact with the rigid body.
-      if (body%mode /= BODY_NONE) then
-        call contact_forces(body, n, x, vp, mass, c, h, ws%normal, itype, dt, time, ws%nl, fnode, tcon, idxbuf)
-        do m = 1, body%ncontact
-          i = body%touched(m)
-          if (itype(i) > 0) dv(:, i) = dv(:, i) + fnode(:, i)/mass(i)
-          fnode(:, i) = 0.0_rk
-        end do
-      end if
-
-      ! Velocities to t_{n+1/2}; the energy rate with the time-centred velocity.
-      !$omp parallel do default(shared) private(i, vnew) schedule(static)
-      do i = 1, n
-        if (itype(i) > 0) then
-          vnew(1:dim) = v(:, i) + dtbar*dv(:, i)
-        else
-          vnew(1:dim) = 0.0_rk
-        end if
-        vbar(:, i) = 0.5_rk*(vnew(1:dim) + v(:, i))
-        v(:, i) = vnew(1:dim)
-      end do
-      !$omp end parallel do
+      if (body%mode /= BODY_NONE) call solid_contact(body, n, x, vp, mass, c, h, itype, dt, time, ws, fnode, &
+                                                     tcon, idxbuf, dv)
+      call solid_velocities(dim, n, itype, dtbar, dv, v, vbar)
       call solid_energy_rate(cfg, n, mass, vbar, de, ws)
-
-      ! Corrector and plasticity; the energies of the history and the state check.
-      !$omp parallel do default(shared) private(b, i, sy, deps, ekin, eint, failed) schedule(static)
-      do b = 1, nb
-        ekin = 0.0_rk
-        eint = 0.0_rk
-        bbad(:, b) = 0
-        do i = int(int(b - 1, 8)*n/nb) + 1, int(int(b, 8)*n/nb)
-          rho(i) = rho(i) + dtbar*drho(i)
-          e(i) = e(i) + dtbar*de(i)
-          tau(:, i) = tau(:, i) + dtbar*dtau(:, i)
-          failed = .false.
-          if (dmgon) failed = dmg(i) >= 1.0_rk
-          if (failed) then
-            tau(:, i) = 0.0_rk
-            eps_rate(i) = 0.0_rk
-          else if (cfg%strength /= STRENGTH_ELASTIC) then
-            sy = solid_yield_stress(cfg, eps_p(i), eps_rate(i), temp(i))
-            call radial_return(tau(1, i), tau(2, i), tau(3, i), tau(4, i), sy, cfg%shear_modulus, deps)
-            eps_p(i) = eps_p(i) + deps
-            eps_rate(i) = deps/dtbar
-            if (dmgon) then
-              ! at this step's pressure (the rates' EOS) and the returned von Mises stress
-              dmg(i) = dmg(i) + jc_damage_increment(deps, p(i), von_mises(tau(1, i), tau(2, i), tau(3, i), &
-                                                    tau(4, i)), eps_rate(i), temp(i), cfg%jc_d1, cfg%jc_d2, &
-                                                    cfg%jc_d3, cfg%jc_d4, cfg%jc_d5, cfg%t_ref, cfg%t_melt, &
-                                                    cfg%eps_rate_0)
-              if (dmg(i) >= 1.0_rk) then
-                dmg(i) = 1.0_rk
-                tau(:, i) = 0.0_rk
-              end if
-            end if
-            temp(i) = temp(i) + plastic_heating(sy, deps, rho(i), cfg%cv, cfg%beta_tq)
-          end if
-          if (itype(i) > 0) then
-            if (cfg%xsph) then
-              x(:, i) = x(:, i) + dt*(v(:, i) + ws%xsph(1:dim, i))
-            else
-              x(:, i) = x(:, i) + dt*v(:, i)
-            end if
-          end if
-          ekin = ekin + mass(i)*sum(v(:, i)**2)
-          eint = eint + mass(i)*e(i)
-          if (bbad(1, b) == 0) then
-            if (.not. particle_finite(dim, x(:, i), v(:, i), rho(i), e(i), tau(:, i))) bbad(1, b) = i
-          end if
-          if (bbad(2, b) == 0 .and. itype(i) > 0) then
-            if (.not. particle_in_box(dim, x(:, i), box)) bbad(2, b) = i
-          end if
-        end do
-        bsum(:, b) = [ekin, eint]
-      end do
-      !$omp end parallel do
-
-      select case (body%mode)
-      case (BODY_FREE)
-        body%vc = vb_min + dtbar*body%force/body%mass
-        body%omega = om_min + dtbar*body%torque/body%inertia
-        body%xc = body%xc + dt*body%vc
-        body%theta = body%theta + dt*body%omega
-      case (BODY_PRESCRIBED)
-        body%vc = vb_min
-        body%omega = om_min
-        body%xc = body%xc + dt*body%vc
-        body%theta = body%theta + dt*body%omega
-      end select
-
+      call solid_correct(cfg, n, nb, itype, dt, dtbar, box, ws, x, v, mass, rho, e, p, tau, eps_p, eps_rate, &
+                         temp, drho, de, dtau, bsum, bbad, dmg)
+      call body_advance(body, vb_min, om_min, dt, dtbar)
       time = time + dt
       dt_prev = dt
-      hist(H_TIME, s) = time
-      hist(H_DT, s) = dt
-      hist(H_XC, s) = body%xc(1)
-      hist(H_YC, s) = body%xc(2)
-      hist(H_VX, s) = body%vc(1)
-      hist(H_VY, s) = body%vc(2)
-      hist(H_THETA, s) = body%theta
-      hist(H_OMEGA, s) = body%omega
-      hist(H_FX, s) = body%force(1)
-      hist(H_FY, s) = body%force(2)
-      hist(H_TORQUE, s) = body%torque
-      hist(H_CONTACTS, s) = real(body%ncontact, rk)
+      call history_row(body, ws%reaction, bsum, time, dt, hist(:, s))
+      call solid_check_state(bbad, body, istep, time, st)
+      if (.not. status_ok(st)) return
+    end do
+  end subroutine solid_advance
+
+  !> The input checks of solid_advance: the configuration, the step counts and the body.
+  subroutine advance_check(cfg, body, nsteps, dt_max, have_dmg, st)
+    type(solid_config_t), intent(in) :: cfg
+    type(body_t), intent(in) :: body
+    integer, intent(in) :: nsteps
+    real(rk), intent(in) :: dt_max
+    logical, intent(in) :: have_dmg
+    type(status_t), intent(inout) :: st
+    call solid_check(cfg, st)
+    if (nsteps < 0) call status_set(st, SPH_ERR_INPUT, 'nsteps must be >= 0')
+    if (.not. dt_max > 0.0_rk) call status_set(st, SPH_ERR_INPUT, 'dt_max must be > 0')
+    call body_check(body, st)
+    if (body%mode /= BODY_NONE .and. cfg%dim /= 2) call status_set(st, SPH_ERR_INPUT, 'a rigid body needs dim = 2')
+    if (body%mode == BODY_FREE .and. .not. (body%mass > 0.0_rk .and. body%inertia > 0.0_rk)) &
+      call status_set(st, SPH_ERR_INPUT, 'body mass and inertia must be > 0')
+    if (cfg%damage /= DAMAGE_NONE .and. .not. have_dmg) &
+      call status_set(st, SPH_ERR_INPUT, 'damage: the damage array is missing')
+  end subroutine advance_check
+
+  !> Predictor to t_n, into vp, rhop, ep, taup (v, rho, e, tau stay at t_{n-1/2}), with the
+  !> radial return of the predicted stress; nothing to predict before the first step
+  !> (dt_prev = 0): the rates are at t_0.
+  subroutine solid_predict(cfg, n, itype, dt_prev, v, rho, e, tau, dv, drho, de, dtau, eps_p, eps_rate, temp, &
+                           vp, rhop, ep, taup, dmg)
+    type(solid_config_t), intent(in) :: cfg
+    integer, intent(in) :: n, itype(n)
+    real(rk), intent(in) :: dt_prev, v(cfg%dim, n), rho(n), e(n), tau(4, n), dv(cfg%dim, n), drho(n), de(n), &
+                            dtau(4, n), eps_p(n), eps_rate(n), temp(n)
+    real(rk), intent(out) :: vp(cfg%dim, n), rhop(n), ep(n), taup(4, n)
+    real(rk), intent(in), optional :: dmg(n)
+    real(rk) :: half, sy, deps
+    integer :: i
+    logical :: dmgon
+    half = 0.5_rk*dt_prev
+    dmgon = cfg%damage /= DAMAGE_NONE
+    !$omp parallel do default(shared) private(i, sy, deps) schedule(static)
+    do i = 1, n
+      if (dt_prev > 0.0_rk) then
+        if (itype(i) > 0) then
+          vp(:, i) = v(:, i) + half*dv(:, i)
+        else
+          vp(:, i) = v(:, i)
+        end if
+        rhop(i) = rho(i) + half*drho(i)
+        ep(i) = e(i) + half*de(i)
+        taup(:, i) = tau(:, i) + half*dtau(:, i)
+        if (dmgon) then
+          if (dmg(i) >= 1.0_rk) taup(:, i) = 0.0_rk
+        end if
+        if (cfg%strength /= STRENGTH_ELASTIC) then
+          sy = solid_yield_stress(cfg, eps_p(i), eps_rate(i), temp(i))
+          call radial_return(taup(1, i), taup(2, i), taup(3, i), taup(4, i), sy, cfg%shear_modulus, deps)
+        end if
+      else
+        vp(:, i) = v(:, i)
+        rhop(i) = rho(i)
+        ep(i) = e(i)
+        taup(:, i) = tau(:, i)
+      end if
+    end do
+    !$omp end parallel do
+  end subroutine solid_predict
+
+  !> The free body's velocity predicted to t_n (a prescribed body keeps its own).
+  subroutine body_predict(body, dt_prev)
+    type(body_t), intent(inout) :: body
+    real(rk), intent(in) :: dt_prev
+    real(rk) :: half
+    half = 0.5_rk*dt_prev
+    if (body%mode == BODY_FREE .and. dt_prev > 0.0_rk) then
+      body%vc = body%vc + half*body%force/body%mass
+      body%omega = body%omega + half*body%torque/body%inertia
+    end if
+  end subroutine body_predict
+
+  !> The step dt_n: dt_fixed if > 0, else the CFL step on sound speed and velocity and the
+  !> acceleration criterion (Monaghan 1992), at most dt_max.
+  real(rk) function solid_time_step(cfg, n, itype, vp, dv, c, h, dt_fixed, dt_max) result(dt)
+    type(solid_config_t), intent(in) :: cfg
+    integer, intent(in) :: n, itype(n)
+    real(rk), intent(in) :: vp(cfg%dim, n), dv(cfg%dim, n), c(n), h(n), dt_fixed, dt_max
+    real(rk) :: dtc, dta, vmag, amag
+    integer :: i
+    if (dt_fixed > 0.0_rk) then
+      dt = dt_fixed
+      return
+    end if
+    dtc = huge(1.0_rk)
+    dta = huge(1.0_rk)
+    !$omp parallel do default(shared) private(i, vmag, amag) reduction(min:dtc, dta) schedule(static)
+    do i = 1, n
+      if (itype(i) <= 0) cycle
+      vmag = sqrt(sum(vp(:, i)**2))
+      dtc = min(dtc, h(i)/(c(i) + vmag))
+      amag = sqrt(sum(dv(:, i)**2))
+      if (amag > 0.0_rk) dta = min(dta, sqrt(h(i)/amag))
+    end do
+    !$omp end parallel do
+    dt = min(cfg%cfl*dtc, cfg%cfl*dta, dt_max)
+  end function solid_time_step
+
+  !> The contact forces of the rigid body on the target nodes, added to their accelerations dv.
+  subroutine solid_contact(body, n, x, vp, mass, c, h, itype, dt, time, ws, fnode, tcon, idxbuf, dv)
+    type(body_t), intent(inout) :: body
+    integer, intent(in) :: n, itype(n)
+    real(rk), intent(in) :: x(2, n), vp(2, n), mass(n), c(n), h(n), dt, time
+    type(solid_work_t), intent(inout) :: ws
+    real(rk), intent(inout) :: fnode(2, n), tcon(3, n), dv(2, n)
+    integer, intent(inout), allocatable :: idxbuf(:)
+    integer :: m, i
+    call contact_forces(body, n, x, vp, mass, c, h, ws%normal, itype, dt, time, ws%nl, fnode, tcon, idxbuf)
+    do m = 1, body%ncontact
+      i = body%touched(m)
+      if (itype(i) > 0) dv(:, i) = dv(:, i) + fnode(:, i)/mass(i)
+      fnode(:, i) = 0.0_rk
+    end do
+  end subroutine solid_contact
+
+  !> Velocities to t_{n+1/2} (the fixed nodes held at rest) and vbar, the time-centred
+  !> velocity of the energy rate.
+  subroutine solid_velocities(dim, n, itype, dtbar, dv, v, vbar)
+    integer, intent(in) :: dim, n, itype(n)
+    real(rk), intent(in) :: dtbar, dv(dim, n)
+    real(rk), intent(inout) :: v(dim, n)
+    real(rk), intent(out) :: vbar(dim, n)
+    real(rk) :: vnew(2)
+    integer :: i
+    !$omp parallel do default(shared) private(i, vnew) schedule(static)
+    do i = 1, n
+      if (itype(i) > 0) then
+        vnew(1:dim) = v(:, i) + dtbar*dv(:, i)
+      else
+        vnew(1:dim) = 0.0_rk
+      end if
+      vbar(:, i) = 0.5_rk*(vnew(1:dim) + v(:, i))
+      v(:, i) = vnew(1:dim)
+    end do
+    !$omp end parallel do
+  end subroutine solid_velocities
+
+  !> Corrector to t_{n+1/2} with the plastic correction (plastic_correct), positions to
+  !> t_{n+1}; by fixed blocks of particles, the block sums of the history's energies
+  !> (bsum(:, b) = sum m v^2, sum m e) and the first bad particle of each block for
+  !> solid_check_state (bbad(1, b): non-finite, bbad(2, b): a moving node outside the box).
+  subroutine solid_correct(cfg, n, nb, itype, dt, dtbar, box, ws, x, v, mass, rho, e, p, tau, eps_p, eps_rate, &
+                           temp, drho, de, dtau, bsum, bbad, dmg)
+    type(solid_config_t), intent(in) :: cfg
+    integer, intent(in) :: n, nb, itype(n)
+    real(rk), intent(in) :: dt, dtbar, box(4), v(cfg%dim, n), mass(n), p(n), drho(n), de(n), dtau(4, n)
+    type(solid_work_t), intent(in) :: ws
+    real(rk), intent(inout) :: x(cfg%dim, n), rho(n), e(n), tau(4, n), eps_p(n), eps_rate(n), temp(n)
+    real(rk), intent(out) :: bsum(2, nb)
+    integer, intent(out) :: bbad(2, nb)
+    real(rk), intent(inout), optional :: dmg(n)
+    real(rk) :: ekin, eint
+    integer :: b, i, dim
+    logical :: dmgon, failed
+    dim = cfg%dim
+    dmgon = cfg%damage /= DAMAGE_NONE
+    !$omp parallel do default(shared) private(b, i, ekin, eint, failed) schedule(static)
+    do b = 1, nb
       ekin = 0.0_rk
       eint = 0.0_rk
-      do b = 1, nb
-        ekin = ekin + bsum(1, b)
-        eint = eint + bsum(2, b)
+      bbad(:, b) = 0
+      do i = int(int(b - 1, 8)*n/nb) + 1, int(int(b, 8)*n/nb)
+        rho(i) = rho(i) + dtbar*drho(i)
+        e(i) = e(i) + dtbar*de(i)
+        tau(:, i) = tau(:, i) + dtbar*dtau(:, i)
+        failed = .false.
+        if (dmgon) failed = dmg(i) >= 1.0_rk
+        if (failed) then
+          tau(:, i) = 0.0_rk
+          eps_rate(i) = 0.0_rk
+        else if (cfg%strength /= STRENGTH_ELASTIC) then
+          if (dmgon) then
+            call plastic_correct(cfg, dtbar, rho(i), p(i), tau(:, i), eps_p(i), eps_rate(i), temp(i), dmg(i))
+          else
+            call plastic_correct(cfg, dtbar, rho(i), p(i), tau(:, i), eps_p(i), eps_rate(i), temp(i))
+          end if
+        end if
+        if (itype(i) > 0) then
+          if (cfg%xsph) then
+            x(:, i) = x(:, i) + dt*(v(:, i) + ws%xsph(1:dim, i))
+          else
+            x(:, i) = x(:, i) + dt*v(:, i)
+          end if
+        end if
+        ekin = ekin + mass(i)*sum(v(:, i)**2)
+        eint = eint + mass(i)*e(i)
+        if (bbad(1, b) == 0) then
+          if (.not. particle_finite(dim, x(:, i), v(:, i), rho(i), e(i), tau(:, i))) bbad(1, b) = i
+        end if
+        if (bbad(2, b) == 0 .and. itype(i) > 0) then
+          if (.not. particle_in_box(dim, x(:, i), box)) bbad(2, b) = i
+        end if
       end do
-      hist(H_TARGET_KINETIC, s) = 0.5_rk*ekin
-      hist(H_TARGET_INTERNAL, s) = eint
-      hist(H_REACTION_X, s) = ws%reaction(1)
-      hist(H_REACTION_Y, s) = ws%reaction(2)
-      hist(H_MAX_PENETRATION, s) = body%max_pen
-      hist(H_CORNERS, s) = real(body%corners, rk)
+      bsum(:, b) = [ekin, eint]
+    end do
+    !$omp end parallel do
+  end subroutine solid_correct
 
-      ! the first non-finite particle (i > 0), else the first outside the box (-i)
-      ibad = 0
-      do b = 1, nb
-        if (bbad(1, b) > 0) then
-          ibad = bbad(1, b)
+  !> The plastic correction of one particle after its stress update: the radial return of
+  !> tau to the yield surface, the plastic strain and its rate, the damage increment (with
+  !> dmg present: at this step's pressure p, from the rates' EOS, and the returned von Mises
+  !> stress; at D >= 1 the node fails: D = 1, tau = 0) and the plastic heating.
+  subroutine plastic_correct(cfg, dtbar, rho, p, tau, eps_p, eps_rate, temp, dmg)
+    type(solid_config_t), intent(in) :: cfg
+    real(rk), intent(in) :: dtbar, rho, p
+    real(rk), intent(inout) :: tau(4), eps_p, eps_rate, temp
+    real(rk), intent(inout), optional :: dmg
+    real(rk) :: sy, deps
+    sy = solid_yield_stress(cfg, eps_p, eps_rate, temp)
+    call radial_return(tau(1), tau(2), tau(3), tau(4), sy, cfg%shear_modulus, deps)
+    eps_p = eps_p + deps
+    eps_rate = deps/dtbar
+    if (present(dmg)) then
+      dmg = dmg + jc_damage_increment(deps, p, von_mises(tau(1), tau(2), tau(3), tau(4)), eps_rate, temp, &
+                                      cfg%jc_d1, cfg%jc_d2, cfg%jc_d3, cfg%jc_d4, cfg%jc_d5, cfg%t_ref, &
+                                      cfg%t_melt, cfg%eps_rate_0)
+      if (dmg >= 1.0_rk) then
+        dmg = 1.0_rk
+        tau = 0.0_rk
+      end if
+    end if
+    temp = temp + plastic_heating(sy, deps, rho, cfg%cv, cfg%beta_tq)
+  end subroutine plastic_correct
+
+  !> The body's update: the free body's velocity to t_{n+1/2} from the contact force, the
+  !> prescribed body's kept, the pose to t_{n+1}.
+  subroutine body_advance(body, vb_min, om_min, dt, dtbar)
+    type(body_t), intent(inout) :: body
+    real(rk), intent(in) :: vb_min(2), om_min, dt, dtbar
+    select case (body%mode)
+    case (BODY_FREE)
+      body%vc = vb_min + dtbar*body%force/body%mass
+      body%omega = om_min + dtbar*body%torque/body%inertia
+      body%xc = body%xc + dt*body%vc
+      body%theta = body%theta + dt*body%omega
+    case (BODY_PRESCRIBED)
+      body%vc = vb_min
+      body%omega = om_min
+      body%xc = body%xc + dt*body%vc
+      body%theta = body%theta + dt*body%omega
+    end select
+  end subroutine body_advance
+
+  !> One history row (the columns of sph_records) at the new time; the target's energies
+  !> from the block sums of solid_correct, added in block order.
+  subroutine history_row(body, reaction, bsum, time, dt, row)
+    type(body_t), intent(in) :: body
+    real(rk), intent(in) :: reaction(2), bsum(:, :), time, dt
+    real(rk), intent(out) :: row(NHIST)
+    real(rk) :: ekin, eint
+    integer :: b
+    row(H_TIME) = time
+    row(H_DT) = dt
+    row(H_XC) = body%xc(1)
+    row(H_YC) = body%xc(2)
+    row(H_VX) = body%vc(1)
+    row(H_VY) = body%vc(2)
+    row(H_THETA) = body%theta
+    row(H_OMEGA) = body%omega
+    row(H_FX) = body%force(1)
+    row(H_FY) = body%force(2)
+    row(H_TORQUE) = body%torque
+    row(H_CONTACTS) = real(body%ncontact, rk)
+    ekin = 0.0_rk
+    eint = 0.0_rk
+    do b = 1, size(bsum, 2)
+      ekin = ekin + bsum(1, b)
+      eint = eint + bsum(2, b)
+    end do
+    row(H_TARGET_KINETIC) = 0.5_rk*ekin
+    row(H_TARGET_INTERNAL) = eint
+    row(H_REACTION_X) = reaction(1)
+    row(H_REACTION_Y) = reaction(2)
+    row(H_MAX_PENETRATION) = body%max_pen
+    row(H_CORNERS) = real(body%corners, rk)
+  end subroutine history_row
+
+  !> The state checks after a step: the first non-finite particle (in block order), else the
+  !> first moving node outside the box (from solid_correct's bbad), then the body's pose.
+  subroutine solid_check_state(bbad, body, istep, time, st)
+    integer, intent(in) :: bbad(:, :), istep
+    type(body_t), intent(in) :: body
+    real(rk), intent(in) :: time
+    type(status_t), intent(inout) :: st
+    character(len=200) :: buf
+    integer :: ibad, b
+    ! the first non-finite particle (i > 0), else the first outside the box (-i)
+    ibad = 0
+    do b = 1, size(bbad, 2)
+      if (bbad(1, b) > 0) then
+        ibad = bbad(1, b)
+        exit
+      end if
+    end do
+    if (ibad == 0) then
+      do b = 1, size(bbad, 2)
+        if (bbad(2, b) > 0) then
+          ibad = -bbad(2, b)
           exit
         end if
       end do
-      if (ibad == 0) then
-        do b = 1, nb
-          if (bbad(2, b) > 0) then
-            ibad = -bbad(2, b)
-            exit
-          end if
-        end do
-      end if
-      if (ibad > 0) then
-        write (buf, '(a,i0,a,i0,a,es10.3,a)') 'non-finite state at step ', istep, ', particle ', ibad, &
-          ' (t = ', time, ' s)'
-        call status_set(st, SPH_ERR_NONFINITE, trim(buf))
-        return
-      else if (ibad < 0) then
-        write (buf, '(a,i0,a,i0,a,es10.3,a)') 'runaway particle ', -ibad, ' left the domain box at step ', &
-          istep, ' (t = ', time, ' s)'
-        call status_set(st, SPH_ERR_RUNAWAY, trim(buf))
-        return
-      end if
-      if (.not. (all(abs(body%xc) <= huge(1.0_rk)) .and. abs(body%theta) <= huge(1.0_rk))) then
-        write (buf, '(a,i0)') 'non-finite rigid body state at step ', istep
-        call status_set(st, SPH_ERR_NONFINITE, trim(buf))
-        return
-      end if
-    end do
-  end subroutine solid_advance
+    end if
+    if (ibad > 0) then
+      write (buf, '(a,i0,a,i0,a,es10.3,a)') 'non-finite state at step ', istep, ', particle ', ibad, &
+        ' (t = ', time, ' s)'
+      call status_set(st, SPH_ERR_NONFINITE, trim(buf))
+    else if (ibad < 0) then
+      write (buf, '(a,i0,a,i0,a,es10.3,a)') 'runaway particle ', -ibad, ' left the domain box at step ', &
+        istep, ' (t = ', time, ' s)'
+      call status_set(st, SPH_ERR_RUNAWAY, trim(buf))
+    else if (.not. (all(abs(body%xc) <= huge(1.0_rk)) .and. abs(body%theta) <= huge(1.0_rk))) then
+      write (buf, '(a,i0)') 'non-finite rigid body state at step ', istep
+      call status_set(st, SPH_ERR_NONFINITE, trim(buf))
+    end if
+  end subroutine solid_check_state
 
   !> True if every value of one particle is finite.
   pure logical function particle_finite(dim, x, v, rho, e, tau) result(ok)
