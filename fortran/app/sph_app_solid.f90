@@ -78,11 +78,12 @@ contains
     omega = 0.0_rk
 
     open (newunit=u, file=deck, status='old', action='read', iostat=io, iomsg=msg)
-    if (io /= 0) goto 900
+    if (io_failed()) return
     read (u, nml=run, iostat=io, iomsg=msg)
     if (io /= 0) then
       msg = 'malformed &run group: '//trim(msg)
-      goto 900
+      call fail_io()
+      return
     end if
     call read_param_group(u, 'solid', solid_param, cfg, ierr, msg)
     if (ierr /= 0) then
@@ -94,7 +95,8 @@ contains
     read (u, nml=body, iostat=io, iomsg=msg)
     if (io /= 0) then
       msg = 'malformed or missing &body group: '//trim(msg)
-      goto 900
+      call fail_io()
+      return
     end if
     close (u)
     call check_values()
@@ -103,11 +105,12 @@ contains
 
     ! target.dat
     open (newunit=u, file=dir//'target.dat', status='old', action='read', iostat=io, iomsg=msg)
-    if (io /= 0) goto 900
+    if (io_failed()) return
     read (u, *, iostat=io, iomsg=msg) n
     if (io /= 0 .or. n <= 0) then
       msg = 'target.dat: bad node count line'
-      goto 900
+      call fail_io()
+      return
     end if
     allocate (x(2, n), v(2, n), mass(n), rho(n), e(n), p(n), c(n), h(n), tau(4, n), eps_p(n), eps_rate(n), &
               temp(n), dv(2, n), drho(n), de(n), dtau(4, n), tcon(3, n), itype(n))
@@ -115,7 +118,8 @@ contains
       read (u, *, iostat=io, iomsg=msg) k, itype(i), x(:, i), v(:, i), mass(i), rho(i), e(i), h(i)
       if (io /= 0) then
         msg = 'target.dat: '//trim(msg)
-        goto 900
+        call fail_io()
+        return
       end if
     end do
     close (u)
@@ -133,18 +137,20 @@ contains
 
     ! body.dat
     open (newunit=u, file=dir//'body.dat', status='old', action='read', iostat=io, iomsg=msg)
-    if (io /= 0) goto 900
+    if (io_failed()) return
     read (u, *, iostat=io, iomsg=msg) b%nb
     if (io /= 0 .or. b%nb <= 0) then
       msg = 'body.dat: bad point count line'
-      goto 900
+      call fail_io()
+      return
     end if
     allocate (b%pb(2, b%nb), b%nbf(2, b%nb), b%corner(b%nb))
     do k = 1, b%nb
       read (u, *, iostat=io, iomsg=msg) b%pb(:, k), b%nbf(:, k), b%corner(k)
       if (io /= 0) then
         msg = 'body.dat: '//trim(msg)
-        goto 900
+        call fail_io()
+        return
       end if
     end do
     close (u)
@@ -168,9 +174,9 @@ contains
     end if
 
     open (newunit=ufr, file=dir//'frames.dat', status='replace', action='write', iostat=io, iomsg=msg)
-    if (io /= 0) goto 900
+    if (io_failed()) return
     open (newunit=uh, file=dir//'history.dat', status='replace', action='write', iostat=io, iomsg=msg)
-    if (io /= 0) goto 900
+    if (io_failed()) return
     istep = 0
     time = 0.0_rk
     dt_prev = 0.0_rk
@@ -203,16 +209,25 @@ contains
     close (ufr)
     close (uh)
     open (newunit=u, file=dir//'contact.dat', status='replace', action='write', iostat=io, iomsg=msg)
-    if (io /= 0) goto 900
+    if (io_failed()) return
     do i = 1, n
       write (u, '(3(es25.17e3,1x))') tcon(:, i)
     end do
     close (u)
-    return
-900 ierr = 5
-    if (len_trim(msg) == 0) msg = 'cannot read the deck or its files'
 
   contains
+
+    !> True (with ierr = 5 and the message) if the last open, read or write failed (io /= 0).
+    logical function io_failed()
+      io_failed = io /= 0
+      if (io_failed) call fail_io()
+    end function io_failed
+
+    !> A deck or file error: ierr = 5, with msg as set (or a general one).
+    subroutine fail_io()
+      ierr = 5
+      if (len_trim(msg) == 0) msg = 'cannot read the deck or its files'
+    end subroutine fail_io
 
     !> Every value of &run and &body with the rule and the words of the Python case (erosion.case):
     !> 'GROUP: KEY = VALUE: must be RULE (the case key)'; the first bad value ends the run (exit 1).
