@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, analysis, animation, checkpoint, core, geometry, io, materials, solid
+from . import __version__, analysis, animation, checkpoint, core, geometry, io, materials, solid, stepping
 from .case import CaseError
 from .particle import build_polygon, read_vertices  # noqa: F401  (erosion.impact.build_polygon)
 from .progress import ImpactEnd, Progress
@@ -320,42 +320,47 @@ class ImpactRun:
         t0 = time.perf_counter() - self.wall
         last_ckpt = time.perf_counter()
         chunk = 50
+
+        def advance(k):
+            try:
+                return solid.advance(s.cfg, st, k, body=s.body, box=s.box)
+            except core.CoreError:
+                self.wall = time.perf_counter() - t0
+                self.save_checkpoint()
+                raise
+
+        def after(h) -> bool:  # between chunks: frames, progress, the stop test, signals, checkpoints
+            nonlocal next_frame, last_ckpt
+            self.hist.append(h)
+            if self.anim is not None:
+                self.anim.offer(st.step, st.time, st.x, st.eps_p, s.body.state, bool(np.any(h[:, _CONTACTS] > 0)))
+            if st.time >= next_frame - 1e-15:
+                self._store()
+                next_frame += frame_dt
+            if not self.quiet:
+                surf = None if self._main is None else float(st.x[1][self._main].max()) + s.h + 0.5 * s.d
+                t_est = end.update(st.time, s.body.state, bool(np.any(h[:, _CONTACTS] > 0)), surf)
+                prog.update(st.step, st.time, fraction=st.time / t_est)
+            if self._should_stop():
+                return True
+            if self.interrupt_after_steps is not None and st.step >= self.interrupt_after_steps:
+                self._signal = signal.SIGTERM
+            if self._signal is not None:
+                self.wall = time.perf_counter() - t0
+                self.save_checkpoint()
+                raise Interrupted(f"stopped by signal {self._signal} at step {st.step} (t = {st.time:.4e} s); "
+                                  f"checkpoint written: resume with --resume")
+            if time.perf_counter() - last_ckpt > outp["checkpoint_s"]:
+                self.wall = time.perf_counter() - t0
+                self.save_checkpoint()
+                last_ckpt = time.perf_counter()
+            return False
+
         try:
-            while st.time < t_end * (1 - 1e-12):
-                if max_steps and st.step >= max_steps:
-                    self.stop_reason = "the step limit (numerics.max_steps)"
-                    break
-                k = chunk if not max_steps else min(chunk, max_steps - st.step)
-                try:
-                    h = solid.advance(s.cfg, st, k, body=s.body, box=s.box)
-                except core.CoreError:
-                    self.wall = time.perf_counter() - t0
-                    self.save_checkpoint()
-                    raise
-                self.hist.append(h)
-                if self.anim is not None:
-                    self.anim.offer(st.step, st.time, st.x, st.eps_p, s.body.state, bool(np.any(h[:, _CONTACTS] > 0)))
-                if st.time >= next_frame - 1e-15:
-                    self._store()
-                    next_frame += frame_dt
-                if not self.quiet:
-                    surf = None if self._main is None else float(st.x[1][self._main].max()) + s.h + 0.5 * s.d
-                    t_est = end.update(st.time, s.body.state, bool(np.any(h[:, _CONTACTS] > 0)), surf)
-                    prog.update(st.step, st.time, fraction=st.time / t_est)
-                if self._should_stop():
-                    break
-                if self.interrupt_after_steps is not None and st.step >= self.interrupt_after_steps:
-                    self._signal = signal.SIGTERM
-                if self._signal is not None:
-                    self.wall = time.perf_counter() - t0
-                    self.save_checkpoint()
-                    raise Interrupted(f"stopped by signal {self._signal} at step {st.step} (t = {st.time:.4e} s); "
-                                      f"checkpoint written: resume with --resume")
-                if time.perf_counter() - last_ckpt > outp["checkpoint_s"]:
-                    self.wall = time.perf_counter() - t0
-                    self.save_checkpoint()
-                    last_ckpt = time.perf_counter()
-            else:
+            why = stepping.advance_in_chunks(st, advance, t_end, max_steps or None, chunk, after)
+            if why == stepping.STEP_LIMIT:
+                self.stop_reason = "the step limit (numerics.max_steps)"
+            elif why == stepping.END_TIME:
                 self.stop_reason = self.stop_reason or "the end time (numerics.t_end)"
         finally:
             for sig, hnd in old.items():

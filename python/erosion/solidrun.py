@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import io, solid
+from . import io, solid, stepping
 from .progress import Progress
 
 
@@ -55,21 +55,20 @@ class SolidRun:
 
         store()
         next_frame += frame_dt
-        while st.time < self.t_end * (1 - 1e-12):
-            k = self.chunk
-            if self.max_steps is not None:
-                k = min(k, self.max_steps - (st.step - steps0))
-                if k <= 0:
-                    break
-            h = solid.advance(self.cfg, st, k, body=self.body, box=self.box, dt_fixed=self.dt_fixed)
+
+        def after(h) -> bool:
+            nonlocal next_frame
             self.hist.append(h)
             if st.time >= next_frame - 1e-15:
                 store()
                 next_frame += frame_dt
             frac = st.time / self.t_end if self.max_steps is None else (st.step - steps0) / self.max_steps
             prog.update(st.step - steps0, st.time, fraction=frac)
-            if stop is not None and stop(self):
-                break
+            return stop is not None and bool(stop(self))
+
+        stepping.advance_in_chunks(
+            st, lambda k: solid.advance(self.cfg, st, k, body=self.body, box=self.box, dt_fixed=self.dt_fixed),
+            self.t_end, None if self.max_steps is None else steps0 + self.max_steps, self.chunk, after)
         if self.frames[-1].step != st.step:
             store()
         self.wall = time.perf_counter() - t0
