@@ -276,7 +276,7 @@ subroutine api_solid_advance(dim, n, nb, x, v, mass, rho, e, p, c, h, itype, tau
   use sph_solid, only: solid_config_t
   use sph_params, only: param_from_values
   use sph_solid_params, only: solid_param
-  use sph_contact, only: body_t
+  use sph_contact, only: body_t, body_set_constants
   use sph_records, only: NBSTATE, body_from_state, body_to_state
   use sph_solid_integrator, only: solid_advance, NHIST
   implicit none
@@ -318,19 +318,12 @@ subroutine api_solid_advance(dim, n, nb, x, v, mass, rho, e, p, c, h, itype, tau
     errmsg = st%msg
     return
   end if
-  body%mode = body_mode
+  call body_set_constants(body, body_mode, contact_model, hb, contact_range, body_mass, body_inertia, chi, mu)
   body%nb = nb
   allocate (body%pb(2, nb), body%nbf(2, nb), body%corner(nb))
   body%pb = pb
   body%corner = corner
   body%nbf = nbf
-  body%hb = hb
-  body%mass = body_mass
-  body%inertia = body_inertia
-  body%chi = chi
-  body%mu = mu
-  body%model = contact_model
-  body%range = contact_range
   call body_from_state(bstate, body)
   istep = nint(clock(1))
   time = clock(2)

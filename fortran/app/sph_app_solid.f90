@@ -20,7 +20,7 @@ module sph_app_solid
   use sph_solid, only: solid_config_t
   use sph_solid_params, only: solid_param
   use sph_app_deck, only: read_param_group
-  use sph_contact, only: body_t, body_check
+  use sph_contact, only: body_t, body_check, body_set_constants
   use sph_records, only: NHIST, NBSTATE, NFCOLS => NFRAME, F_X, F_Y, F_VX, F_VY, F_RHO, F_P, F_E, F_TAU_XX, F_TAU_YY, &
                          F_TAU_XY, F_TAU_ZZ, F_EPS_P, F_EPS_RATE, F_TEMP, body_to_state
   use sph_solid_integrator, only: solid_advance
@@ -103,119 +103,124 @@ contains
     if (ierr /= 0) return
     cfg%dim = 2
 
-    ! target.dat
-    open (newunit=u, file=dir//'target.dat', status='old', action='read', iostat=io, iomsg=msg)
-    if (io_failed()) return
-    read (u, *, iostat=io, iomsg=msg) n
-    if (io /= 0 .or. n <= 0) then
-      msg = 'target.dat: bad node count line'
-      call fail_io()
-      return
-    end if
-    allocate (x(2, n), v(2, n), mass(n), rho(n), e(n), p(n), c(n), h(n), tau(4, n), eps_p(n), eps_rate(n), &
-              temp(n), dv(2, n), drho(n), de(n), dtau(4, n), tcon(3, n), itype(n))
-    do i = 1, n
-      read (u, *, iostat=io, iomsg=msg) k, itype(i), x(:, i), v(:, i), mass(i), rho(i), e(i), h(i)
-      if (io /= 0) then
-        msg = 'target.dat: '//trim(msg)
+    call read_target()
+    if (ierr == 0) call read_body()
+    if (ierr == 0) call run_steps()
+
+  contains
+
+    !> target.dat: the nodes, and the state that the core starts from.
+    subroutine read_target()
+      open (newunit=u, file=dir//'target.dat', status='old', action='read', iostat=io, iomsg=msg)
+      if (io_failed()) return
+      read (u, *, iostat=io, iomsg=msg) n
+      if (io /= 0 .or. n <= 0) then
+        msg = 'target.dat: bad node count line'
         call fail_io()
         return
       end if
-    end do
-    close (u)
-    p = 0.0_rk
-    c = 0.0_rk
-    tau = 0.0_rk
-    eps_p = 0.0_rk
-    eps_rate = 0.0_rk
-    temp = cfg%t_ref
-    dv = 0.0_rk
-    drho = 0.0_rk
-    de = 0.0_rk
-    dtau = 0.0_rk
-    tcon = -1.0_rk
+      allocate (x(2, n), v(2, n), mass(n), rho(n), e(n), p(n), c(n), h(n), tau(4, n), eps_p(n), eps_rate(n), &
+                temp(n), dv(2, n), drho(n), de(n), dtau(4, n), tcon(3, n), itype(n))
+      do i = 1, n
+        read (u, *, iostat=io, iomsg=msg) k, itype(i), x(:, i), v(:, i), mass(i), rho(i), e(i), h(i)
+        if (io /= 0) then
+          msg = 'target.dat: '//trim(msg)
+          call fail_io()
+          return
+        end if
+      end do
+      close (u)
+      p = 0.0_rk
+      c = 0.0_rk
+      tau = 0.0_rk
+      eps_p = 0.0_rk
+      eps_rate = 0.0_rk
+      temp = cfg%t_ref
+      dv = 0.0_rk
+      drho = 0.0_rk
+      de = 0.0_rk
+      dtau = 0.0_rk
+      tcon = -1.0_rk
+    end subroutine read_target
 
-    ! body.dat
-    open (newunit=u, file=dir//'body.dat', status='old', action='read', iostat=io, iomsg=msg)
-    if (io_failed()) return
-    read (u, *, iostat=io, iomsg=msg) b%nb
-    if (io /= 0 .or. b%nb <= 0) then
-      msg = 'body.dat: bad point count line'
-      call fail_io()
-      return
-    end if
-    allocate (b%pb(2, b%nb), b%nbf(2, b%nb), b%corner(b%nb))
-    do k = 1, b%nb
-      read (u, *, iostat=io, iomsg=msg) b%pb(:, k), b%nbf(:, k), b%corner(k)
-      if (io /= 0) then
-        msg = 'body.dat: '//trim(msg)
+    !> body.dat: the boundary points of the body in its frame; the body's constants from &body, checked by the core.
+    subroutine read_body()
+      open (newunit=u, file=dir//'body.dat', status='old', action='read', iostat=io, iomsg=msg)
+      if (io_failed()) return
+      read (u, *, iostat=io, iomsg=msg) b%nb
+      if (io /= 0 .or. b%nb <= 0) then
+        msg = 'body.dat: bad point count line'
         call fail_io()
         return
       end if
-    end do
-    close (u)
-    b%mode = bmode
-    b%model = model
-    b%hb = hb
-    b%range = crange
-    b%mass = mass_b
-    b%inertia = inertia
-    b%chi = chi
-    b%mu = mu
-    b%xc = [xc, yc]
-    b%vc = [vx, vy]
-    b%theta = theta
-    b%omega = omega
-    call body_check(b, st)  ! the core's check of the contact's switches and constants
-    if (.not. status_ok(st)) then
-      ierr = st%code
-      msg = st%msg
-      return
-    end if
-
-    open (newunit=ufr, file=dir//'frames.dat', status='replace', action='write', iostat=io, iomsg=msg)
-    if (io_failed()) return
-    open (newunit=uh, file=dir//'history.dat', status='replace', action='write', iostat=io, iomsg=msg)
-    if (io_failed()) return
-    istep = 0
-    time = 0.0_rk
-    dt_prev = 0.0_rk
-    nframe = 0
-    call write_frame()
-    next_frame = t_end/n_frames
-    allocate (hist(NHIST, chunk))
-    do while (time < t_end*(1.0_rk - 1.0e-12_rk))
-      k = chunk
-      if (max_steps > 0) k = min(k, max_steps - istep)
-      if (k <= 0) exit
-      call solid_advance(cfg, n, x, v, mass, rho, e, p, c, h, itype, tau, eps_p, eps_rate, temp, dv, drho, de, &
-                         dtau, tcon, b, istep, time, dt_prev, k, 0.0_rk, 1.0_rk, box, hist(:, 1:k), st)
+      allocate (b%pb(2, b%nb), b%nbf(2, b%nb), b%corner(b%nb))
+      do k = 1, b%nb
+        read (u, *, iostat=io, iomsg=msg) b%pb(:, k), b%nbf(:, k), b%corner(k)
+        if (io /= 0) then
+          msg = 'body.dat: '//trim(msg)
+          call fail_io()
+          return
+        end if
+      end do
+      close (u)
+      call body_set_constants(b, bmode, model, hb, crange, mass_b, inertia, chi, mu)
+      b%xc = [xc, yc]
+      b%vc = [vx, vy]
+      b%theta = theta
+      b%omega = omega
+      call body_check(b, st)  ! the core's check of the contact's switches and constants
       if (.not. status_ok(st)) then
         ierr = st%code
         msg = st%msg
-        close (ufr)
-        close (uh)
         return
       end if
-      do i = 1, k
-        write (uh, '(*(es25.17e3,1x))') hist(:, i)
-      end do
-      if (time >= next_frame - 1.0e-15_rk) then
-        call write_frame()
-        next_frame = next_frame + t_end/n_frames
-      end if
-    end do
-    call write_frame()
-    close (ufr)
-    close (uh)
-    open (newunit=u, file=dir//'contact.dat', status='replace', action='write', iostat=io, iomsg=msg)
-    if (io_failed()) return
-    do i = 1, n
-      write (u, '(3(es25.17e3,1x))') tcon(:, i)
-    end do
-    close (u)
+    end subroutine read_body
 
-  contains
+    !> The steps in chunks with the core's solid_advance (the same routine as Python's solid.advance):
+    !> history.dat, frames.dat and the frame files, then contact.dat.
+    subroutine run_steps()
+      open (newunit=ufr, file=dir//'frames.dat', status='replace', action='write', iostat=io, iomsg=msg)
+      if (io_failed()) return
+      open (newunit=uh, file=dir//'history.dat', status='replace', action='write', iostat=io, iomsg=msg)
+      if (io_failed()) return
+      istep = 0
+      time = 0.0_rk
+      dt_prev = 0.0_rk
+      nframe = 0
+      call write_frame()
+      next_frame = t_end/n_frames
+      allocate (hist(NHIST, chunk))
+      do while (time < t_end*(1.0_rk - 1.0e-12_rk))
+        k = chunk
+        if (max_steps > 0) k = min(k, max_steps - istep)
+        if (k <= 0) exit
+        call solid_advance(cfg, n, x, v, mass, rho, e, p, c, h, itype, tau, eps_p, eps_rate, temp, dv, drho, de, &
+                           dtau, tcon, b, istep, time, dt_prev, k, 0.0_rk, 1.0_rk, box, hist(:, 1:k), st)
+        if (.not. status_ok(st)) then
+          ierr = st%code
+          msg = st%msg
+          close (ufr)
+          close (uh)
+          return
+        end if
+        do i = 1, k
+          write (uh, '(*(es25.17e3,1x))') hist(:, i)
+        end do
+        if (time >= next_frame - 1.0e-15_rk) then
+          call write_frame()
+          next_frame = next_frame + t_end/n_frames
+        end if
+      end do
+      call write_frame()
+      close (ufr)
+      close (uh)
+      open (newunit=u, file=dir//'contact.dat', status='replace', action='write', iostat=io, iomsg=msg)
+      if (io_failed()) return
+      do i = 1, n
+        write (u, '(3(es25.17e3,1x))') tcon(:, i)
+      end do
+      close (u)
+    end subroutine run_steps
 
     !> True (with ierr = 5 and the message) if the last open, read or write failed (io /= 0).
     logical function io_failed()

@@ -41,7 +41,7 @@ module sph_contact
   use sph_status, only: status_t, status_set, SPH_ERR_INPUT
   implicit none
   private
-  public :: body_t, contact_forces, body_points_world, body_check, contact_law_names, BODY_NONE, BODY_FREE, &
+  public :: body_t, contact_forces, body_points_world, body_check, body_set_constants, contact_law_names, BODY_NONE, BODY_FREE, &
             BODY_PRESCRIBED
 
   integer, parameter :: BODY_NONE = 0        !< no body
@@ -77,6 +77,22 @@ module sph_contact
   end type body_t
 
 contains
+
+  !> The body's constants (all but its boundary points and its state), set in one place for
+  !> api_solid_advance and erosion-sph; body_check checks them.
+  pure subroutine body_set_constants(b, mode, model, hb, crange, mass, inertia, chi, mu)
+    type(body_t), intent(inout) :: b
+    integer, intent(in) :: mode, model
+    real(rk), intent(in) :: hb, crange, mass, inertia, chi, mu
+    b%mode = mode
+    b%model = model
+    b%hb = hb
+    b%range = crange
+    b%mass = mass
+    b%inertia = inertia
+    b%chi = chi
+    b%mu = mu
+  end subroutine body_set_constants
 
   !> Check the body's switches and contact constants; the message names the key and what is allowed.
   subroutine body_check(b, st)
