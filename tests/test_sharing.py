@@ -115,14 +115,25 @@ def test_one_thread_asked_is_never_measured():
     assert g.team is None and g.others is None
 
 
-@pytest.mark.parametrize("env, choice", [({"EROSION_ADAPT_THREADS": "0"}, "long"),
-                                         ({"EROSION_OMP_DEFAULTS": "0"}, "long"),
-                                         ({}, "short"), ({}, "user"), ({}, "unknown")])
-def test_no_governor_unless_the_long_spin_was_kept(monkeypatch, env, choice):
+@pytest.mark.parametrize("env", [{"EROSION_ADAPT_THREADS": "0"}, {"EROSION_OMP_DEFAULTS": "0"}])
+def test_no_governor_when_switched_off(monkeypatch, env):
     for k, v in env.items():
         monkeypatch.setenv(k, v)
-    monkeypatch.setattr(ompenv, "choice", choice)
     assert sharing.governor() is None
+
+
+def test_no_governor_without_proc_stat(monkeypatch):
+    monkeypatch.setattr(ompenv, "_STAT", "/nonexistent/stat")
+    assert sharing.governor() is None
+
+
+@pytest.mark.parametrize("others, want", [(None, None), (0.2, 2), (1.0, 1), (3.0, 1)])
+def test_the_first_team_comes_from_the_load_at_start(others, want):
+    m = FakeMachine()
+    g = sharing.Governor(ncores=2, busy=lambda: m.busy, clock=lambda: m.t, cpu=lambda: m.own, others=others)
+    assert g.team == want
+    with g.call(2) as team:
+        assert team == (2 if want is None else want)
 
 
 def test_a_smaller_team_gives_the_same_steps_and_the_asked_count_stays(monkeypatch):
@@ -130,7 +141,6 @@ def test_a_smaller_team_gives_the_same_steps_and_the_asked_count_stays(monkeypat
     give the same state to the last bit as two threads, and core.threads() still says 2."""
     monkeypatch.delenv("EROSION_ADAPT_THREADS", raising=False)
     monkeypatch.delenv("EROSION_OMP_DEFAULTS", raising=False)
-    monkeypatch.setattr(ompenv, "choice", "long")
     old = core.threads()
     c = case.apply_set(case.load("default"), "target.spacing_mm", 0.2)
     out = []

@@ -1,24 +1,24 @@
-"""Sharing the cores with jobs that start while a run is going: a smaller team of threads.
+"""Sharing the cores with other jobs: the team of threads follows the machine's load.
 
 erosion.ompenv chooses libgomp's spin count when the core is loaded: a short
 spin where the machine is busy then, libgomp's long default where it is quiet
-(a short spin costs 25-30 % on a quiet machine). A job that starts *later*, on
-a run that kept the long spin, would find threads that spin at every barrier
-while the thread they wait for has lost its core, and the run can slow down by
-up to 10x (docs/performance.md).
+(a short spin costs 15-35 % on a quiet machine). Beside another CPU-bound job
+a 2-thread run on 2 cores still loses much of its share even with the short
+spin: at each of a step's 13 barriers the thread that shares its core with the
+other job is late, and the other waits (docs/performance.md, measured 2.2x the
+fair share beside one job). One thread, which waits for nothing, does better.
 
-So where the long spin was kept, :class:`Governor` watches, over windows of
-about half a second of running, the CPU time the *other* processes take (the
-machine's busy time from /proc/stat less this process's own CPU time). While
-they leave fewer free cores than the threads asked for, the core's calls run
-with as many threads as have a core (at least one); when the others stop, the
-team grows back. A run gives the same result to the last bit on any number of
-threads, so this changes the speed and nothing else. Where the short spin was
-chosen, or the user set OMP_WAIT_POLICY or GOMP_SPINCOUNT, the team is what was
-asked: sleeping threads keep their share of the cores, and fewer threads would
-only get a smaller share.
+So :class:`Governor` starts from the load measured when the core was loaded
+(ompenv), and then watches, over windows of about half a second of running,
+the CPU time the *other* processes take (the machine's busy time from
+/proc/stat less this process's own CPU time). While they leave fewer free
+cores than the threads asked for, the core's calls run with as many threads as
+have a core (at least one); when the others stop, the team grows back. A run
+gives the same result to the last bit on any number of threads, so this
+changes the speed and nothing else.
 
-Switched off by EROSION_OMP_DEFAULTS=0 or EROSION_ADAPT_THREADS=0.
+Switched off (the team is what was asked) by EROSION_OMP_DEFAULTS=0,
+EROSION_ADAPT_THREADS=0, and where /proc/stat cannot be read.
 """
 
 from __future__ import annotations
@@ -36,7 +36,7 @@ WINDOW_S = 0.5
 
 def enabled() -> bool:
     return (ompenv.defaults_on() and os.environ.get("EROSION_ADAPT_THREADS", "1") != "0"
-            and ompenv.choice == "long")
+            and ompenv.machine_busy_s() is not None)
 
 
 class Governor:
@@ -44,12 +44,13 @@ class Governor:
     thread that calls the core; see :func:`governor`)."""
 
     def __init__(self, ncores: int | None = None, window_s: float = WINDOW_S, busy=ompenv.machine_busy_s,
-                 clock=time.perf_counter, cpu=time.process_time):
+                 clock=time.perf_counter, cpu=time.process_time, others: float | None = None):
         self.ncores = ncores or ompenv.cores()
         self.window_s = window_s
         self._busy, self._clock, self._cpu = busy, clock, cpu
-        self.team: int | None = None       # None: as asked (nothing measured yet)
-        self.others: float | None = None   # the other processes' load in the last window [cores]
+        self.others = others               # the other processes' load [cores]: at start, then per window
+        #: None: as asked (nothing measured yet); else the most threads that have a core each
+        self.team = None if others is None else ompenv.team_size(1 << 30, self.ncores, others)
         self.changes = 0                   # how often the team changed
         self._w_wall = self._w_busy = self._w_cpu = 0.0
 
@@ -88,7 +89,7 @@ def governor() -> Governor | None:
         return None
     g = getattr(_local, "g", None)
     if g is None:
-        g = _local.g = Governor()
+        g = _local.g = Governor(others=ompenv.others_at_start)
     return g
 
 
