@@ -102,6 +102,31 @@ def test_the_robust_profile_keeps_a_crater_wider_than_its_window():
     assert raw["lip_height"] == pytest.approx(3.0)
 
 
+def test_the_floor_profile_sees_under_an_overhang_but_not_into_a_closed_void():
+    """A crater 8 bins wide and 4 deep whose right half is roofed by a lip (2 rows at the
+    surface, open on the left): the top profile reads the roof over those bins, the floor
+    profile the crater's bottom. A closed void of 4 x 4 nodes inside the block is not floor.
+    With nothing overhanging the two profiles are the same."""
+    d = 1.0
+    x = lattice(ny=14, d=d)
+    plain = np.ones(x.shape[1], bool)
+    np.testing.assert_array_equal(analysis.floor_profile(x, plain, d, -30.0, 30.0)[1],
+                                  analysis.crater_profile(x, plain, d, -30.0, 30.0)[1])
+    dig = (x[0] > -4.0) & (x[0] < 4.0) & (x[1] > -4.0)
+    roof = dig & (x[0] > 0.0) & (x[1] > -2.0)  # kept: a lip over the right half
+    void = (np.abs(x[0] - 15.0) < 1.6) & (np.abs(x[1] + 10.0) < 1.6)
+    x = x[:, ~(dig & ~roof) & ~void]
+    body = np.ones(x.shape[1], bool)
+    xc, top = analysis.crater_profile(x, body, d, -30.0, 30.0)
+    xc, fl = analysis.floor_profile(x, body, d, -30.0, 30.0)
+    right = (xc > 0.0) & (xc < 4.0)
+    np.testing.assert_allclose(top[right], 0.0)
+    np.testing.assert_allclose(fl[right], -4.0)
+    np.testing.assert_allclose(fl[~right], top[~right])
+    m = analysis.crater_measures(*analysis.floor_profile(x, body, d, -30.0, 30.0, smooth=1.2 * d), d)
+    assert m["crater_depth"] == pytest.approx(4.0)
+
+
 def test_running_median_skips_gaps_and_edges():
     y = np.array([np.nan, 1.0, 5.0, 1.0, np.nan, np.nan, np.nan, 2.0])
     m = analysis.running_median(y, 1)

@@ -83,6 +83,7 @@ def _study_case(**target):
     for k, v in {"particle.shape": "particle_B", "particle.material": "sic", "impact.orientation_deg": 30.0,
                  "target.length_mm": 1.4, "target.depth_mm": 0.3, "target.spacing_mm": 0.01,
                  "target.grading": "uniform",  # the study case is graded by default
+                 "contact.range": "h",  # the paper's form (the study's default is "spacing")
                  **{f"target.{k}": v for k, v in target.items()}}.items():
         c = casemod.apply_set(c, k, v)
     return c

@@ -47,6 +47,15 @@ def main_body(x: np.ndarray, itype: np.ndarray, d) -> np.ndarray:
     return lab == vals[np.argmax(counts)]
 
 
+def _cell_tops(x: np.ndarray, spacing, d: float):
+    """A graded target's node of cell size k d as k points d apart across the top row of
+    its cell: (points (2, m), the node each point came from (m,))."""
+    k = np.maximum(np.rint(np.asarray(spacing) / d).astype(int), 1)
+    rep = np.repeat(np.arange(k.size), k)
+    sub = np.arange(rep.size) - np.repeat(np.cumsum(k) - k, k) - 0.5 * (k[rep] - 1)
+    return np.stack([x[0][rep] + sub * d, x[1][rep] + 0.5 * (k[rep] - 1) * d]), rep
+
+
 def crater_profile(x: np.ndarray, body: np.ndarray, d: float, x0: float, x1: float, spacing=None,
                    smooth: float = 0.0):
     """Surface profile y_s(x) of the connected body: top of the nodes + d/2, per bin of width d.
@@ -61,10 +70,7 @@ def crater_profile(x: np.ndarray, body: np.ndarray, d: float, x0: float, x1: flo
     (3 bins at h = 1.2 d; docs/model.md).
     """
     if spacing is not None:
-        k = np.maximum(np.rint(np.asarray(spacing) / d).astype(int), 1)
-        rep = np.repeat(np.arange(k.size), k)
-        sub = np.arange(rep.size) - np.repeat(np.cumsum(k) - k, k) - 0.5 * (k[rep] - 1)
-        pts = np.stack([x[0][rep] + sub * d, x[1][rep] + 0.5 * (k[rep] - 1) * d])
+        pts, rep = _cell_tops(x, spacing, d)
         return crater_profile(pts, body[rep], d, x0, x1, smooth=smooth)
     edges = np.arange(x0, x1 + d / 2, d)
     xc = 0.5 * (edges[:-1] + edges[1:])
@@ -74,6 +80,70 @@ def crater_profile(x: np.ndarray, body: np.ndarray, d: float, x0: float, x1: flo
     top = np.full(xc.size, -np.inf)
     np.maximum.at(top, k[ok], yb[ok])
     ys = np.where(np.isfinite(top), top + d / 2, np.nan)
+    half = int(np.floor(smooth / d + 1e-9)) if smooth > 0 else 0
+    if half > 0:
+        ys = running_median(ys, half)
+    return xc, ys
+
+
+def floor_profile(x: np.ndarray, body: np.ndarray, d: float, x0: float, x1: float, spacing=None,
+                  smooth: float = 0.0, cover: float = 0.75, sub: int = 4):
+    """Exposed floor y_f(x) of the connected body: like crater_profile, but it sees under an
+    overhang (a lip that curls over the crater floor hides the floor from crater_profile).
+
+    Each node covers a disc of radius cover x its spacing (0.75: more than the half
+    diagonal of its cell, so an undeformed lattice has no holes); the air is the rest
+    of a raster of d/sub pixels, and only the air connected to the raster's top counts
+    (a closed void inside the material is not the crater). Per bin of width d the floor
+    is the top (+ d/2) of the highest node below the lowest air pixel reached; where
+    nothing overhangs this is crater_profile's top. smooth: the same running median.
+    """
+    if spacing is not None:
+        pts, rep = _cell_tops(x, spacing, d)
+        return floor_profile(pts, body[rep], d, x0, x1, smooth=smooth, cover=cover, sub=sub)
+    xc, top = crater_profile(x, body, d, x0, x1)
+    xb, yb = x[0][body], x[1][body]
+    ok = np.isfinite(top)
+    if not np.any(ok):
+        return xc, top
+    lo, hi = np.nanmin(top), np.nanmax(top)
+    ybot = lo - (hi - lo) - 4 * d          # deep enough for any void under an overhang
+    r, p = cover * d, d / sub
+    keep = (xb >= x0 - r) & (xb < x1 + r) & (yb > ybot - r)
+    xb, yb = xb[keep], yb[keep]
+    nx, ny = xc.size * sub, int(np.ceil((hi + d - ybot) / p))
+    occ = np.zeros((ny, nx), dtype=bool)
+    ix, iy = np.floor((xb - x0) / p).astype(int), np.floor((yb - ybot) / p).astype(int)
+    m = int(np.ceil(r / p)) + 1
+    for dy in range(-m, m + 1):
+        for dx in range(-m, m + 1):
+            jx, jy = ix + dx, iy + dy
+            inside = ((jx >= 0) & (jx < nx) & (jy >= 0) & (jy < ny)
+                      & ((x0 + (jx + 0.5) * p - xb) ** 2 + (ybot + (jy + 0.5) * p - yb) ** 2 <= r * r))
+            occ[jy[inside], jx[inside]] = True
+    air = ~occ
+    # the air above each bin's top is reached; grow it (4-connected) into what it touches
+    ypix = ybot + (np.arange(ny) + 0.5) * p
+    reach = air & (ypix[:, None] > np.repeat(np.nan_to_num(top, nan=-np.inf), sub)[None, :])
+    while True:
+        grow = reach.copy()
+        grow[:-1] |= reach[1:]
+        grow[1:] |= reach[:-1]
+        grow[:, 1:] |= reach[:, :-1]
+        grow[:, :-1] |= reach[:, 1:]
+        grow &= air
+        if np.array_equal(grow, reach):
+            break
+        reach = grow
+    col_low = np.where(reach.any(axis=0), ybot + np.argmax(reach, axis=0) * p, np.inf)
+    bin_low = col_low.reshape(xc.size, sub).min(axis=1)     # lowest air reached in each bin
+    kb = np.floor((xb - x0) / d).astype(int)
+    inb = (kb >= 0) & (kb < xc.size)
+    kb, yk = kb[inb], yb[inb]
+    below = yk < bin_low[kb]
+    fl = np.full(xc.size, -np.inf)
+    np.maximum.at(fl, kb[below], yk[below])
+    ys = np.where(np.isfinite(fl), fl + d / 2, top)
     half = int(np.floor(smooth / d + 1e-9)) if smooth > 0 else 0
     if half > 0:
         ys = running_median(ys, half)

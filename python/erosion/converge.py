@@ -52,6 +52,7 @@ QUANTITIES = [
     ("rebound_omega", "rad/s", 1.0),
     ("energy_loss", "", 1.0),
     ("removed_mass", "mg", 1e6),
+    ("penetration", "um", 1e6),
 ]
 #: default tolerances on the relative change between the two finest levels
 TOLERANCES = {"crater_depth": 0.05, "rebound_speed": 0.05, "energy_loss": 0.05, "rebound_omega": 0.10}
@@ -189,10 +190,12 @@ def level_cases(base: dict, spacings: list) -> list:
     return out
 
 
-def remeasure(folder, smooth_bins: int) -> dict:
+def remeasure(folder, smooth_bins: int, floor: bool = False) -> dict:
     """The crater measures of a finished run folder from its last frame, with a profile
     median over 2 smooth_bins + 1 bins (0: the single-bin profile of the nodes' tops).
-    A graded target's per-node spacing comes from the case's set-up (the same lattice)."""
+    floor: read the exposed floor (analysis.floor_profile: it sees under an overhanging
+    lip) instead of the tops. A graded target's per-node spacing comes from the case's
+    set-up (the same lattice)."""
     import h5py
 
     from . import analysis, impact
@@ -207,9 +210,24 @@ def remeasure(folder, smooth_bins: int) -> dict:
     d = s.d
     length = c["target"]["length_mm"] * 1e-3
     body = analysis.main_body(x, itype, s.node_spacing)
-    xc, ys = analysis.crater_profile(x, body, d, -length / 2, length / 2, spacing=s.spacing,
-                                     smooth=smooth_bins * d)
+    profile = analysis.floor_profile if floor else analysis.crater_profile
+    xc, ys = profile(x, body, d, -length / 2, length / 2, spacing=s.spacing, smooth=smooth_bins * d)
     return analysis.crater_measures(xc, ys, d)
+
+
+def penetration(folder) -> float:
+    """The particle's deepest outline point over the run below the undeformed surface y = 0
+    [m] (positive below; negative: the particle never reached y = 0), from the body history
+    of results.h5: the contact's stand-off is this against the crater depth read from the nodes."""
+    import h5py
+
+    with h5py.File(Path(folder) / "results.h5", "r") as f:
+        b = f["body"]
+        v = np.asarray(b["vertices_body_frame"][...], dtype=float)
+        xc, yc, th = (np.asarray(b[k][...], dtype=float) for k in ("xc", "yc", "theta"))
+    # y of every vertex at every step (the pose of geometry.pose, its y row only)
+    y = yc[:, None] + np.sin(th)[:, None] * v[None, :, 0] + np.cos(th)[:, None] * v[None, :, 1]
+    return float(-y.min())
 
 
 def level_record(row: dict, folder) -> dict:
@@ -222,9 +240,16 @@ def level_record(row: dict, folder) -> dict:
         raw = remeasure(folder, 0)
         rec["crater_depth_single_bin"] = raw["crater_depth"]
         rec["lip_height_single_bin"] = raw["lip_height"]
+        # the floor under an overhanging lip, with the summary's median window (+-h: 1 bin each side)
+        rec["crater_depth_floor"] = remeasure(folder, 1, floor=True)["crater_depth"]
     except (OSError, KeyError) as exc:
-        rec["crater_depth_single_bin"] = rec["lip_height_single_bin"] = None
+        rec["crater_depth_single_bin"] = rec["lip_height_single_bin"] = rec["crater_depth_floor"] = None
         rec["remeasure_error"] = str(exc)
+    try:
+        rec["penetration"] = penetration(folder)
+    except (OSError, KeyError) as exc:
+        rec["penetration"] = None
+        rec["penetration_error"] = str(exc)
     return rec
 
 
