@@ -301,6 +301,9 @@ def figure(path, rep: dict, title: str = "") -> None:
         if k == "crater_depth" and all(lv.get("crater_depth_single_bin") is not None for lv in rep["levels"]):
             yb = np.array([lv["crater_depth_single_bin"] for lv in rep["levels"]]) * scale
             ax.plot(d_um, yb, "s:", color="0.5", lw=1, ms=3, label="single-bin profile")
+            if all(lv.get("crater_depth_floor") is not None for lv in rep["levels"]):
+                yf = np.array([lv["crater_depth_floor"] for lv in rep["levels"]]) * scale
+                ax.plot(d_um, yf, "^--", color="C1", lw=1, ms=3, label="floor (under a lip)")
             ax.legend(fontsize=7)
         if q["tolerance"] is not None:
             ax.axhspan(y[-1] * (1 - q["tolerance"]), y[-1] * (1 + q["tolerance"]), color="C2", alpha=0.15, lw=0)
