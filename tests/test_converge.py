@@ -148,8 +148,9 @@ def test_converge_runs_the_levels_writes_the_report_and_keeps_finished_levels(tm
     for lv in rep["levels"]:
         for k in ("spacing_mm", "n_particles", "n_steps", "wall_time_s", "crater_depth", "crater_length",
                   "crater_area", "rebound_speed", "rebound_angle_deg", "rebound_omega", "energy_loss",
-                  "removed_mass"):
+                  "removed_mass", "penetration", "crater_depth_floor"):
             assert lv[k] is not None, k
+        assert lv["crater_depth_floor"] >= lv["crater_depth"] - 1e-12  # the floor is never above the top
         assert (tmp_path / "conv" / "cases").is_dir() and os.path.isfile(os.path.join(lv["folder"], "results.h5"))
         summ = json.loads(open(os.path.join(lv["folder"], "summary.json")).read())
         assert summ["rebound_speed"] == lv["rebound_speed"]
