@@ -137,10 +137,11 @@ def test_tensile_bar_fails_in_the_neck(bar):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="at 0.05 mm the triaxiality of single SPH nodes in the neck is dominated by "
-                   "pressure noise (instantaneous -p/sigma_eq from about -3 to 9 across the section), so the "
-                   "strain-weighted mean (1.66) is far above plane-strain values and the first node fails in a "
-                   "surface band at a section strain of 0.44 against eps_f = 0.67 (ratio 0.66); docs/model.md")
+@pytest.mark.xfail(strict=False, reason="at 0.05 mm the first node fails at the bar's free edge at a section strain "
+                   "of 0.44 against eps_f = 0.67 (ratio 0.66): the SPH neck is under a hydrostatic tension (mean "
+                   "kernel-averaged -p/sigma_eq about 2, plane strain 0.58-1) and strains most at its free edges "
+                   "(0.85 against 0.29 at the centre); a kernel-averaged pressure for the triaxiality gave 0.65; "
+                   "docs/damage.md")
 def test_section_strain_at_failure_is_eps_f_at_the_measured_triaxiality(bar):
     assert bar["ratio"] == pytest.approx(1.0, abs=0.10)
 
