@@ -23,6 +23,13 @@ def test_every_record_of_the_core_has_its_names():
         core.names("nosuch")
 
 
+def test_the_history_holds_the_body_state_in_its_order():
+    """history_row copies the body's state into the columns xc .. contacts in one slice."""
+    h, b = list(solid.HIST_NAMES), list(solid.BODY_NAMES)
+    k = h.index(b[0])
+    assert h[k:k + len(b)] == b
+
+
 def test_the_core_fills_exactly_the_named_columns_and_slots():
     """An advance returns one history column per name and keeps one body slot per name;
     the named columns hold what their names say."""

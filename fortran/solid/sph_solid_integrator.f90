@@ -21,7 +21,7 @@ module sph_solid_integrator
   use sph_strength, only: radial_return, plastic_heating, von_mises
   use sph_damage, only: jc_damage_increment
   use sph_contact, only: body_t, contact_forces, body_check, BODY_NONE, BODY_FREE, BODY_PRESCRIBED
-  use sph_records, only: NHIST, H_TIME, H_DT, H_XC, H_YC, H_VX, H_VY, H_THETA, H_OMEGA, H_FX, H_FY, H_TORQUE, &
+  use sph_records, only: NHIST, NBSTATE, body_to_state, H_TIME, H_DT, H_XC, &
                          H_CONTACTS, H_TARGET_KINETIC, H_TARGET_INTERNAL, H_REACTION_X, H_REACTION_Y, &
                          H_MAX_PENETRATION, H_CORNERS
   implicit none
@@ -364,20 +364,14 @@ contains
     type(body_t), intent(in) :: body
     real(rk), intent(in) :: reaction(2), bsum(:, :), time, dt
     real(rk), intent(out) :: row(NHIST)
-    real(rk) :: ekin, eint
+    real(rk) :: ekin, eint, bs(NBSTATE)
     integer :: b
     row(H_TIME) = time
     row(H_DT) = dt
-    row(H_XC) = body%xc(1)
-    row(H_YC) = body%xc(2)
-    row(H_VX) = body%vc(1)
-    row(H_VY) = body%vc(2)
-    row(H_THETA) = body%theta
-    row(H_OMEGA) = body%omega
-    row(H_FX) = body%force(1)
-    row(H_FY) = body%force(2)
-    row(H_TORQUE) = body%torque
-    row(H_CONTACTS) = real(body%ncontact, rk)
+    ! the body's state: the history's columns xc .. contacts are its slots, in its order
+    ! (tests/test_records.py checks the names)
+    call body_to_state(body, bs)
+    row(H_XC:H_CONTACTS) = bs
     ekin = 0.0_rk
     eint = 0.0_rk
     do b = 1, size(bsum, 2)
