@@ -13,13 +13,13 @@ cost on a quiet machine), and per number of hogs the time over the fair share
 Variants (tokens joined by commas, e.g. "spin=300000,fixed"): "libgomp" (neither
 OMP_WAIT_POLICY nor GOMP_SPINCOUNT set, and the program's own defaults switched
 off with EROSION_OMP_DEFAULTS=0: libgomp's spin count and a fixed team),
-"program" (what erosion does when the user sets nothing: erosion/ompenv.py and
-erosion/sharing.py), "passive" (OMP_WAIT_POLICY=passive), "active"
+"program" (what erosion does when the user sets nothing: erosion/core/ompenv.py and
+erosion/core/sharing.py), "passive" (OMP_WAIT_POLICY=passive), "active"
 (OMP_WAIT_POLICY=active), "spin=N" (GOMP_SPINCOUNT=N) and "fixed" (the team
 does not follow the load: EROSION_ADAPT_THREADS=0).
 
 The steps timed start at the first contact of the default case's rhombus; they
-run in calls of 50 steps, as the impact driver makes them (erosion/impact.py),
+run in calls of 50 steps, as the impact driver makes them (erosion/impact/driver.py),
 so that the team can follow the load between calls.
 With --late the hogs start when the run reaches its first contact, after the core
 was loaded (a job that starts while a run is going).

@@ -8,12 +8,12 @@ centres 0.082 apart, +-0.059 c0 each), dx = 5e-4, h = hdx dx with hdx = 1.5,
 cubic spline, 17,592 particles, linear (isothermal) EOS, Monaghan artificial
 viscosity (alpha = beta = 1), Monaghan artificial stress (eps = 0.3, n = 4,
 W(dx, h) as reference), XSPH (eps = 0.5), fixed dt = 1e-8, and erosion's
-solid core (``erosion.solid.advance``) on *the same particles*: the script
+solid core (``erosion.model.solid.advance``) on *the same particles*: the script
 asks the PySPH example itself (``Rings.create_particles``) for positions,
 velocities, masses and h, and feeds exactly those to erosion, with the same
 options switched on (art_stress, xsph, form 2 = sigma/rho^2 sums as in
 PySPH's MomentumEquationWithStress, linear EOS with PySPH's c0, G, dt_fixed).
-The project's own set-up (``erosion.verification.ring_positions``, which
+The project's own set-up (``erosion.verify.solid.cases.ring_positions``, which
 keeps r = r_out and the grid end point) gives 17,584 particles at this dx;
 that count is printed too, but it is not the one that is timed.
 

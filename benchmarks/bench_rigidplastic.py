@@ -35,8 +35,9 @@ import tempfile
 import time
 
 from erosion import case as casemod
-from erosion import impact, rigidplastic
-from erosion.sweep import parse_values
+from erosion.impact import driver as impact
+from erosion.rigidplastic import model as rigidplastic
+from erosion.study.sweep import parse_values
 
 
 def base_case(rtol: float, spacing_mm: float | None) -> dict:
@@ -80,7 +81,7 @@ def dense_sweep(spec: str) -> dict:
         with open(os.path.join(d, "dense", "sweep.csv")) as fh:
             cases = sum(1 for _ in fh) - 1
         fig_wall, fig_cpu = _timed([*cmd, "--figures-only"])  # the figures alone, again from the same folder
-        start_wall, start_cpu = _timed([sys.executable, "-c", "import erosion.sweep, erosion.rigidplastic"])
+        start_wall, start_cpu = _timed([sys.executable, "-c", "import erosion.sweep, erosion.rigidplastic.model"])
     return {"bench": "dense-sweep", "command": " ".join(["python", *cmd[1:-2]]), "cases": cases, "wall_s": wall,
             "cpu_s": cpu, "figures_wall_s": fig_wall, "figures_cpu_s": fig_cpu, "startup_wall_s": start_wall,
             "startup_cpu_s": start_cpu}

@@ -7,8 +7,9 @@ import sys
 import numpy as np
 import pytest
 
-from erosion import __version__, bookcases, core, fluid
-from erosion.fluidrun import write_deck
+from erosion import __version__, core
+from erosion.verify.book import cases as bookcases, fluid
+from erosion.verify.book.fluidrun import write_deck
 
 
 def _py(code, **env):

@@ -4,7 +4,8 @@ from pathlib import Path
 
 import pytest
 
-from erosion import case, impact
+from erosion import case
+from erosion.impact import driver as impact
 
 DOCS = Path(__file__).resolve().parents[1] / "docs" / "case-file.md"
 

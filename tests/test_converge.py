@@ -7,7 +7,8 @@ import os
 import numpy as np
 import pytest
 
-from erosion import analysis, converge
+from erosion.analysis import measures as analysis
+from erosion.study import converge
 
 
 # ---------------------------------------------------------------- the arithmetic on made-up sequences

@@ -8,7 +8,9 @@ are in fortran/tests/test_material_laws.f90 (tests/test_material_laws.py).
 import numpy as np
 import pytest
 
-from erosion import case, impact, materials, solid
+from erosion import case
+from erosion.impact import driver as impact
+from erosion.model import materials, solid
 
 
 def free_block(cfg, rho_ratio, d=0.1e-3, nx=12, ny=8, seed=None):
@@ -116,7 +118,8 @@ def test_a_material_without_failure_constants_refuses_damage(monkeypatch):
 
 @pytest.fixture(scope="module")
 def bar():
-    from erosion import core, tensile
+    from erosion import core
+    from erosion.verify.solid import tensile
 
     n0 = core.threads()
     core.set_threads(1)  # 1320 nodes: a second thread gains little and suffers on a busy machine
@@ -147,7 +150,7 @@ def test_section_strain_at_failure_is_eps_f_at_the_measured_triaxiality(bar):
 
 
 def test_removed_material_is_what_failed_nodes_no_longer_hold():
-    from erosion import analysis, removal
+    from erosion.analysis import measures as analysis, removal
 
     d = 0.1e-3
     x = solid.lattice(0.0, 2e-3, -1e-3, 0.0, d)

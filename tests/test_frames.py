@@ -1,9 +1,9 @@
-"""The on-disk frame store of impact runs (erosion.io.FrameStore)."""
+"""The on-disk frame store of impact runs (erosion.io.files.FrameStore)."""
 
 import numpy as np
 import pytest
 
-from erosion import io
+from erosion.io import files as io
 
 
 def _fields(k, n=50):

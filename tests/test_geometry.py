@@ -1,12 +1,12 @@
-"""Tests of erosion.geometry and erosion.shapes (conventions: docs/geometry.md)."""
+"""Tests of erosion.geometry.polygon and erosion.geometry.shapes (conventions: docs/geometry.md)."""
 
 import math
 
 import numpy as np
 import pytest
 
-from erosion import geometry, shapes
-from erosion.geometry import GeometryError, Polygon
+from erosion.geometry import polygon as geometry, shapes
+from erosion.geometry.polygon import GeometryError, Polygon
 
 SWEEP = np.arange(-180, 180, 30)  # the paper's orientation sweep
 

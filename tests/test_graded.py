@@ -1,10 +1,11 @@
-"""The graded target lattice (erosion.lattice): tiling, masses, h, the case keys."""
+"""The graded target lattice (erosion.model.lattice): tiling, masses, h, the case keys."""
 
 import numpy as np
 import pytest
 
 from erosion import case as casemod
-from erosion import impact, lattice, solid
+from erosion.impact import driver as impact
+from erosion.model import lattice, solid
 
 CFG = solid.SolidConfig.from_material("ofhc-copper")
 
@@ -274,7 +275,7 @@ def test_graded_impact_energy_balance(tmp_path):
 def test_graded_impact_is_the_same_on_one_and_two_threads(tmp_path, monkeypatch):
     from erosion import core
 
-    monkeypatch.setenv("EROSION_ADAPT_THREADS", "0")  # the team is what is set (erosion.sharing)
+    monkeypatch.setenv("EROSION_ADAPT_THREADS", "0")  # the team is what is set (erosion.core.sharing)
 
     c = casemod.apply_set(_graded_study(0.02), "numerics.max_steps", 3000)
     old = core.threads()

@@ -5,7 +5,10 @@ import json
 import numpy as np
 import pytest
 
-from erosion import analysis, case, impact, solid
+from erosion.analysis import measures as analysis
+from erosion import case
+from erosion.impact import driver as impact
+from erosion.model import solid
 
 
 def small_case(**sets):
@@ -228,7 +231,7 @@ def test_one_and_two_threads_give_the_same_impact(tmp_path, monkeypatch):
     to fixed blocks added in block order, so the whole run is the same bit for bit."""
     from erosion import core
 
-    monkeypatch.setenv("EROSION_ADAPT_THREADS", "0")  # the team is what is set (erosion.sharing)
+    monkeypatch.setenv("EROSION_ADAPT_THREADS", "0")  # the team is what is set (erosion.core.sharing)
 
     c = case.apply_set(case.apply_set(case.load("default"), "target.spacing_mm", 0.2), "output.gif", False)
     old = core.threads()
@@ -251,7 +254,7 @@ def test_the_rates_do_not_depend_on_the_thread_count(monkeypatch):
     """600 steps of the default set-up (0.1 mm, in contact), 1 and 2 threads: bitwise equal."""
     from erosion import core
 
-    monkeypatch.setenv("EROSION_ADAPT_THREADS", "0")  # the team is what is set (erosion.sharing)
+    monkeypatch.setenv("EROSION_ADAPT_THREADS", "0")  # the team is what is set (erosion.core.sharing)
 
     c = case.load("default")
     old = core.threads()

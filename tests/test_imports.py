@@ -1,5 +1,7 @@
 """Imports point one way: no module of python/erosion imports, directly or through
-others, a module that imports it back, at the top or inside a function."""
+others, a module that imports it back, at the top or inside a function; and the
+folders are layers (docs/architecture.md): a module imports only from its own folder
+or from the ones below it."""
 
 import ast
 from pathlib import Path
@@ -23,12 +25,10 @@ def _graph() -> dict:
                     target = node.module[len("erosion."):] if node.module != "erosion" else ""
                 else:
                     continue
-                cands = [target] if node.module else [f"{target}.{a.name}".strip(".") for a in node.names]
-                for t in cands:
-                    for a in ([f"{t}.{al.name}".strip(".") for al in node.names] + [t]):
-                        if a in mods and a != name:
-                            deps.add(a)
-                            break
+                # each imported name that is a module, else the module it comes from
+                subs = {f"{target}.{al.name}".strip(".") for al in node.names} & set(mods)
+                for a in (subs if subs else {target} & set(mods)) - {name}:
+                    deps.add(a)
             elif isinstance(node, ast.Import):
                 for a in node.names:
                     if a.name.startswith("erosion."):
@@ -78,7 +78,7 @@ def test_the_cycle_finder_finds_a_cycle():
 
 def test_no_import_cycle():
     graph = _graph()
-    assert "impact" in graph and "case" in graph["impact"]  # the graph is read
+    assert "impact.driver" in graph and "case" in graph["impact.driver"]  # the graph is read
     assert _cycles(graph) == []
 
 
@@ -93,12 +93,40 @@ def _reachable(graph: dict, start: str) -> set:
 
 
 def test_production_modules_do_not_import_the_verification_cases():
-    """The impact solver, the study and the analysis never reach ``verification``
-    (only the command line ``run`` does, to run a verification case by name)."""
+    """No production module reaches ``verify/``: only the command line ``run`` does (and
+    the API that gathers it), to run a verification case by name."""
     graph = _graph()
-    assert "verification" in _reachable(graph, "run")  # the check can fail
-    for m in ("impact", "sweep", "converge", "analysis", "rigidplastic", "results", "lattice"):
-        assert "verification" not in _reachable(graph, m), m
+    assert "verify.solid.cases" in _reachable(graph, "run")  # the check can fail
+    for m in graph:
+        if m.split(".")[0] not in ("verify", "run", "api", "__init__"):
+            assert not {w for w in _reachable(graph, m) if w.startswith("verify")}, m
+
+
+#: the package's layers, lowest first: a folder (subpackage) or a top-level module
+PY_LAYERS = ("errors", "callmodule", "core", "sets", "io", "geometry", "model", "case", "analysis", "plots",
+             "results", "impact", "rigidplastic", "study", "verify", "run", "sweep", "converge", "api", "__init__")
+
+
+def _layer(module: str) -> int:
+    return PY_LAYERS.index(module.split(".")[0])
+
+
+def _upward(graph: dict) -> list:
+    return sorted(f"{a} imports {b}" for a, deps in graph.items() for b in deps if _layer(b) > _layer(a))
+
+
+def test_the_layer_check_finds_an_upward_import():
+    assert _upward({"model.solid": {"impact.driver"}, "impact.driver": {"model.solid"}}) == [
+        "model.solid imports impact.driver"]
+
+
+def test_python_modules_import_only_their_own_or_lower_layers():
+    graph = _graph()
+    unplaced = sorted({m.split(".")[0] for m in graph} - set(PY_LAYERS))
+    assert not unplaced, f"modules or folders with no layer in PY_LAYERS: {unplaced}"
+    assert len(graph) > 40 and "model.solid" in graph["impact.driver"]  # the graph is read
+    bad = _upward(graph)
+    assert not bad, "imports that point up:\n" + "\n".join(bad)
 
 
 # ---------------------------------------------------------------- the Fortran core's folders

@@ -5,7 +5,9 @@ Coarse (0.2 mm nodes under a 5.46 mm particle), about 10-25 s each.
 
 import pytest
 
-from erosion import analysis, case, impact
+from erosion.analysis import measures as analysis
+from erosion import case
+from erosion.impact import driver as impact
 
 BUILT = {
     # a blunt corner, rake -45 deg: material pushed aside, no chip

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import erosion
-from erosion import progress
-from erosion.progress import ImpactEnd
+from erosion.io import progress
+from erosion.impact.end import ImpactEnd
 
 SQUARE = np.array([[-1e-3, -1e-3], [1e-3, -1e-3], [1e-3, 1e-3], [-1e-3, 1e-3]])
 

@@ -9,7 +9,9 @@ import math
 import numpy as np
 import pytest
 
-from erosion import core, impact, solid
+from erosion import core
+from erosion.impact import driver as impact
+from erosion.model import solid
 
 
 def test_every_record_of_the_core_has_its_names():
@@ -34,7 +36,7 @@ def test_the_core_fills_exactly_the_named_columns_and_slots():
     """An advance returns one history column per name and keeps one body slot per name;
     the named columns hold what their names say."""
     cfg = solid.SolidConfig(strength=0)
-    from erosion.lattice import target_block
+    from erosion.model.lattice import target_block
 
     st = target_block(cfg, 1e-3, 0.5e-3, 0.1e-3)
     body = solid.Body(points=np.array([[-1e-4, 1e-4], [0.0, 0.0]]), normals=np.array([[0.0, 0.0], [-1.0, -1.0]]),
@@ -55,7 +57,7 @@ def test_the_core_fills_exactly_the_named_columns_and_slots():
 
 def test_a_body_state_of_the_wrong_size_is_refused():
     cfg = solid.SolidConfig()
-    from erosion.lattice import target_block
+    from erosion.model.lattice import target_block
 
     st = target_block(cfg, 1e-3, 0.5e-3, 0.1e-3)
     body = solid.Body(points=np.zeros((2, 1)), normals=np.zeros((2, 1)), h=1e-4, mass=1.0, inertia=1.0,
@@ -122,7 +124,7 @@ def test_every_default_passes_the_core_check():
 
 def test_advance_refuses_a_bad_value_with_its_name():
     cfg = solid.SolidConfig(form=3)
-    from erosion.lattice import target_block
+    from erosion.model.lattice import target_block
 
     st = target_block(solid.SolidConfig(), 1e-3, 0.5e-3, 0.1e-3)
     with pytest.raises(core.CoreInputError, match="solid: form = 3.0000000: must be an integer from 1 to 2"):
@@ -157,7 +159,7 @@ def test_the_laws_are_named_by_the_core():
 def test_the_core_checks_the_contact_switches_and_constants(field, value, message):
     """The core refuses a contact model it does not have (it used to run any model but 2 as
     radial), and a chi, mu or contact range outside its range."""
-    from erosion.lattice import target_block
+    from erosion.model.lattice import target_block
 
     cfg = solid.SolidConfig()
     st = target_block(cfg, 1e-3, 0.5e-3, 0.1e-3)
@@ -170,7 +172,7 @@ def test_the_core_checks_the_contact_switches_and_constants(field, value, messag
 
 
 def test_every_parameter_of_the_fluid_table_is_a_field_of_fluid_config_and_back():
-    from erosion import fluid
+    from erosion.verify.book import fluid
 
     params = core.params("fluid")
     fields = {f.name: f for f in dataclasses.fields(fluid.FluidConfig)}
@@ -195,7 +197,7 @@ def test_an_erosion_sph_fluid_deck_is_read_by_name(tmp_path, erosion_sph):
     comments, an empty group; an unknown key or a bad value is an error naming it."""
     import subprocess
 
-    from erosion.fluidrun import write_deck
+    from erosion.verify.book.fluidrun import write_deck
 
     deck = write_deck("shocktube-book", tmp_path / "deck", max_steps=2)
     text = deck.read_text()

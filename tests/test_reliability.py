@@ -17,7 +17,9 @@ import time
 import numpy as np
 import pytest
 
-from erosion import case, checkpoint, impact
+from erosion import case
+from erosion.io import checkpoint
+from erosion.impact import driver as impact
 from erosion import run as runmod
 
 RESULTS = ("results.h5", "results.xdmf", "summary.json", "crater_profile.png", "study.json", "sweep.csv",
@@ -363,7 +365,7 @@ def test_memory_limit_can_be_raised_and_dry_run_prints_the_estimate(tmp_path, ca
 
 
 def test_sweep_size_is_guarded(tmp_path, capsys):
-    from erosion import sweep
+    from erosion.study import sweep
 
     out = tmp_path / "s"
     refused(capsys, ["--vary", "impact.speed=1:1e11:1", "--out", str(out)], "a range of 99,999,999,999 values",
@@ -408,7 +410,7 @@ def test_set_order_does_not_matter():
 
 
 def test_legitimate_cases_still_load_and_pass_the_checks():
-    from erosion import guards
+    from erosion.impact import guards
 
     for name in case.builtin():
         guards.check_case(case.load(name))
@@ -436,7 +438,7 @@ def test_output_paths_are_checked_before_any_work(tmp_path, capsys):
 
 # ---------------------------------------------------------------- the sweep
 def test_sweep_validates_everything_before_writing(tmp_path, capsys):
-    from erosion import sweep
+    from erosion.study import sweep
 
     out = tmp_path / "s"
     for argv, fragment in ((["--scheduler", "nonsense"], "--scheduler 'nonsense': not a scheduler address; allowed:"),
@@ -484,7 +486,7 @@ def test_erosion_sph_checks_every_namelist_value(deck_run, tmp_path, erosion_sph
 
 # ---------------------------------------------------------------- messages
 def test_unknown_case_lists_every_built_in_case(tmp_path, capsys):
-    from erosion.bookcases import CASES
+    from erosion.verify.book.cases import CASES
 
     err = refused(capsys, ["nosuchcase", "--out", str(tmp_path / "o")], "unknown case 'nosuchcase'")
     for name in (*case.builtin(), *CASES, *runmod.VERIFICATION):
@@ -539,7 +541,7 @@ def _loads_or_case_error(fn, *args):
 @settings(max_examples=300, deadline=None, suppress_health_check=list(HealthCheck))
 @given(_TABLES)
 def test_any_case_document_loads_or_is_a_case_error(data):
-    from erosion import guards
+    from erosion.impact import guards
 
     c = _loads_or_case_error(case.resolve, data)
     if c is not None:  # a case that loads is then checked as a run would check it
@@ -567,7 +569,7 @@ def test_any_set_loads_or_is_a_case_error(key, text):
 @pytest.mark.parametrize("env, want", [({}, "None"), ({"GOMP_SPINCOUNT": "7"}, "7"),
                                        ({"OMP_WAIT_POLICY": "active"}, "None")])
 def test_the_wait_policy_is_left_as_the_user_has_it(env, want):
-    """erosion shares the cores by the size of its team (erosion.sharing), not by libgomp's spin count."""
+    """erosion shares the cores by the size of its team (erosion.core.sharing), not by libgomp's spin count."""
     base = {k: v for k, v in os.environ.items()
             if k not in ("GOMP_SPINCOUNT", "OMP_WAIT_POLICY", "EROSION_OMP_DEFAULTS")}
     r = subprocess.run([sys.executable, "-c", "import os, erosion; print(os.environ.get('GOMP_SPINCOUNT'))"],

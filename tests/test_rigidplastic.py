@@ -1,4 +1,4 @@
-"""The rigid-plastic model (erosion.rigidplastic) against exact solutions, and its place in the tools."""
+"""The rigid-plastic model (erosion.rigidplastic.model) against exact solutions, and its place in the tools."""
 
 import functools
 import json
@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from erosion import case as casemod
-from erosion import geometry, materials
-from erosion import rigidplastic as rp
+from erosion.geometry import polygon as geometry
+from erosion.model import materials
+from erosion.rigidplastic import model as rp
 from erosion.case import CaseError
 
 P = 1.0e9
@@ -240,7 +241,7 @@ def test_run_cli_rigid_plastic(tmp_path):
 
 
 def test_sweep_both_models_two_rows_per_case(tmp_path):
-    from erosion import sweep
+    from erosion.study import sweep
 
     base = casemod.apply_set(casemod.load("study"), "target.spacing_mm", 0.05)
     base = casemod.apply_set(base, "rigid_plastic.rtol", 1e-4)
@@ -364,7 +365,8 @@ def test_dense_rigid_plastic_sweep_draws_a_mechanism_strip(tmp_path):
     (sweep_plots.mechanisms would draw a marker and a number per case, 0.6 inch apart)."""
     import struct
 
-    from erosion import rigidplastic_plots, sweep
+    from erosion.plots import rigidplastic as rigidplastic_plots
+    from erosion.study import sweep
 
     base = casemod.apply_set(casemod.load("study"), "particle.shape", "particle_B")
     values = list(range(-180, 180, 5))

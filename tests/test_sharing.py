@@ -1,5 +1,5 @@
-"""Sharing the cores: the spin count chosen at start (erosion.ompenv) and the team of threads
-that follows the load of the machine during a run (erosion.sharing)."""
+"""Sharing the cores: the spin count chosen at start (erosion.core.ompenv) and the team of threads
+that follows the load of the machine during a run (erosion.core.sharing)."""
 
 import os
 import subprocess
@@ -8,7 +8,10 @@ import sys
 import numpy as np
 import pytest
 
-from erosion import case, core, impact, ompenv, sharing, solid
+from erosion import case, core
+from erosion.impact import driver as impact
+from erosion.core import ompenv, sharing
+from erosion.model import solid
 
 
 class FakeMachine:
@@ -81,7 +84,7 @@ def test_a_busy_machine_at_start_gives_the_short_spin_in_the_core():
     env["OMP_NUM_THREADS"] = str(ompenv.cores() if ompenv.cores() > 1 else 2)
     hogs = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(ompenv.cores())]
     try:
-        r = subprocess.run([sys.executable, "-c", "import os\nfrom erosion import core, ompenv\n"
+        r = subprocess.run([sys.executable, "-c", "import os\nfrom erosion import core\nfrom erosion.core import ompenv\n"
                             "print(ompenv.choice, os.environ.get('GOMP_SPINCOUNT'))"],
                            env=env, capture_output=True, text=True, check=True, timeout=120)
     finally:

@@ -1,4 +1,4 @@
-"""Tests of erosion.silhouette: corner vertices measured from particle images.
+"""Tests of erosion.geometry.silhouette: corner vertices measured from particle images.
 
 Images are drawn here from known polygons (a pixel is particle when its
 centre lies inside the polygon) and written as PNGs into tmp_path.
@@ -17,9 +17,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from erosion import case, geometry, impact, silhouette  # noqa: E402
-from erosion.geometry import Polygon  # noqa: E402
-from erosion.silhouette import SilhouetteError  # noqa: E402
+from erosion import case  # noqa: E402
+from erosion.geometry import polygon as geometry, silhouette  # noqa: E402
+from erosion.impact import driver as impact  # noqa: E402
+from erosion.geometry.polygon import Polygon  # noqa: E402
+from erosion.geometry.silhouette import SilhouetteError  # noqa: E402
 
 W = H = 240
 PX_MM = 0.01
@@ -318,7 +320,7 @@ def test_cli(tmp_path, capsys):
 def test_cli_subprocess(tmp_path):
     img = draw(tmp_path, "tri", SHAPES["triangle"])
     out = tmp_path / "tri.csv"
-    cmd = [sys.executable, "-m", "erosion.silhouette"]
+    cmd = [sys.executable, "-m", "erosion.geometry.silhouette"]
     ok = subprocess.run(cmd + [str(img), "--pixel-size-mm", "0.02", "--out", str(out)],
                         capture_output=True, text=True, timeout=60)
     assert ok.returncode == 0, ok.stderr

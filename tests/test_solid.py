@@ -4,7 +4,8 @@ import h5py
 import numpy as np
 import pytest
 
-from erosion import solid, verification
+from erosion.model import solid
+from erosion.verify.solid import cases as verification
 
 
 def test_elastic_wave_speed_stress_and_energy(tmp_path):
@@ -113,7 +114,8 @@ def test_time_step_obeys_the_cfl_and_acceleration_limits():
 def test_verlet_skin_does_not_change_the_impact(tmp_path):
     """The pair list with a skin (rebuilt after skin/2 of motion) gives the rates of
     a list rebuilt every step, bit for bit: pairs beyond the support add zeros."""
-    from erosion import case, core, impact
+    from erosion import case, core
+    from erosion.impact import driver as impact
 
     c = case.load("default")
     for k, v in {"particle.shape": "square", "particle.side_mm": 1.0, "target.length_mm": 4.0,

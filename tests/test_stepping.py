@@ -1,9 +1,9 @@
-"""The one driver loop (erosion.stepping): chunk sizes, the step limit, the end time, the hook's stop."""
+"""The one driver loop (erosion.model.stepping): chunk sizes, the step limit, the end time, the hook's stop."""
 
 import numpy as np
 import pytest
 
-from erosion import stepping
+from erosion.model import stepping
 
 
 class Clock:

@@ -6,7 +6,8 @@ import os
 import numpy as np
 import pytest
 
-from erosion import case, sweep
+from erosion import case
+from erosion.study import sweep
 
 
 def tiny_base(**sets):

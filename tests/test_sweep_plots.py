@@ -1,4 +1,4 @@
-"""The figures of a parameter study (erosion.sweep_plots), on a tiny study made on the fly."""
+"""The figures of a parameter study (erosion.plots.study), on a tiny study made on the fly."""
 
 import math
 import shutil
@@ -6,7 +6,9 @@ import shutil
 import matplotlib.image as mpimg
 import pytest
 
-from erosion import case, sweep, sweep_plots
+from erosion import case
+from erosion.study import sweep
+from erosion.plots import study as sweep_plots
 
 FIGURES = sweep_plots.FIGURES
 

@@ -3,7 +3,9 @@
 import numpy as np
 import pytest
 
-from erosion import animation, case, impact, plots
+from erosion.plots import animation, impact as plots
+from erosion import case
+from erosion.impact import driver as impact
 
 
 def test_nice_exaggeration_is_round_and_never_more_than_asked():

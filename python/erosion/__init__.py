@@ -18,7 +18,7 @@ __version__ = "0.1.0"
 
 # Sharing the cores with other jobs: erosion leaves libgomp's wait policy and spin count as
 # they are (a short spin count costs 25-30 % on a quiet machine) and instead runs the core's
-# calls with fewer threads while other jobs hold the cores (erosion/sharing.py,
+# calls with fewer threads while other jobs hold the cores (erosion/core/sharing.py,
 # docs/performance.md). EROSION_OMP_DEFAULTS=0 or EROSION_ADAPT_THREADS=0 switches that off.
 
 _API = ("load_case", "open_results", "open_study", "Results", "Study", "Frame")

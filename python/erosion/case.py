@@ -183,7 +183,8 @@ def resolve(data: dict) -> dict:
 
 
 def _check_choices(c: dict) -> None:
-    from . import materials, shapes, solid
+    from .model import materials, solid
+    from .geometry import shapes
 
     shape = c["particle"]["shape"]
     known = [*shapes.names(), "polygon"]
@@ -280,7 +281,7 @@ def load(path_or_name) -> dict:
             data = tomllib.load(fh)
         base = None
     else:
-        from .readers import read_text
+        from .io.readers import read_text
 
         text = read_text(p, "case file")
         try:

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import CaseError
-from .studytable import read_table
+from .io.studytable import read_table
 
 
 class Frame(Mapping):
@@ -60,7 +60,7 @@ class _Frames(Sequence):
         return len(self._names)
 
     def __getitem__(self, k):
-        from .io import sequence_index
+        from .io.files import sequence_index
 
         if isinstance(k, slice):
             return [self[i] for i in range(*k.indices(len(self)))]
@@ -138,7 +138,7 @@ class Results:
             raise ValueError(f"{self.path}: no rigid body (not an impact run)")
         import h5py
 
-        from .geometry import pose
+        from .geometry.polygon import pose
 
         with h5py.File(self.path, "r") as f:  # the slots' names, as the run wrote them
             b = dict(zip(_text(f["body"].attrs["columns_frame_body_state"]).split(), h["frame_body_state"][k]))

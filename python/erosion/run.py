@@ -31,12 +31,12 @@ def run_verification(name, out, overrides, quiet=False, figures=True):
     """Run a solid verification case; --set keys are the case function's keyword arguments."""
     import inspect
 
-    from . import verification
-    from .fluidrun import CaseError
+    from .verify.solid import cases as verification
+    from .errors import CaseError
 
     fn = getattr(verification, VERIFICATION[name][0])
     params = inspect.signature(fn).parameters
-    solid_keys = {f for f in __import__("erosion.solid", fromlist=["SolidConfig"]).SolidConfig.__dataclass_fields__}
+    solid_keys = {f for f in __import__("erosion.model.solid", fromlist=["SolidConfig"]).SolidConfig.__dataclass_fields__}
     allowed = {k for k in params if k not in ("out", "quiet", "figures", "over")} | (solid_keys - {"dim"})
     for k in overrides:
         if k not in allowed:
@@ -50,7 +50,7 @@ def run_verification(name, out, overrides, quiet=False, figures=True):
 def _is_impact(name: str) -> bool:
     from importlib import resources
 
-    from .bookcases import CASES
+    from .verify.book.cases import CASES
 
     if name.endswith(".toml") or (name not in CASES and name not in VERIFICATION and os.path.exists(name)):
         return True
@@ -58,8 +58,8 @@ def _is_impact(name: str) -> bool:
 
 
 def _unknown_case(name: str):
-    from .bookcases import CASES
-    from .fluidrun import CaseError
+    from .verify.book.cases import CASES
+    from .errors import CaseError
 
     return CaseError(f"unknown case {name!r}; built-in cases: {', '.join([*_impact_cases(), *CASES, *VERIFICATION])} "
                      "(or a .toml case file; --list describes them)")
@@ -124,8 +124,9 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     from . import core
-    from .bookcases import CASES
-    from .fluidrun import CaseError, run_case, write_deck
+    from .verify.book.cases import CASES
+    from .errors import CaseError
+    from .verify.book.fluidrun import run_case, write_deck
 
     if args.list:
         print("built-in cases:")
@@ -144,24 +145,24 @@ def main(argv=None) -> int:
         if args.max_memory_gib is not None:
             overrides["limits.memory_gib"] = args.max_memory_gib
         out = args.out or os.path.join("runs", name)
-        from .guards import check_output_dir
+        from .impact.guards import check_output_dir
 
         if not args.dry_run:  # before any work: the folders can be made and written
             check_output_dir(args.deck, "--deck") if args.deck else check_output_dir(args.out or args.post or out)
         if args.post:
             if args.model != "sph":
                 raise CaseError(f"--post reads an erosion-sph deck: not with --model {args.model}")
-            from .impact import post
+            from .impact.driver import post
 
             summary = post(args.post, args.out, figures=not args.no_figures)
             _print_impact(summary, args.out or args.post)
             return 0
         if _is_impact(name):
             from . import case as casemod
-            from .impact import Interrupted, run_impact, write_deck as write_impact_deck
+            from .impact.driver import Interrupted, run_impact, write_deck as write_impact_deck
 
             c = casemod.load(name)
-            from . import rigidplastic
+            from .rigidplastic import model as rigidplastic
 
             if args.model == "rigid-plastic":
                 bad = [f for f, v in (("--max-steps", args.max_steps), ("--deck", args.deck), ("--resume", args.resume),
@@ -181,7 +182,7 @@ def main(argv=None) -> int:
             if args.no_figures:
                 c["output"]["gif"] = None
             if args.dry_run:
-                from .guards import check_case, describe
+                from .impact.guards import check_case, describe
 
                 print(f"{c['name']} (nothing is run):\n" + describe(check_case(c, args.threads or core.threads())))
                 return 0
@@ -248,7 +249,7 @@ def run(case="default", out=None, threads: int | None = None, progress: bool = T
     from pathlib import Path
 
     from .case import load_case
-    from .impact import run_impact
+    from .impact.driver import run_impact
     from .results import Results
 
     c = load_case(case)

@@ -1,0 +1,2 @@
+"""Reading a run: connected components of the target, removed material, and the
+crater, contact and mechanism measures of the summary."""

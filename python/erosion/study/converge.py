@@ -1,0 +1,439 @@
+"""Grid convergence of an impact case: ``python -m erosion.converge``.
+
+    python -m erosion.converge study --set particle.shape=particle_B --levels 3 --out runs/conv-B30
+
+runs the case at successive refinements of the surface spacing
+``target.spacing_mm`` (``--levels K``: s, s/2, ..., s/2^(K-1), s the case's
+spacing; or ``--spacings a,b,c`` in mm), each level an ordinary run folder
+under DIR/cases (run by erosion.sweep's machinery: a finished level is kept
+and skipped when the command is run again). It writes DIR/convergence.json,
+DIR/convergence.png and prints one line per quantity.
+
+The arithmetic (docs/convergence.md) is the Richardson / grid-convergence-index
+procedure of Roache (1994, 1998) in the form of Celik et al. (2008): with the
+three finest levels f1 (finest), f2, f3 at spacings d1 < d2 < d3, r21 = d2/d1,
+r32 = d3/d2, eps21 = f2 - f1, eps32 = f3 - f2:
+
+* monotone convergence when eps21/eps32 > 0 and a positive order p
+  solves p ln r21 = ln(eps32/eps21) + ln((r21^p - 1)/(r32^p - 1)) (p = ln(eps32/eps21)/ln r
+  for a constant ratio; found by bisection), the extrapolated value is (r21^p f1 - f2)/(r21^p - 1)
+  and GCI = 1.25 |(f1 - f2)/f1| / (r21^q - 1) with q = min(p, max_order);
+* otherwise (two levels only, oscillating or diverging) no order and no
+  extrapolation; GCI = 3 |(f1 - f2)/f1| / (r21^formal - 1) (Roache's two-grid
+  form with the assumed formal order).
+
+``change`` is |f1 - f2| / |f1| (signed values: a sign flip of rebound_omega is a
+change of more than 100 %); ``converged`` is change < tolerance.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .. import case as casemod
+from ..io import files as io
+from ..sets import parse_sets as _parse_sets  # the --set KEY=VALUE of python -m erosion.run
+
+#: the quantities of convergence.json, in print order: (key, unit label, scale from SI)
+QUANTITIES = [
+    ("crater_depth", "um", 1e6),
+    ("crater_length", "um", 1e6),
+    ("crater_area", "um^2", 1e12),
+    ("lip_height", "um", 1e6),
+    ("rebound_speed", "m/s", 1.0),
+    ("rebound_angle_deg", "deg", 1.0),
+    ("rebound_omega", "rad/s", 1.0),
+    ("energy_loss", "", 1.0),
+    ("removed_mass", "mg", 1e6),
+    ("penetration", "um", 1e6),
+]
+#: default tolerances on the relative change between the two finest levels
+TOLERANCES = {"crater_depth": 0.05, "rebound_speed": 0.05, "energy_loss": 0.05, "rebound_omega": 0.10}
+LEVEL_KEYS = ("spacing_mm", "n_particles", "n_steps", "wall_time_s")
+SPACING = "target.spacing_mm"
+
+
+#: an observed order below this is taken for none (equal steps: no convergence, no extrapolation)
+MIN_ORDER = 0.05
+
+
+class ConvergeError(ValueError):
+    """A bad argument of erosion.converge (exit status 2)."""
+
+
+# ---------------------------------------------------------------- arithmetic
+def relative_change(f1: float, f2: float) -> float:
+    """|f1 - f2| / |f1| (0 when both are 0, inf when only f1 is)."""
+    if f1 == f2:
+        return 0.0
+    if f1 == 0.0:
+        return math.inf
+    return abs(f1 - f2) / abs(f1)
+
+
+def observed_order(f, d, tol: float = 1e-12, max_iter: int = 200):
+    """Observed order of convergence from three levels.
+
+    f = (f1, f2, f3) finest first, d = (d1, d2, d3) their spacings (increasing).
+    Returns p, or None where the three values do not converge monotonically
+    (0 < eps21/eps32 < 1 fails, or two values are equal).
+    """
+    f1, f2, f3 = (float(v) for v in f)
+    d1, d2, d3 = (float(v) for v in d)
+    if not (0 < d1 < d2 < d3):
+        raise ValueError(f"spacings must increase from the finest: {d}")
+    e21, e32 = f2 - f1, f3 - f2
+    if e21 == 0.0 or e32 == 0.0:
+        return None
+    ratio = e21 / e32
+    if ratio <= 0.0:
+        return None  # oscillating
+    r21, r32 = d2 / d1, d3 / d2
+    target = math.log(1.0 / ratio)  # ln(eps32 / eps21) > 0
+    if abs(r21 - r32) < 1e-12 * r21:
+        p = target / math.log(r21)
+        return p if p > MIN_ORDER else None  # p <= 0: diverging; ~0: equal steps, no convergence
+
+    def g(p):  # ln of the model's eps32/eps21 for f = a + C d^p, minus the data's; increases with p
+        return p * math.log(r21) + math.log(math.expm1(p * math.log(r32)) / math.expm1(p * math.log(r21))) - target
+
+    lo, hi = MIN_ORDER, 1.0
+    if g(lo) >= 0:
+        return None  # the data's ratio is below what any positive order gives
+    while g(hi) < 0:
+        hi *= 2.0
+        if hi > 1e3:
+            return None
+    for _ in range(max_iter):  # bisection
+        mid = 0.5 * (lo + hi)
+        if g(mid) < 0:
+            lo = mid
+        else:
+            hi = mid
+        if hi - lo < tol * hi:
+            break
+    return 0.5 * (lo + hi)
+
+
+def richardson(f1: float, f2: float, r21: float, p: float) -> float:
+    """Richardson-extrapolated value from the two finest levels, ratio r21 = d2/d1, order p."""
+    rp = r21 ** p
+    return (rp * f1 - f2) / (rp - 1.0)
+
+
+def gci(f1: float, f2: float, r21: float, p: float, safety: float) -> float:
+    """Roache's grid convergence index of the finest level (a fraction of |f1|)."""
+    return safety * relative_change(f1, f2) / (r21 ** p - 1.0)
+
+
+def analyse(values, spacings, tolerance: float | None = None, formal_order: float = 1.0,
+            max_order: float = 2.0) -> dict:
+    """Convergence of one quantity: values and spacings coarsest first (>= 2 levels)."""
+    v = [float(a) for a in values]
+    d = [float(a) for a in spacings]
+    if len(v) < 2 or len(v) != len(d):
+        raise ValueError("analyse: at least two levels, one spacing per value")
+    f1, f2, d1, d2 = v[-1], v[-2], d[-1], d[-2]
+    r21 = d2 / d1
+    change = relative_change(f1, f2)
+    out = {"finest": f1, "change": change, "order": None, "extrapolated": None, "gci": None,
+           "gci_safety": None, "tolerance": tolerance,
+           "converged": None if tolerance is None else bool(change < tolerance)}
+    p = observed_order((f1, f2, v[-3]), (d1, d2, d[-3])) if len(v) >= 3 else None
+    if p is not None:
+        out["order"] = p
+        out["extrapolated"] = richardson(f1, f2, r21, p)
+        out["gci"], out["gci_safety"] = gci(f1, f2, r21, min(p, max_order), 1.25), 1.25
+    else:
+        out["gci"], out["gci_safety"] = gci(f1, f2, r21, formal_order, 3.0), 3.0
+    if len(v) >= 4:  # the order from every three consecutive levels (coarsest triple first)
+        out["orders"] = [observed_order((v[k + 2], v[k + 1], v[k]), (d[k + 2], d[k + 1], d[k]))
+                         for k in range(len(v) - 2)]
+    return out
+
+
+# ---------------------------------------------------------------- the levels
+def spacings_of(base_spacing: float, levels: int | None, spacings: str | None) -> list:
+    """The spacings [mm], coarsest first."""
+    if spacings is not None:
+        try:
+            out = sorted({float(s) for s in spacings.split(",") if s.strip()}, reverse=True)
+        except ValueError:
+            raise ConvergeError(f"--spacings {spacings!r}: a comma list of spacings in mm") from None
+        if len(out) < 2 or not all(math.isfinite(s) and s > 0 for s in out):
+            raise ConvergeError(f"--spacings {spacings!r}: at least two different spacings > 0 [mm]")
+        return out
+    k = 3 if levels is None else levels
+    if k < 2:
+        raise ConvergeError(f"--levels {k}: at least 2")
+    return [round(base_spacing / 2 ** i, 12) for i in range(k)]
+
+
+def level_cases(base: dict, spacings: list) -> list:
+    """One sweep.StudyCase per spacing, named by the spacing alone (not by its place in the
+    list), so that a level is found again when levels are added."""
+    from . import sweep
+
+    out = []
+    for i, sp in enumerate(spacings):
+        c = casemod.apply_set(json.loads(json.dumps(base)), SPACING, sp)
+        tag = "d" + f"{sp:.6g}".replace(".", "p").replace("-", "m") + "mm"
+        c["name"] = f"{base['name']}_{tag}"
+        out.append(sweep.StudyCase(i, tag, {SPACING: sp}, c))
+    return out
+
+
+def remeasure(folder, smooth_bins: int, floor: bool = False) -> dict:
+    """The crater measures of a finished run folder from its last frame, with a profile
+    median over 2 smooth_bins + 1 bins (0: the single-bin profile of the nodes' tops).
+    floor: read the exposed floor (analysis.floor_profile: it sees under an overhanging
+    lip) instead of the tops. A graded target's per-node spacing comes from the case's
+    set-up (the same lattice)."""
+    import h5py
+
+    from ..analysis import measures as analysis
+    from ..impact import driver as impact
+
+    with h5py.File(Path(folder) / "results.h5", "r") as f:
+        c = json.loads(f.attrs["case_json"])
+        last = f["frames"][sorted(f["frames"])[-1]]
+        x = np.ascontiguousarray(last["x"][:, :2].T)
+        itype = last["itype"][:]
+    c["output"]["gif"] = bool(c["output"].get("gif"))  # a sweep's run stores None (no figures)
+    s = impact.setup(casemod.resolve(c))
+    d = s.d
+    length = c["target"]["length_mm"] * 1e-3
+    body = analysis.main_body(x, itype, s.node_spacing)
+    profile = analysis.floor_profile if floor else analysis.crater_profile
+    xc, ys = profile(x, body, d, -length / 2, length / 2, spacing=s.spacing, smooth=smooth_bins * d)
+    return analysis.crater_measures(xc, ys, d)
+
+
+def penetration(folder) -> float:
+    """The particle's deepest outline point over the run below the undeformed surface y = 0
+    [m] (positive below; negative: the particle never reached y = 0), from the body history
+    of results.h5: the contact's stand-off is this against the crater depth read from the nodes."""
+    import h5py
+
+    with h5py.File(Path(folder) / "results.h5", "r") as f:
+        b = f["body"]
+        v = np.asarray(b["vertices_body_frame"][...], dtype=float)
+        xc, yc, th = (np.asarray(b[k][...], dtype=float) for k in ("xc", "yc", "theta"))
+    # y of every vertex at every step (the pose of geometry.pose, its y row only)
+    y = yc[:, None] + np.sin(th)[:, None] * v[None, :, 0] + np.cos(th)[:, None] * v[None, :, 1]
+    return float(-y.min())
+
+
+def level_record(row: dict, folder) -> dict:
+    rec = {k: row.get(k) for k in LEVEL_KEYS}
+    for k, _, _ in QUANTITIES:
+        rec[k] = row.get(k)
+    rec["lip_height"] = max(row.get("lip_front", 0.0), row.get("lip_back", 0.0))
+    rec["folder"] = str(folder)
+    try:  # the single-bin measure beside the robust one (docs/convergence.md)
+        raw = remeasure(folder, 0)
+        rec["crater_depth_single_bin"] = raw["crater_depth"]
+        rec["lip_height_single_bin"] = raw["lip_height"]
+        # the floor under an overhanging lip, with the summary's median window (+-h: 1 bin each side)
+        rec["crater_depth_floor"] = remeasure(folder, 1, floor=True)["crater_depth"]
+    except (OSError, KeyError) as exc:
+        rec["crater_depth_single_bin"] = rec["lip_height_single_bin"] = rec["crater_depth_floor"] = None
+        rec["remeasure_error"] = str(exc)
+    try:
+        rec["penetration"] = penetration(folder)
+    except (OSError, KeyError) as exc:
+        rec["penetration"] = None
+        rec["penetration_error"] = str(exc)
+    return rec
+
+
+def report(levels: list, tolerances: dict, formal_order: float = 1.0, max_order: float = 2.0) -> dict:
+    """convergence.json's content from the level records (coarsest first)."""
+    d = [lv["spacing_mm"] for lv in levels]
+    quantities = {}
+    if len(levels) >= 2:
+        for k, _, _ in QUANTITIES:
+            vals = [lv[k] for lv in levels]
+            if any(v is None or not math.isfinite(float(v)) for v in vals):
+                continue
+            quantities[k] = analyse(vals, d, tolerances.get(k), formal_order, max_order)
+    return {"levels": levels, "quantities": quantities,
+            "tolerances": tolerances, "formal_order": formal_order, "max_order": max_order}
+
+
+def format_line(k: str, q: dict) -> str:
+    unit, scale = next((u, s) for kk, u, s in QUANTITIES if kk == k)
+
+    def val(v):
+        return "-" if v is None else f"{v * scale:.4g}"
+
+    ch = "inf" if not math.isfinite(q["change"]) else f"{100 * q['change']:.1f} %"
+    tol = "" if q["tolerance"] is None else f" (tol {100 * q['tolerance']:.0f} %)"
+    order = "-" if q["order"] is None else f"{q['order']:.2f}"
+    g = "-" if q["gci"] is None or not math.isfinite(q["gci"]) else f"{100 * q['gci']:.1f} %"
+    verdict = "" if q["converged"] is None else ("  converged" if q["converged"] else "  NOT converged")
+    return (f"{k:18s} {val(q['finest']):>10s} {unit:6s} change {ch:>8s}{tol:11s} order {order:>5s}  "
+            f"extrapolated {val(q['extrapolated']):>10s}  GCI {g:>8s}{verdict}")
+
+
+def figure(path, rep: dict, title: str = "") -> None:
+    from ..plots import impact as plots
+
+    plt = plots.plt
+    qs = [k for k, _, _ in QUANTITIES if k in rep["quantities"]]
+    ncol = 3
+    nrow = max(1, math.ceil(len(qs) / ncol))
+    fig, axs = plt.subplots(nrow, ncol, figsize=(4.2 * ncol, 2.9 * nrow), squeeze=False)
+    d_um = np.array([lv["spacing_mm"] * 1e3 for lv in rep["levels"]])
+    for ax in axs.flat[len(qs):]:
+        ax.axis("off")
+    for ax, k in zip(axs.flat, qs):
+        unit, scale = next((u, s) for kk, u, s in QUANTITIES if kk == k)
+        q = rep["quantities"][k]
+        y = np.array([lv[k] for lv in rep["levels"]], dtype=float) * scale
+        ax.plot(d_um, y, "o-", color="C0", lw=1.2, ms=4)
+        if k == "crater_depth" and all(lv.get("crater_depth_single_bin") is not None for lv in rep["levels"]):
+            yb = np.array([lv["crater_depth_single_bin"] for lv in rep["levels"]]) * scale
+            ax.plot(d_um, yb, "s:", color="0.5", lw=1, ms=3, label="single-bin profile")
+            if all(lv.get("crater_depth_floor") is not None for lv in rep["levels"]):
+                yf = np.array([lv["crater_depth_floor"] for lv in rep["levels"]]) * scale
+                ax.plot(d_um, yf, "^--", color="C1", lw=1, ms=3, label="floor (under a lip)")
+            ax.legend(fontsize=7)
+        if q["tolerance"] is not None:
+            ax.axhspan(y[-1] * (1 - q["tolerance"]), y[-1] * (1 + q["tolerance"]), color="C2", alpha=0.15, lw=0)
+        if q["extrapolated"] is not None:
+            ax.axhline(q["extrapolated"] * scale, color="C3", ls="--", lw=0.9)
+        ax.set_xscale("log", base=2)
+        ax.invert_xaxis()
+        ax.set_xticks(d_um)
+        ax.set_xticklabels([f"{v:.3g}" for v in d_um], fontsize=8)
+        ax.minorticks_off()
+        ax.set_xlabel("surface spacing (um)", fontsize=8)
+        ax.set_ylabel(f"{k} ({unit})" if unit else k, fontsize=8)
+        ch = "inf" if not math.isfinite(q["change"]) else f"{100 * q['change']:.1f}%"
+        ax.set_title(f"{k}: change {ch}" + ("" if q["order"] is None else f", p = {q['order']:.2f}"), fontsize=8)
+        ax.tick_params(labelsize=8)
+    fig.suptitle((title + ": " if title else "") + "each quantity against the surface spacing (finer to the right); "
+                 "green band: tolerance about the finest, red dashed: Richardson extrapolation", fontsize=9)
+    fig.tight_layout()
+    plots._save(fig, path)
+
+
+# ---------------------------------------------------------------- command line
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="python -m erosion.converge",
+        description="Run an impact case at successive refinements of target.spacing_mm and report convergence "
+                    "(relative change, observed order, Richardson extrapolation, GCI).",
+        epilog="Example: python -m erosion.converge study --levels 3 --out runs/conv-study")
+    p.add_argument("case", nargs="?", default="default", help="built-in impact case or .toml file (default: default)")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a case key (repeatable)")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--levels", type=int, default=None, help="levels s, s/2, ..., s/2^(K-1) of the case's spacing s "
+                   "(default 3)")
+    g.add_argument("--spacings", default=None, help="the spacings [mm], comma list")
+    p.add_argument("--out", default=None, help="folder (default: runs/converge-CASE)")
+    p.add_argument("--threads", type=int, default=1, help="OpenMP threads per level (default 1)")
+    p.add_argument("--jobs", type=int, default=1, help="levels run at the same time (default 1)")
+    p.add_argument("--tol", action="append", metavar="QUANTITY=FRACTION",
+                   help="tolerance on the relative change between the two finest levels (repeatable; defaults: "
+                        + ", ".join(f"{k}={v}" for k, v in TOLERANCES.items()) + "; 'none' removes one)")
+    p.add_argument("--formal-order", type=float, default=1.0,
+                   help="order assumed where the levels give none (two-level GCI; default 1)")
+    p.add_argument("--max-order", type=float, default=2.0,
+                   help="cap on the observed order used in the GCI (default 2)")
+    p.add_argument("--no-figure", action="store_true", help="skip convergence.png")
+    p.add_argument("--quiet", action="store_true", help="no progress output")
+    return p
+
+
+def tolerances_of(items) -> dict:
+    tol = dict(TOLERANCES)
+    names = [k for k, _, _ in QUANTITIES]
+    for item in items or []:
+        if "=" not in item:
+            raise ConvergeError(f"--tol {item!r}: expected QUANTITY=FRACTION")
+        k, v = (a.strip() for a in item.split("=", 1))
+        if k not in names:
+            raise ConvergeError(f"--tol {item!r}: unknown quantity {k!r}; allowed: {', '.join(names)}")
+        if v.lower() == "none":
+            tol.pop(k, None)
+            continue
+        try:
+            f = float(v)
+        except ValueError:
+            f = float("nan")
+        if not (math.isfinite(f) and f > 0):
+            raise ConvergeError(f"--tol {item!r}: the tolerance must be a fraction > 0 (0.05 = 5 %) or 'none'")
+        tol[k] = f
+    return tol
+
+
+def main(argv=None) -> int:
+    from . import sweep
+
+    args = build_parser().parse_args(argv)
+    try:
+        if args.threads < 1:
+            raise ConvergeError(f"--threads {args.threads}: must be >= 1")
+        if args.jobs < 1:
+            raise ConvergeError(f"--jobs {args.jobs}: must be >= 1")
+        if args.formal_order <= 0 or args.max_order <= 0:
+            raise ConvergeError("--formal-order and --max-order must be > 0")
+        tol = tolerances_of(args.tol)
+        sets = _parse_sets(args.set)
+        if args.spacings is not None and SPACING in sets:
+            raise ConvergeError(f"--set {SPACING}=... would be ignored with --spacings: give one of the two")
+        base = casemod.load(args.case)
+        for k, v in sets.items():
+            base = casemod.apply_set(base, k, v)
+        spacings = spacings_of(base["target"]["spacing_mm"], args.levels, args.spacings)
+        cases = level_cases(base, spacings)
+        from ..impact.driver import setup
+
+        setup(cases[0].case)  # a bad case fails here, once, with its message (exit 2)
+        out = Path(args.out or os.path.join("runs", f"converge-{base['name']}"))
+        table = sweep.run_study(cases, out, workers=args.jobs, threads=args.threads, quiet=args.quiet,
+                                figures=False)
+    except (ConvergeError, sweep.SweepError, casemod.CaseError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted: finished levels are kept; run the same command again to resume", file=sys.stderr)
+        return 130
+    done = [(sc, r) for sc, r in zip(cases, table) if r["status"] == "done"]
+    for sc, r in zip(cases, table):
+        if r["status"] != "done":
+            print(f"level {sc.label}: FAILED: {r.get('error', '')}", file=sys.stderr)
+    levels = [level_record(r, out / "cases" / sc.label) for sc, r in done]
+    if not levels:
+        print("error: no level finished", file=sys.stderr)
+        return 1
+    rep = report(levels, tol, args.formal_order, args.max_order)
+    rep["case"] = base["name"]
+    rep["command"] = "python -m erosion.converge " + " ".join(argv if argv is not None else sys.argv[1:])
+    io.write_json(out / "convergence.json", rep)
+    if not args.no_figure and len(levels) >= 2:
+        figure(out / "convergence.png", rep, base["name"])
+    print(f"{base['name']}: {len(levels)} level(s), spacings "
+          + ", ".join(f"{lv['spacing_mm'] * 1e3:.4g}" for lv in levels) + " um; nodes "
+          + ", ".join(str(lv["n_particles"]) for lv in levels) + "; wall "
+          + ", ".join(f"{lv['wall_time_s']:.1f}" for lv in levels) + " s")
+    for k, _, _ in QUANTITIES:
+        if k in rep["quantities"]:
+            print(format_line(k, rep["quantities"][k]))
+    print(f"results in {out / 'convergence.json'}")
+    if len(done) < len(cases):
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

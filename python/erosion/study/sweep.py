@@ -1,0 +1,672 @@
+"""Parameter studies: one impact per combination of the swept values.
+
+    python -m erosion.sweep --particle A,B,C --orientation -180:180:30 --out runs/study
+
+runs the paper's study (3 particles x 12 orientations at 100 m/s and 30 deg,
+the built-in case ``study``). Any case key can be swept with
+``--vary TABLE.KEY=VALUES``; VALUES is START:STOP:STEP (STOP left out, like
+Python's range), a comma list, or one value. Cases run in parallel processes
+(``--workers`` x ``--threads`` <= the cores), or on a Dask distributed cluster
+(``--scheduler ADDRESS``, or ``--scheduler local`` for a local one). Every
+case writes its own folder under OUT/cases; a case whose summary.json is there
+(for the same resolved case) is skipped, so a killed study resumes where it
+stopped. A failed case is reported in the table and does not stop the others.
+The table (OUT/sweep.csv, OUT/sweep.h5) has a row per case; the figures are
+drawn from the case folders.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import hashlib
+import io as _io
+import json
+import math
+import os
+import sys
+import time
+import traceback
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .. import case as casemod
+from ..io import files as io
+from ..sets import parse_sets as _parse_sets  # the --set KEY=VALUE of python -m erosion.run
+from ..io.studytable import COLUMNS, read_table  # noqa: F401  (erosion.sweep.COLUMNS, .read_table)
+
+PARTICLES = {"A": ("particle_A", "quartz"), "B": ("particle_B", "sic"), "C": ("particle_C", "alumina")}
+ALIASES = {"orientation": "impact.orientation_deg", "angle": "impact.angle_deg", "speed": "impact.speed",
+           "particle": "particle"}
+
+class SweepError(ValueError):
+    """A bad sweep argument (reported without a traceback)."""
+
+
+MAX_VALUES = 100_000   # values of one swept key
+MAX_CASES = 10_000     # cases of a study unless --max-cases says more (docs/limits.md)
+
+
+# ---------------------------------------------------------------- values
+def parse_values(key: str, spec: str) -> list:
+    """START:STOP:STEP (STOP excluded), a comma list, or one value."""
+    spec = str(spec).strip()
+    if key == "particle":
+        return [p.strip() for p in spec.split(",") if p.strip()]
+    if ":" in spec:
+        parts = spec.split(":")
+        if len(parts) != 3:
+            raise SweepError(f"{key} = {spec!r}: a range is START:STOP:STEP")
+        try:
+            a, b, s = (float(p) for p in parts)
+        except ValueError:
+            raise SweepError(f"{key} = {spec!r}: START, STOP and STEP must be numbers") from None
+        if not (math.isfinite(a) and math.isfinite(b) and math.isfinite(s)) or s == 0 or (b - a) / s <= 0:
+            raise SweepError(f"{key} = {spec!r}: STEP must be non-zero and lead from START towards STOP")
+        n = int(math.ceil((b - a) / s - 1e-9))
+        if n > MAX_VALUES:
+            raise SweepError(f"{key} = {spec!r}: a range of {n:,} values; at most {MAX_VALUES:,} per key")
+        return [_clean(a + k * s) for k in range(n)]
+    out = []
+    for p in spec.split(","):
+        p = p.strip()
+        if not p:
+            continue
+        try:
+            out.append(_clean(float(p)))
+        except ValueError:
+            out.append(p)
+    if not out:
+        raise SweepError(f"{key}: no values in {spec!r}")
+    return out
+
+
+def _clean(v: float):
+    r = round(v, 9)
+    return int(r) if r == int(r) and abs(r) < 1e15 else r
+
+
+def _particle_sets(value: str) -> dict:
+    if value.upper() in PARTICLES:
+        shape, material = PARTICLES[value.upper()]
+        return {"particle.shape": shape, "particle.material": material}
+    return {"particle.shape": value}
+
+
+def _label_value(v) -> str:
+    s = str(v)
+    return s.replace("-", "m").replace(".", "p").replace("/", "_")
+
+
+@dataclass
+class StudyCase:
+    case_id: int
+    label: str
+    values: dict           # swept key -> value
+    case: dict             # the resolved case
+    digest: str = ""
+
+    def __post_init__(self):
+        # the SPH's digest leaves out what only the rigid-plastic model reads (a study made before
+        # that table existed resumes; --set rigid_plastic.* does not redo the SPH cases)
+        sph = {k: v for k, v in self.case.items() if k != "rigid_plastic"}
+        self.digest = hashlib.sha256(json.dumps(sph, sort_keys=True).encode()).hexdigest()[:16]
+        self.digest_rp = hashlib.sha256(json.dumps(self.case, sort_keys=True).encode()).hexdigest()[:16] + "-rp"
+
+
+def build_cases(base: dict, vary: dict, sets: dict | None = None) -> list:
+    """The cartesian product of the swept values (the first key varies slowest)."""
+    import itertools
+
+    keys = list(vary)
+    combos = list(itertools.product(*(vary[k] for k in keys))) if keys else [()]
+    out = []
+    for i, combo in enumerate(combos):
+        c = casemod.apply_sets(base, sets or {})
+        parts, swept = [], {}
+        for k, v in zip(keys, combo):
+            if k == "particle":
+                swept.update(_particle_sets(str(v)))
+                parts.append(str(v))
+            else:
+                swept[k] = v
+                parts.append(f"{k.split('.')[-1].replace('_deg', '')}{_label_value(v)}")
+        try:
+            c = casemod.apply_sets(c, swept)  # together: a shape and its keys may be swept at once
+        except casemod.CaseError as exc:
+            what = ", ".join(f"--particle {v}" if k == "particle" else f"{k} = {v!r}" for k, v in zip(keys, combo))
+            hint = " (or A, B, C)" if "particle" in keys else ""
+            raise SweepError(f"{what}: {exc}{hint}") from None
+        c["name"] = f"{base['name']}_{i:03d}"
+        label = f"{i:03d}_" + "_".join(parts) if parts else f"{i:03d}"
+        out.append(StudyCase(i, label, dict(zip(keys, combo)), c))
+    return out
+
+
+# ---------------------------------------------------------------- one case (runs in a worker)
+def run_one(case: dict, folder: str, threads: int, digest: str, model: str = "sph") -> dict:
+    """Run one impact into folder; never raises: a failure comes back as a row."""
+    t0 = time.perf_counter()
+    try:
+        from .. import core
+        from ..impact import driver as impact
+
+        core.set_threads(int(threads))
+        d = Path(folder)
+        d.mkdir(parents=True, exist_ok=True)
+        io.write_json(d / "case.json", {"digest": digest, "case": case})
+        c = json.loads(json.dumps(case))
+        if model == "rigid-plastic":
+            from ..rigidplastic import model as rigidplastic
+
+            summary = rigidplastic.run_case(c, d, figures=False)
+            summary["status"] = "done"
+            return summary
+        c["output"]["gif"] = None  # the study draws its own figures
+        resume = (d / impact.CHECKPOINT).exists()
+        summary = impact.run_impact(c, d, quiet=True, resume=resume)
+        summary["status"] = "done"
+        return summary
+    except BaseException as exc:  # noqa: BLE001 - a case's failure is data
+        from ..impact.driver import Interrupted
+
+        if isinstance(exc, KeyboardInterrupt):
+            raise
+        if isinstance(exc, Interrupted):  # Ctrl-C / SIGTERM: its checkpoint is written; stop the study
+            raise KeyboardInterrupt(str(exc)) from None
+        msg = f"{type(exc).__name__}: {exc}"
+        try:
+            io.write_text(Path(folder) / "error.txt", msg + "\n\n" + traceback.format_exc())
+        except Exception:
+            pass
+        return {"status": "failed", "error": msg, "wall_time_s": time.perf_counter() - t0}
+
+
+def finished(sc: StudyCase, folder: Path, digest: str | None = None) -> dict | None:
+    """The summary of a case already done for the same resolved case, else None."""
+    try:
+        meta = json.loads((folder / "case.json").read_text())
+        if meta.get("digest") != (digest or sc.digest):
+            return None
+        s = json.loads((folder / "summary.json").read_text())
+    except (OSError, ValueError):
+        return None
+    s["status"] = "done"
+    return s
+
+
+def row(sc: StudyCase, s: dict, model: str = "sph") -> dict:
+    c = sc.case
+    r = {"case_id": sc.case_id, "label": sc.label if model == "sph" else sc.label + RP_SUFFIX,
+         "status": s.get("status", "failed"), "model": model,
+         "particle": c["particle"]["shape"], "material": c["particle"]["material"],
+         "orientation_deg": c["impact"]["orientation_deg"], "angle_deg": c["impact"]["angle_deg"],
+         "speed": c["impact"]["speed"], "spacing_mm": c["target"]["spacing_mm"], "error": s.get("error", "")}
+    for name, _, _ in COLUMNS:
+        if name not in r:
+            r[name] = s.get(name, float("nan") if name != "mechanism" else "")
+    for k in sc.values:
+        if k not in ("particle", *ALIASES.values()) and k.replace(".", "_") not in r:
+            r[k.replace(".", "_")] = sc.values[k]
+    return r
+
+
+# ---------------------------------------------------------------- the table
+def write_table(out: Path, rows: list) -> None:
+    cols = [c for c, _, _ in COLUMNS] + sorted({k for r in rows for k in r} - {c for c, _, _ in COLUMNS})
+    rows = sorted(rows, key=lambda r: (r["case_id"], r.get("model", "sph") != "sph"))
+    buf = _io.StringIO()
+    w = csv.writer(buf)
+    w.writerow(cols)
+    for r in rows:
+        w.writerow([_fmt(r.get(c, "")) for c in cols])
+    io.write_text(out / "sweep.csv", buf.getvalue())
+    import h5py
+
+    units = {c: u for c, u, _ in COLUMNS}
+    about = {c: a for c, _, a in COLUMNS}
+    with io.atomic_path(out / "sweep.h5") as tmp:
+        with h5py.File(tmp, "w") as f:
+            g = f.create_group("table")
+            g.attrs["rows"] = len(rows)
+            for c in cols:
+                vals = [r.get(c, "") for r in rows]
+                if all(isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)
+                       for v in vals):
+                    data = np.array(vals, dtype=float if any(isinstance(v, float) for v in vals) else np.int64)
+                else:
+                    data = np.array([str(v) for v in vals], dtype=h5py.string_dtype())
+                ds = g.create_dataset(c, data=data)
+                ds.attrs["unit"] = units.get(c, "")
+                ds.attrs["about"] = about.get(c, "swept value")
+
+
+def _fmt(v):
+    if isinstance(v, float):
+        return "" if v != v else repr(v)
+    return v
+
+
+# ---------------------------------------------------------------- running
+class StudyProgress:
+    """One line for the whole study: cases done, failed, elapsed and left."""
+
+    def __init__(self, total: int, quiet: bool = False, stream=None):
+        self.total, self.quiet = total, quiet
+        self.stream = stream or sys.stderr
+        self.t0 = time.perf_counter()
+        self.done = self.failed = self.skipped = 0
+
+    def update(self, label: str = "", status: str = "") -> None:
+        if self.quiet:
+            return
+        n = self.done + self.failed
+        el = time.perf_counter() - self.t0
+        ran = n - self.skipped
+        left = (el / ran) * (self.total - n) if ran > 0 else float("nan")
+        bar = "#" * int(round(24 * n / max(self.total, 1)))
+        left_s = f"{left / 60:.1f} min" if left == left else "?"
+        self.stream.write(f"sweep [{bar:<24s}] {n}/{self.total} cases ({self.failed} failed, "
+                          f"{self.skipped} kept) {el / 60:.1f} min, left ~{left_s}"
+                          + (f"  {label}: {status}" if label else "") + "\n")
+        self.stream.flush()
+
+
+def run_study(cases: list, out, workers: int | None = None, threads: int = 1, scheduler: str | None = None,
+              quiet: bool = False, figures: bool = True, stop_after: int | None = None, model: str = "sph") -> list:
+    """Run (or resume) the study; returns the table rows. stop_after: run at most
+    this many new cases, then stop (for tests of resuming). model: sph, rigid-plastic
+    or both (a row per case and model)."""
+    out = Path(out)
+    (out / "cases").mkdir(parents=True, exist_ok=True)
+    with _StudyLock(out):
+        rp_rows = _run_rigid_plastic(cases, out, quiet) if model in ("rigid-plastic", "both") else []
+        if model == "rigid-plastic":
+            write_table(out, rp_rows)
+            if figures:
+                from ..plots import rigidplastic as rigidplastic_plots
+
+                rigidplastic_plots.sweep_figures(out, rp_rows)
+            return rp_rows
+        table = _run_study(cases, out, workers, threads, scheduler, quiet, figures, stop_after, rp_rows)
+        if figures and rp_rows:
+            from ..plots import rigidplastic as rigidplastic_plots
+
+            rigidplastic_plots.sweep_figures(out, table)
+        return table
+
+
+RP_SUFFIX = "_rp"
+
+
+def _run_rigid_plastic(cases, out, quiet) -> list:
+    """The rigid-plastic rows, run here one after the other (a fraction of a second each)."""
+    rows = []
+    t0 = time.perf_counter()
+    for sc in cases:
+        folder = out / "cases" / (sc.label + RP_SUFFIX)
+        digest = sc.digest_rp
+        s = finished(sc, folder, digest)
+        if s is None:
+            s = run_one(sc.case, str(folder), 1, digest, model="rigid-plastic")
+        rows.append(row(sc, s, "rigid-plastic"))
+    if not quiet:
+        nf = sum(r["status"] != "done" for r in rows)
+        print(f"sweep: {len(rows)} rigid-plastic case(s) ({nf} failed) in {time.perf_counter() - t0:.1f} s",
+              file=sys.stderr)
+    return rows
+
+
+def _run_study(cases, out, workers, threads, scheduler, quiet, figures, stop_after, extra_rows=()):
+    io.write_json(out / "study.json", {"cases": [{"case_id": sc.case_id, "label": sc.label, "values": sc.values,
+                                                  "digest": sc.digest} for sc in cases]})
+    prog = StudyProgress(len(cases), quiet)
+    rows, todo = {}, []
+    for sc in cases:
+        s = finished(sc, out / "cases" / sc.label)
+        if s is not None:
+            rows[sc.case_id] = row(sc, s)
+            prog.done += 1
+            prog.skipped += 1
+        else:
+            todo.append(sc)
+    if not quiet and prog.skipped:
+        print(f"sweep: {prog.skipped} finished case(s) kept, {len(todo)} to run", file=sys.stderr)
+    if stop_after is not None:
+        todo = todo[:stop_after]
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    if workers is None:
+        workers = max(1, cores // max(threads, 1))
+
+    def collect(sc, s):
+        rows[sc.case_id] = row(sc, s)
+        if s.get("status") == "done":
+            prog.done += 1
+        else:
+            prog.failed += 1
+        prog.update(sc.label, s.get("status", "?") if s.get("status") == "done" else s.get("error", "failed"))
+        write_table(out, list(rows.values()) + list(extra_rows))
+
+    if todo:
+        args = [(sc.case, str(out / "cases" / sc.label), threads, sc.digest) for sc in todo]
+        if scheduler:
+            _run_dask(scheduler, todo, args, collect, workers, threads)
+        elif workers == 1:
+            for sc, a in zip(todo, args):
+                collect(sc, run_one(*a))
+        else:
+            _run_pool(todo, args, collect, workers)
+    write_table(out, list(rows.values()) + list(extra_rows))
+    table = [rows[k] for k in sorted(rows)]
+    if figures and any(r["status"] == "done" for r in table):
+        from ..plots import study as sweep_plots
+
+        sweep_plots.study_figures(out, table)
+    return sorted(table + list(extra_rows), key=lambda r: (r["case_id"], r.get("model", "sph") != "sph"))
+
+
+def _run_pool(todo, args, collect, workers):
+    import concurrent.futures as cf
+    import multiprocessing as mp
+
+    # spawn: a forked child of a process that already ran OpenMP may hang
+    ex = cf.ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"))
+    futs = {ex.submit(run_one, *a): sc for sc, a in zip(todo, args)}
+    try:
+        for f in cf.as_completed(futs):
+            sc = futs[f]
+            try:
+                s = f.result()
+            except Exception as exc:  # the worker process died
+                s = {"status": "failed", "error": f"worker: {type(exc).__name__}: {exc}"}
+            collect(sc, s)
+    except KeyboardInterrupt:
+        # Ctrl-C / SIGTERM: drop the queued cases; the running ones get SIGTERM, write
+        # their checkpoint and stop (the next run resumes them from it)
+        for f in futs:
+            f.cancel()
+        for p in list(getattr(ex, "_processes", {}).values()):
+            if p.is_alive():
+                p.terminate()
+        ex.shutdown(wait=True, cancel_futures=True)
+        raise
+    ex.shutdown(wait=True)
+
+
+class _StudyLock:
+    """OUT/.sweep.lock: one study process per folder at a time."""
+
+    def __init__(self, out: Path):
+        self.path = out / ".sweep.lock"
+
+    def __enter__(self):
+        try:
+            fd = os.open(self.path, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+        except FileExistsError:
+            try:
+                pid = int(self.path.read_text().strip() or 0)
+            except (OSError, ValueError):
+                pid = 0
+            if pid and _alive(pid):
+                raise SweepError(f"{self.path.parent}: another sweep (pid {pid}) is running in this folder") from None
+            self.path.unlink(missing_ok=True)  # left by a process that is gone
+            fd = os.open(self.path, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+        with os.fdopen(fd, "w") as fh:
+            fh.write(str(os.getpid()))
+        return self
+
+    def __exit__(self, *exc):
+        self.path.unlink(missing_ok=True)
+        return False
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def check_scheduler(address: str) -> None:
+    """--scheduler: 'local', 'local:N' or tcp://HOST:PORT (also tls://, ws://, wss://, or HOST:PORT),
+    and a scheduler that answers there; checked before the study writes anything."""
+    import importlib.util
+    import socket
+    from urllib.parse import urlsplit
+
+    allowed = "allowed: local, local:N (N >= 1 workers), tcp://HOST:PORT, tls://HOST:PORT, HOST:PORT"
+    if importlib.util.find_spec("distributed") is None:
+        raise SweepError("--scheduler needs dask[distributed]: pip install 'erosion[sweep]'")
+    if address == "local":
+        return
+    if address.startswith("local:"):
+        n = address.split(":", 1)[1]
+        if not n.isdigit() or int(n) < 1:
+            raise SweepError(f"--scheduler {address!r}: N of local:N must be a whole number >= 1; {allowed}")
+        return
+    url = urlsplit(address if "://" in address else "tcp://" + address)
+    try:
+        port = url.port
+    except ValueError:
+        port = None
+    if url.scheme not in ("tcp", "tls", "ws", "wss") or not url.hostname or port is None or url.path not in ("", "/"):
+        raise SweepError(f"--scheduler {address!r}: not a scheduler address; {allowed}")
+    try:
+        socket.create_connection((url.hostname, port), timeout=5).close()
+    except OSError as exc:
+        raise SweepError(f"--scheduler {address!r}: no scheduler answers at {url.hostname}:{port} "
+                         f"({exc.strerror or exc})") from None
+
+
+def _run_dask(scheduler, todo, args, collect, workers, threads):
+    try:
+        from dask.distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        raise SweepError("--scheduler needs dask[distributed]: pip install 'erosion[sweep]'") from None
+    cluster = None
+    if scheduler == "local" or scheduler.startswith("local:"):
+        n = int(scheduler.split(":", 1)[1]) if ":" in scheduler else workers
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
+        client = Client(cluster)
+    else:
+        try:
+            client = Client(scheduler, timeout=30)
+        except (OSError, TimeoutError) as exc:
+            raise SweepError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
+    try:
+        futs = {client.submit(run_one, *a, pure=False, key=f"erosion-{sc.label}-{sc.digest}"): sc
+                for sc, a in zip(todo, args)}
+        for f in as_completed(list(futs)):
+            sc = futs[f]
+            try:
+                s = f.result()
+            except Exception as exc:
+                s = {"status": "failed", "error": f"dask: {type(exc).__name__}: {exc}"}
+            collect(sc, s)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+# ---------------------------------------------------------------- command line
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="python -m erosion.sweep",
+        description="Run a parameter study of impacts (default: the paper's orientation sweep of case 'study').",
+        epilog="Ranges are START:STOP:STEP with STOP left out (-180:180:30 is 12 values); comma lists also work. "
+               "Example: python -m erosion.sweep --particle A,B,C --orientation -180:180:30 --out runs/study")
+    p.add_argument("case", nargs="?", default="study", help="base case: built-in name or .toml file (default: study)")
+    p.add_argument("--particle", default=None, help="A, B, C (the paper's stand-ins) or shape names, comma list")
+    p.add_argument("--orientation", default=None, help="initial orientation theta_i [deg] (default -180:180:30 when no other "
+                   "key but the particle is swept)")
+    p.add_argument("--angle", default=None, help="impact angle alpha_i [deg]")
+    p.add_argument("--speed", default=None, help="impact speed [m/s]")
+    p.add_argument("--vary", action="append", metavar="KEY=VALUES", help="sweep any case key (repeatable)")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a case key for every case")
+    p.add_argument("--out", default=None, help="study folder (default: runs/sweep-CASE)")
+    p.add_argument("--workers", type=int, default=None, help="parallel cases (default: cores / threads)")
+    p.add_argument("--threads", type=int, default=1, help="OpenMP threads per case (default 1)")
+    p.add_argument("--scheduler", default=None,
+                   help="Dask scheduler address (tcp://host:8786), or 'local[:N]' for a local Dask cluster")
+    p.add_argument("--model", default="sph", choices=("sph", "rigid-plastic", "both"),
+                   help="the SPH (default), the rigid-plastic model, or both (two rows per case)")
+    p.add_argument("--list", action="store_true", help="print the cases and exit")
+    p.add_argument("--dry-run", action="store_true", help="check every case, print the estimate and exit")
+    p.add_argument("--max-cases", type=int, default=MAX_CASES, help=f"refuse a larger study (default {MAX_CASES})")
+    p.add_argument("--max-memory-gib", type=float, default=None, metavar="GIB",
+                   help="memory limit of each case (the key limits.memory_gib, default 4)")
+    p.add_argument("--figures-only", action="store_true", help="redraw the figures from OUT and exit")
+    p.add_argument("--no-figures", action="store_true", help="skip the figures")
+    p.add_argument("--quiet", action="store_true", help="no progress output")
+    return p
+
+
+def _join_negative_values(argv: list) -> list:
+    """--orientation -180:180:30 -> --orientation=-180:180:30 (argparse takes -1... for an option)."""
+    out, i = [], 0
+    while i < len(argv):
+        tok = argv[i]
+        nxt = argv[i + 1] if i + 1 < len(argv) else ""
+        if (tok.startswith("--") and "=" not in tok and len(nxt) > 1 and nxt[0] == "-"
+                and (nxt[1].isdigit() or nxt[1] == ".")):
+            out.append(f"{tok}={nxt}")
+            i += 2
+        else:
+            out.append(tok)
+            i += 1
+    return out
+
+
+def _sigterm(signum, frame):
+    raise KeyboardInterrupt
+
+
+def main(argv=None) -> int:
+    import signal
+
+    argv = sys.argv[1:] if argv is None else list(argv)
+    import threading
+
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _sigterm)  # SIGTERM stops a study as Ctrl-C does
+    args = build_parser().parse_args(_join_negative_values(argv))
+    try:
+        if args.threads < 1:
+            raise SweepError(f"--threads {args.threads}: must be >= 1")
+        if args.workers is not None and args.workers < 1:
+            raise SweepError(f"--workers {args.workers}: must be >= 1")
+        if args.max_cases < 1:
+            raise SweepError(f"--max-cases {args.max_cases}: must be >= 1")
+        base = casemod.load(args.case)
+        vary = {}
+        for name in ("particle", "angle", "speed", "orientation"):
+            spec = getattr(args, name)
+            if spec is not None:
+                vary[ALIASES[name]] = parse_values(name, spec)
+        for item in args.vary or []:
+            if "=" not in item:
+                raise SweepError(f"--vary {item!r}: use TABLE.KEY=VALUES")
+            k, spec = item.split("=", 1)
+            k = ALIASES.get(k.strip(), k.strip())
+            vary[k] = parse_values(k, spec)
+        if not any(k != "particle" for k in vary):  # the paper's orientation sweep by default
+            vary["impact.orientation_deg"] = parse_values("orientation", "-180:180:30")
+        sets = _parse_sets(args.set)
+        if args.max_memory_gib is not None:
+            sets["limits.memory_gib"] = args.max_memory_gib
+        count = math.prod(len(v) for v in vary.values())
+        if count > args.max_cases:
+            raise SweepError(f"the study has {count:,} cases, more than --max-cases {args.max_cases:,}; "
+                             "raise it or sweep fewer values")
+        cases = build_cases(base, vary, sets)
+        from ..rigidplastic import model as rigidplastic
+
+        for sc in cases[:1]:
+            rigidplastic.check_keys(sc.case, args.model, [*sets, *(k for k in vary if k != "particle")])
+        out = Path(args.out or os.path.join("runs", f"sweep-{base['name']}"))
+        if args.scheduler:
+            check_scheduler(args.scheduler)
+        if not args.list and not args.figures_only:  # everything that can be checked, before anything is written
+            from ..impact.guards import check_case, check_output_dir, describe
+
+            check_output_dir(out)
+            est = []
+            for sc in cases:
+                try:
+                    est.append(check_case(sc.case, args.threads))
+                except casemod.CaseError as exc:
+                    raise SweepError(f"case {sc.label}: {exc}") from None
+            if args.dry_run:
+                total = sum(e["time_s"] for e in est)
+                big = max(est, key=lambda e: e["memory_bytes"])
+                print(f"{len(cases)} cases (nothing is run); the largest:\n{describe(big)}\n"
+                      f"all cases: at most about {total / 3600:.3g} h of 1-case time")
+                return 0
+        if args.list:
+            for sc in cases:
+                print(f"{sc.case_id:4d}  {sc.label}")
+            return 0
+        if args.figures_only:
+            from ..plots import study as sweep_plots
+
+            if not (out / "sweep.csv").is_file():
+                raise SweepError(f"--figures-only: no {out / 'sweep.csv'}; run the study first")
+            table = read_table(out / "sweep.csv")
+            sph = [r for r in table if r.get("model", "sph") in ("sph", "")]
+            if sph:
+                sweep_plots.study_figures(out, sph)
+            if len(sph) < len(table):
+                from ..plots import rigidplastic as rigidplastic_plots
+
+                rigidplastic_plots.sweep_figures(out, table)
+            print(f"figures in {out}")
+            return 0
+        t0 = time.perf_counter()
+        table = run_study(cases, out, workers=args.workers, threads=args.threads, scheduler=args.scheduler,
+                          quiet=args.quiet, figures=not args.no_figures, model=args.model)
+    except (SweepError, casemod.CaseError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted: finished cases are kept; run the same command again to resume", file=sys.stderr)
+        return 130
+    nf = sum(r["status"] != "done" for r in table)
+    print(f"{len(table)} cases ({nf} failed) in {(time.perf_counter() - t0) / 60:.1f} min; "
+          f"table {out / 'sweep.csv'} and {out / 'sweep.h5'}")
+    for r in table:
+        if r["status"] == "done":
+            print(f"  {r['label']:31s} rake {r['rake_angle_deg']:7.2f}  omega {r['rebound_omega']:10.0f}  "
+                  f"loss {r['energy_loss']:.3f}  depth {r['crater_depth'] * 1e6:6.1f} um  {r['mechanism']}")
+        else:
+            print(f"  {r['label']:31s} FAILED: {r['error']}")
+    return 1 if nf else 0
+
+
+def sweep(case="study", vary: dict | None = None, sets: dict | None = None, out=None, workers: int | None = None,
+          threads: int = 1, figures: bool = True, progress: bool = True):
+    """Run (or resume) a study: one impact per combination of ``vary``'s values, and
+    return its :class:`erosion.results.Study` (``erosion.sweep``, docs/api.md).
+
+    ``vary`` maps a case key (``impact.orientation_deg``) or ``particle`` (A, B, C)
+    to a list of values; ``sets`` applies to every case, as ``--set`` does.
+    With no ``vary``, the paper's orientation sweep -180..180 step 30."""
+    from ..results import Study
+
+    base = casemod.load_case(case)
+    vary = {ALIASES.get(k, k): list(v) for k, v in (vary or {}).items()}
+    if not any(k != "particle" for k in vary):
+        vary["impact.orientation_deg"] = parse_values("orientation", "-180:180:30")
+    cases = build_cases(base, vary, casemod.flatten_overrides(sets or {}))
+    out = Path(out) if out is not None else Path("runs") / f"sweep-{base['name']}"
+    run_study(cases, out, workers=workers, threads=threads, quiet=not progress, figures=figures)
+    return Study(out)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,113 @@
+"""A plane-strain tensile bar of copper pulled to failure (Johnson-Cook damage).
+
+The bar (width W, gauge length L, spacing d) has a shallow notch at mid
+length (one node column taken off each side over notch_rows rows) so that
+the neck forms there. The bottom grip (grip_rows rows) is held fixed; the
+top grip is pulled at a constant speed V (its velocity is set to (0, V)
+every `chunk` steps); the bar starts with the linear velocity ramp of a
+uniform stretch so that no shock runs through it.
+
+At the first failure (a node of the gauge reaching D = 1) the run stops and
+reports, for the material section through that node (the nodes that started
+in its row):
+* the section strain from the geometry: plane strain keeps the thickness,
+  so the section's width W gives eps_1 = ln(W0 / W) and the equivalent
+  strain 2 / sqrt(3) ln(W0 / W) (W from the span of the section's nodes
+  times n / (n - 1), W0 = n d);
+* the triaxiality, plastic strain rate and temperature of the section's
+  nodes, averaged over their plastic history (weights: the plastic strain
+  increments) and over the section;
+* eps_f of the Johnson-Cook law at those averages.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...model import solid
+
+
+def bar_state(cfg: solid.SolidConfig, width: float, length: float, d: float, grip_rows: int, notch_rows: int,
+              speed: float, warm_rows: int = 0, warm_k: float = 0.0):
+    nx = int(round(width / d))
+    ny = int(round(length / d)) + 2 * grip_rows
+    x = solid.lattice(-nx * d / 2, nx * d / 2, 0.0, ny * d, d)
+    col = np.rint((x[0] + nx * d / 2) / d - 0.5).astype(int)
+    row = np.rint(x[1] / d - 0.5).astype(int)
+    mid = (ny - 1) / 2
+    notch = (np.abs(row - mid) < notch_rows / 2) & ((col == 0) | (col == nx - 1))
+    x, col, row = x[:, ~notch], col[~notch], row[~notch]
+    n = x.shape[1]
+    itype = np.where(row < grip_rows, 0, 1)
+    top = row >= ny - grip_rows
+    y0 = grip_rows * d
+    span = (ny - 2 * grip_rows) * d
+    v = np.zeros((2, n))
+    v[1] = np.clip((x[1] - y0) / span, 0.0, 1.0) * speed
+    st = solid.SolidState(x=x, v=v, mass=np.full(n, cfg.rho0 * d * d), rho=np.full(n, cfg.rho0),
+                          h=np.full(n, 1.2 * d), itype=itype, t_ref=cfg.t_ref)
+    st.temp[np.abs(row - mid) < warm_rows / 2] += warm_k
+    return st, top, row, col, grip_rows, ny
+
+
+def run_bar(d: float = 0.05e-3, width: float = 1.0e-3, length: float = 3.0e-3, speed: float = 20.0,
+            grip_rows: int = 3, notch_rows: int = 0, warm_rows: int = 4, warm_k: float = 30.0, chunk: int = 10,
+            art_stress: bool = True, max_time: float = 3.0e-4, material: str = "ofhc-copper") -> dict:
+    cfg = solid.SolidConfig.from_material(material, damage=1, art_stress=art_stress, as_dp=d)
+    st, top, row, col, g, ny = bar_state(cfg, width, length, d, grip_rows, notch_rows, speed, warm_rows, warm_k)
+    gauge = (row >= g) & (row < ny - g)
+    n = st.n
+    w_eta = np.zeros(n)
+    w_rate = np.zeros(n)
+    w_temp = np.zeros(n)
+    eps_prev = st.eps_p.copy()
+    res = {"failed": False}
+    while st.time < max_time:
+        st.v[:, top] = [[0.0], [speed]]
+        solid.advance(cfg, st, chunk)
+        de = st.eps_p - eps_prev
+        eps_prev = st.eps_p.copy()
+        vm = st.von_mises()
+        eta = np.where(vm > 0, -st.p / np.where(vm > 0, vm, 1.0), 0.0)
+        w_eta += eta * de
+        w_rate += st.eps_rate * de
+        w_temp += st.temp * de
+        hit = gauge & (st.damage >= 1.0)
+        if np.any(hit):
+            res["failed"] = True
+            break
+    res.update(time=st.time, steps=st.step, n_nodes=n, elongation=st.x[1][top].mean() - (ny - g + (g - 1) / 2) * d
+               - 0.5 * d)
+    if not res["failed"]:
+        return res
+    i = int(np.flatnonzero(hit)[np.argmax(st.eps_p[hit])])
+    sec = row == row[i]
+    span = float(st.x[0][sec].max() - st.x[0][sec].min())
+    ns = int(sec.sum())
+    w_now = span * ns / (ns - 1)
+    w0 = ns * d
+    wsum = st.eps_p[sec].sum()
+    eta_bar = float(w_eta[sec].sum() / wsum)
+    rate_bar = float(w_rate[sec].sum() / wsum)
+    temp_bar = float(w_temp[sec].sum() / wsum)
+    t_star = min(max((temp_bar - cfg.t_ref) / (cfg.t_melt - cfg.t_ref), 0.0), 1.0)
+    eps_f = ((cfg.jc_d1 + cfg.jc_d2 * np.exp(cfg.jc_d3 * eta_bar))
+             * (1.0 + cfg.jc_d4 * np.log(max(rate_bar / cfg.eps_rate_0, 1.0))) * (1.0 + cfg.jc_d5 * t_star))
+    res.update(
+        failed_node=i, failed_row=int(row[i]),
+        mid_row=(ny - 1) / 2, section_nodes=ns, section_width=w_now, section_width0=w0,
+        section_strain=float(2.0 / np.sqrt(3.0) * np.log(w0 / w_now)),
+        section_eps_p_mean=float(st.eps_p[sec].mean()), failed_eps_p=float(st.eps_p[i]),
+        triaxiality=eta_bar, plastic_rate=rate_bar, temperature=temp_bar, eps_f=float(eps_f),
+        failed_nodes=int((st.damage >= 1).sum()),
+    )
+    res["ratio"] = res["section_strain"] / res["eps_f"]
+    return res
+
+
+if __name__ == "__main__":  # python -m erosion.verify.solid.tensile [d_mm]
+    import json
+    import sys
+
+    d_mm = float(sys.argv[1]) if len(sys.argv) > 1 else 0.05
+    print(json.dumps(run_bar(d=d_mm * 1e-3), indent=1))
