@@ -39,7 +39,10 @@ import time
 
 CHILD = r"""
 import json, subprocess, sys, time
-from erosion import case, impact, ompenv, sharing, solid
+from erosion import case
+from erosion.core import ompenv, sharing
+from erosion.impact import driver as impact
+from erosion.model import solid
 sp, steps, repeats, late = float(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4])
 c = case.apply_set(case.load("default"), "target.spacing_mm", sp)
 walls, teams = [], []

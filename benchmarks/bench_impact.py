@@ -35,7 +35,12 @@ import sys
 CHILD = r"""
 import json, resource, sys, time
 import numpy as np
-from erosion import case, core, impact, solid
+from erosion import case, core
+try:
+    from erosion.impact import driver as impact
+    from erosion.model import solid
+except ImportError:  # a build from before the subpackages (--against)
+    from erosion import impact, solid
 sp, steps, repeats = float(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3])
 c = case.apply_set(case.load("default"), "target.spacing_mm", sp)
 walls = []
@@ -59,7 +64,12 @@ print(json.dumps({"n": n, "walls": walls, "pairs": pairs, "rss_mb": rss}))
 # figures) at about 100,000 nodes, cut to 3.2 us so that its 40 frames come in ~1,500 steps.
 FULL_RUN = r"""
 import json, resource, sys, tempfile, time
-from erosion import case, impact
+from erosion import case
+try:
+    from erosion.impact import driver as impact
+    from erosion.model import solid
+except ImportError:  # a build from before the subpackages (--against)
+    from erosion import impact, solid
 c = case.apply_set(case.load("default"), "target.spacing_mm", 0.028)
 c = case.apply_set(c, "numerics.t_end", 3.2e-6)
 c["output"]["gif"] = None

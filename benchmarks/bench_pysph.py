@@ -141,7 +141,9 @@ print(json.dumps({
 EROSION_CHILD = r"""
 import json, sys, time
 import numpy as np
-from erosion import core, solid, verification
+from erosion import core
+from erosion.model import solid
+from erosion.verify.solid import cases as verification
 npz, steps, skin = sys.argv[1], int(sys.argv[2]), sys.argv[3]
 p = json.loads(sys.argv[4])
 core.set_threads(1)

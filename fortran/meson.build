@@ -66,7 +66,7 @@ executable('erosion-sph', 'app/erosion_sph.f90', 'app/sph_app_solid.f90', 'app/s
   install: true)
 
 # The Fortran unit tests of the material laws: `meson test -C BUILD` (not built by pip;
-# tests/test_material_laws.py compiles and runs the same program).
+# tests/verification/test_material_laws.py compiles and runs the same program).
 test_material_laws = executable('test_material_laws', 'tests/test_material_laws.f90',
   link_with: core_lib,
   fortran_args: own_fflags,

@@ -5,7 +5,7 @@
 !> 1997; Liu & Liu eq. 3.76, with the CORRECT derivative: the book's code
 !> writes the q < 1 bracket as (-120 + 120 q - 50 q^2) where dW/dq needs
 !> q (-120 + 120 q^2 - 50 q^3)). Normalisations 1/(120 h), 7/(478 pi h^2),
-!> 1/(120 pi h^3) (checked by quadrature in tests/test_kernels.py).
+!> 1/(120 pi h^3) (checked by quadrature in tests/unit/test_kernels.py).
 module sph_kernels
   use sph_kinds, only: rk, pi
   implicit none

@@ -3,7 +3,7 @@
 !> fields of a frame written by erosion-sph. Each has an index constant (used by
 !> the core and the app) and a name (read by Python through api_names, which
 !> never counts positions). A new column is one constant, one name and the
-!> line that fills it; tests/test_records.py fails when Python and the core
+!> line that fills it; tests/unit/test_records.py fails when Python and the core
 !> disagree.
 module sph_records
   use sph_kinds, only: rk

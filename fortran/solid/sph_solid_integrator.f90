@@ -369,7 +369,7 @@ contains
     row(H_TIME) = time
     row(H_DT) = dt
     ! the body's state: the history's columns xc .. contacts are its slots, in its order
-    ! (tests/test_records.py checks the names)
+    ! (tests/unit/test_records.py checks the names)
     call body_to_state(body, bs)
     row(H_XC:H_CONTACTS) = bs
     ekin = 0.0_rk

@@ -31,7 +31,7 @@ outline was scaled so that its largest vertex-to-vertex distance (max Feret
 diameter) is 400 um, the centroid moved to the origin and the vertices
 rounded to 1 nm.  The descriptors quoted below are computed by
 :mod:`erosion.geometry.polygon` from the stored vertices (and checked in
-``tests/test_geometry.py``).
+``tests/unit/test_geometry.py``).
 """
 
 from __future__ import annotations

@@ -493,7 +493,7 @@ def _case_digest(case: dict) -> str:
 
 
 #: erosion-sph's per-node frame columns (the core's FRAME_NAMES) -> (state array, its row or None);
-#: tests/test_records.py checks that every column has an entry and every entry a column
+#: tests/unit/test_records.py checks that every column has an entry and every entry a column
 POST_FIELDS = {"x": ("x", 0), "y": ("x", 1), "vx": ("v", 0), "vy": ("v", 1), "rho": ("rho", None), "p": ("p", None),
                "e": ("e", None), "tau_xx": ("tau", 0), "tau_yy": ("tau", 1), "tau_xy": ("tau", 2),
                "tau_zz": ("tau", 3), "eps_p": ("eps_p", None), "eps_rate": ("eps_rate", None),

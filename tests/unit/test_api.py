@@ -8,7 +8,7 @@ import pytest
 import erosion
 from erosion.case import CaseError
 
-DOC = Path(__file__).resolve().parents[1] / "docs" / "api.md"
+DOC = Path(__file__).resolve().parents[2] / "docs" / "api.md"
 
 
 def _blocks(text: str) -> list:

@@ -10,10 +10,10 @@ from pathlib import Path
 
 import pytest
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 FORBIDDEN = ("PHYSICS.md", "DESIGN.md", "STYLE.md", "TOOLCHAIN.md", "PERFORMANCE.md", "RESOLUTION.md",
              "../shared")
-ALLOWED = {"tests/conftest.py", "tests/test_standalone.py"}
+ALLOWED = {"tests/conftest.py", "tests/unit/test_standalone.py"}
 
 
 def _tracked() -> list:

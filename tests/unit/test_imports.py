@@ -6,7 +6,7 @@ or from the ones below it."""
 import ast
 from pathlib import Path
 
-PKG = Path(__file__).resolve().parents[1] / "python" / "erosion"
+PKG = Path(__file__).resolve().parents[2] / "python" / "erosion"
 
 
 def _graph() -> dict:

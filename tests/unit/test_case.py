@@ -7,7 +7,7 @@ import pytest
 from erosion import case
 from erosion.impact import driver as impact
 
-DOCS = Path(__file__).resolve().parents[1] / "docs" / "case-file.md"
+DOCS = Path(__file__).resolve().parents[2] / "docs" / "case-file.md"
 
 
 def test_default_case_resolves_with_every_key():
@@ -70,7 +70,7 @@ def test_case_file_reference_is_current():
 
 
 def test_the_readme_example_case_sets_up(tmp_path):
-    text = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    text = (Path(__file__).resolve().parents[2] / "README.md").read_text()
     start = text.index("```toml\n") + len("```toml\n")
     block = text[start:text.index("```", start)]
     (tmp_path / "readme.toml").write_text(block)

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-FORTRAN = Path(__file__).resolve().parents[1] / "fortran"
+FORTRAN = Path(__file__).resolve().parents[2] / "fortran"
 
 
 @pytest.fixture(scope="module")

@@ -2,7 +2,7 @@
 
 The material-point checks of the law itself (failure strain at triaxiality 1/3 and 0,
 the rate and temperature factors, no damage in elastic loading or below the cut-off)
-are in fortran/tests/test_material_laws.f90 (tests/test_material_laws.py).
+are in fortran/tests/test_material_laws.f90 (tests/verification/test_material_laws.py).
 """
 
 import numpy as np
