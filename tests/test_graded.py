@@ -184,14 +184,14 @@ def _prestress(cfg, st, p0):
     st.tau[...] = 0.0
 
 
-def _patch_test(graded: bool) -> float:
+def _patch_test(graded: bool, correct: bool = True) -> float:
     """A confined block pre-compressed uniformly (outer layers held, top included), 300 steps:
     the largest relative deviation of the pressure of the moving nodes from p0."""
     cfg = solid.SolidConfig.from_material("ofhc-copper", eos=2, strength=0)
     d, nx, ny, p0 = 10e-6, 96, 48, 1.0e8
     if graded:
         st, sp = lattice.graded_block(CFG, nx * d, ny * d, d, (-16 * d, 16 * d), 12 * d, levels=3, band=4,
-                                      fixed_layers=3)
+                                      fixed_layers=3, correct=correct)
     else:
         x = solid.lattice(-nx * d / 2, nx * d / 2, -ny * d, 0.0, d)
         n = x.shape[1]
@@ -212,11 +212,11 @@ def test_uniform_prestress_stays_uniform_on_the_uniform_lattice():
     assert _patch_test(graded=False) < 1e-9
 
 
-@pytest.mark.xfail(strict=True, reason="the kernel-gradient sum sum_j V_j grad W_ij does not vanish at a level "
-                   "jump (no particle relaxation or zeroth-order correction): a uniform stress pushes the nodes "
-                   "there; the pressure deviates by 0.25 p0 within 300 steps (measured); the issue asks 1e-3")
 def test_uniform_prestress_stays_uniform_across_the_level_jumps():
+    """With the pair correction (erosion.consistency) the graded block keeps the pre-stress to
+    round-off (measured 1e-13, as the uniform lattice); without it the pressure deviates by 0.25 p0."""
     assert _patch_test(graded=True) < 1e-3
+    assert _patch_test(graded=True, correct=False) > 0.1  # the jumps do push without the correction
 
 
 def _free_block(shear: bool):

@@ -270,7 +270,7 @@ subroutine api_solid_advance(dim, n, nb, x, v, mass, rho, e, p, c, h, itype, tau
                              dv, drho, de, dtau, tcon, clock, nsteps, dt_fixed, dt_max, box, np, params, &
                              body_mode, pb, nbf, corner, hb, body_mass, body_inertia, chi, mu, contact_model, &
                              contact_range, bslots, bstate, &
-                             hcols, hist, ierr, errmsg, dmg)
+                             hcols, hist, ierr, errmsg, dmg, gcor)
   use iso_c_binding, only: c_double
   use sph_status, only: status_t, status_ok
   use sph_solid, only: solid_config_t
@@ -299,6 +299,7 @@ subroutine api_solid_advance(dim, n, nb, x, v, mass, rho, e, p, c, h, itype, tau
   integer, intent(out) :: ierr
   character(len=512), intent(out) :: errmsg
   real(c_double), intent(inout) :: dmg(n)
+  real(c_double), intent(in) :: gcor(2, n)  !< the pair correction of a graded lattice (zeros: none)
   !f2py threadsafe
   type(solid_config_t) :: cfg
   type(body_t) :: body
@@ -329,7 +330,7 @@ subroutine api_solid_advance(dim, n, nb, x, v, mass, rho, e, p, c, h, itype, tau
   time = clock(2)
   dt_prev = clock(3)
   call solid_advance(cfg, n, x, v, mass, rho, e, p, c, h, itype, tau, eps_p, eps_rate, temp, dv, drho, de, &
-                     dtau, tcon, body, istep, time, dt_prev, nsteps, dt_fixed, dt_max, box, hist, st, dmg)
+                     dtau, tcon, body, istep, time, dt_prev, nsteps, dt_fixed, dt_max, box, hist, st, dmg, gcor)
   clock = [real(istep, c_double), time, dt_prev]
   call body_to_state(body, bstate)
   ierr = st%code

@@ -90,6 +90,10 @@ module sph_solid
     real(rk), allocatable :: x2(:, :), v2(:, :) !< (2, n) x and v with y = 0, for the pair loops in 1D
     logical, allocatable :: failed(:)     !< (n) D >= 1 (set from the damage in solid_rates)
     logical :: any_failed = .false.
+    ! The pair correction of a graded lattice (python/erosion/consistency.py): grad_i W of a pair
+    ! gains W_ij ((x_i - x_j) . (gcor_i - gcor_j)) (x_i - x_j), radial and antisymmetric.
+    logical :: corr = .false.
+    real(rk), allocatable :: gcor(:, :)   !< (2, n), set by solid_advance when given and not all zero
   end type solid_work_t
 
   !> Blocks of the pair sums (results are the same for any thread count up to this)
@@ -321,7 +325,8 @@ contains
     do b = 1, ws%nblk
       call pass1_block(ws%blo(b), ws%bhi(b), ws%bjmax(b), n, cfg%skf, dim, cubic2d, cfg%xsph, ws%want_normal, &
                        x, v, h, ws%vol, &
-                       rho, mass, ws%nl%start, ws%nl%nbr, ws%kw, ws%pool(8*ws%boff(b) + 1:8*ws%boff(b + 1)))
+                       rho, mass, ws%nl%start, ws%nl%nbr, ws%kw, ws%pool(8*ws%boff(b) + 1:8*ws%boff(b + 1)), &
+                       ws%corr, ws%gcor)
     end do
     !$omp end do
     !$omp do schedule(static)
@@ -380,7 +385,7 @@ contains
     do b = 1, ws%nblk
       call pass2_block(ws%blo(b), ws%bhi(b), ws%bjmax(b), n, cfg, as_ni, wdp_inv, shape_inv, x, v, h, rho, mass, c, &
                        ws%sig, ws%rinv, ws%s2, ws%rart, ws%nl%start, ws%nl%nbr, ws%kw, ws%fpair, &
-                       ws%pool(2*ws%boff(b) + 1:2*ws%boff(b + 1)), ws%any_failed, ws%failed, p)
+                       ws%pool(2*ws%boff(b) + 1:2*ws%boff(b + 1)), ws%any_failed, ws%failed, p, ws%corr, ws%gcor)
     end do
     !$omp end do
     !$omp do schedule(static)
@@ -399,9 +404,10 @@ contains
   !> gradient (1:4), the colour gradient (5:6, if colour) and the XSPH velocity (7:8),
   !> those of i and of j both into the block's window win(:, ilo:jhi).
   subroutine pass1_block(ilo, ihi, jhi, n, skf, dim, cubic2d, xsph, colour, x, v, h, vol, rho, mass, start, nbr, &
-                         kw, win)
+                         kw, win, corr, gcor)
     integer, intent(in) :: ilo, ihi, jhi, n, skf, dim
-    logical, intent(in) :: cubic2d, xsph, colour
+    logical, intent(in) :: cubic2d, xsph, colour, corr
+    real(rk), intent(in) :: gcor(2, *)
     real(rk), intent(in) :: x(2, n), v(2, n), h(n), vol(n), rho(n), mass(n)
     integer, intent(in) :: start(n + 1), nbr(*)
     real(rk), intent(inout) :: kw(2, *)
@@ -459,9 +465,10 @@ contains
           end if
           if (xsph) rsinv = 1.0_rk/(rho(i) + rho(j))
         end if
-        dw = g*dx
         kw(1, k) = g
         kw(2, k) = wk
+        if (corr) g = g + wk*(dx(1)*(gcor(1, i) - gcor(1, j)) + dx(2)*(gcor(2, i) - gcor(2, j)))
+        dw = g*dx
         dvv = v(:, j) - vi
         ! L_ab += V_j (v_j - v_i)_a dW_b ; for j: V_i (v_j - v_i)_a dW_b as well
         vj = vol(j)
@@ -494,7 +501,7 @@ contains
   !> With anyf, a pair with a failed node (failed(i) or failed(j)) carries only
   !> the compressive parts max(p, 0) of both pressures, and the viscosity.
   subroutine pass2_block(ilo, ihi, jhi, n, cfg, as_ni, wdp_inv, shape_inv, x, v, h, rho, mass, c, sig, rinv, s2, &
-                         rart, start, nbr, kw, fpair, win, anyf, failed, p)
+                         rart, start, nbr, kw, fpair, win, anyf, failed, p, corr, gcor)
     integer, intent(in) :: ilo, ihi, jhi, n, as_ni
     type(solid_config_t), intent(in) :: cfg
     real(rk), intent(in) :: wdp_inv, shape_inv, x(2, n), v(2, n), h(n), rho(n), mass(n), c(n)
@@ -505,6 +512,8 @@ contains
     real(rk), intent(out) :: win(2, ilo:jhi)
     logical, intent(in) :: anyf, failed(n)
     real(rk), intent(in) :: p(n)
+    logical, intent(in) :: corr
+    real(rk), intent(in) :: gcor(2, *)
     integer :: i, j, k
     real(rk) :: dx(2), dw(2), dvv(2), vi(2), fi(2), fij(2), aij(3), fn, vr, rr, mh, rbar, hinv, muv, piv, pc
     logical :: broken
@@ -516,7 +525,11 @@ contains
       do k = start(i), start(i + 1) - 1
         j = nbr(k)
         dx = x(:, i) - x(:, j)
-        dw = kw(1, k)*dx
+        if (corr) then
+          dw = (kw(1, k) + kw(2, k)*(dx(1)*(gcor(1, i) - gcor(1, j)) + dx(2)*(gcor(2, i) - gcor(2, j))))*dx
+        else
+          dw = kw(1, k)*dx
+        end if
         dvv = v(:, j) - vi
         broken = .false.
         if (anyf) broken = failed(i) .or. failed(j)

@@ -44,7 +44,7 @@ contains
   !> body_advance, history_row and solid_check_state.
   subroutine solid_advance(cfg, n, x, v, mass, rho, e, p, c, h, itype, tau, eps_p, eps_rate, temp, &
                            dv, drho, de, dtau, tcon, body, istep, time, dt_prev, nsteps, dt_fixed, dt_max, &
-                           box, hist, st, dmg)
+                           box, hist, st, dmg, gcor)
     type(solid_config_t), intent(in) :: cfg
     integer, intent(in) :: n, itype(n), nsteps
     real(rk), intent(inout) :: x(cfg%dim, n), v(cfg%dim, n), mass(n), rho(n), e(n), p(n), c(n), h(n)
@@ -58,6 +58,7 @@ contains
     real(rk), intent(out) :: hist(NHIST, nsteps)
     type(status_t), intent(inout) :: st
     real(rk), intent(inout), optional :: dmg(n)
+    real(rk), intent(in), optional :: gcor(2, n)
     type(solid_work_t) :: ws
     real(rk), allocatable :: vp(:, :), rhop(:), ep(:), taup(:, :), fnode(:, :), vbar(:, :), bsum(:, :)
     integer, allocatable :: idxbuf(:), bbad(:, :)
@@ -77,6 +78,16 @@ contains
     allocate (bsum(2, nb), bbad(2, nb))
     fnode = 0.0_rk  ! only the entries of the contact nodes are ever set, and cleared after use
     ws%want_normal = body%mode /= BODY_NONE  ! the target's surface normals serve only the contact
+    ! The pair correction of a graded lattice, only when given and not all zero (the uniform
+    ! lattice's arithmetic is then the same as without it).
+    if (present(gcor)) ws%corr = any(gcor /= 0.0_rk)
+    if (ws%corr) then
+      allocate (ws%gcor(2, n))
+      ws%gcor = gcor
+    else
+      allocate (ws%gcor(2, 1))
+      ws%gcor = 0.0_rk
+    end if
 
     do s = 1, nsteps
       istep = istep + 1

@@ -44,7 +44,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import solid
+from . import consistency, solid
 
 #: radius of the disc over which h is averaged, in local spacings
 H_SMOOTH_RADIUS = 2.0
@@ -163,7 +163,7 @@ def smoothed_spacing(lay: Layout, xc: np.ndarray, yc: np.ndarray, dloc: np.ndarr
 
 def graded_block(cfg: solid.SolidConfig, length: float, depth: float, d: float, fine_x: tuple, fine_depth: float,
                  levels: int = 0, band: int = 6, h_over_d: float = 1.2, fixed_layers: int = 3,
-                 fixed_sides: bool = True):
+                 fixed_sides: bool = True, correct: bool = True):
     """The graded target block under Y = 0, x in [-L/2, L/2]; returns (SolidState, local spacing (n,)).
 
     L and H are rounded to whole numbers of d as in the uniform block; the fine
@@ -171,6 +171,9 @@ def graded_block(cfg: solid.SolidConfig, length: float, depth: float, d: float, 
     and clipped to the block. levels = 0 picks ``auto_levels``. The nodes within
     fixed_layers of their own spacing of the bottom (and of the sides when
     fixed_sides) are held fixed (itype 0). Nodes are ordered by x, then y.
+    With correct (the default) the state carries the pair correction of erosion.consistency
+    (st.gcor), so that sum_j V_j grad W_ij vanishes at every node with a full kernel support,
+    and the nodes under the free surface keep their own sum.
     """
     nx, ny = max(int(round(length / d)), 1), max(int(round(depth / d)), 1)
     length, depth = nx * d, ny * d
@@ -199,6 +202,10 @@ def graded_block(cfg: solid.SolidConfig, length: float, depth: float, d: float, 
     st = solid.SolidState(x=np.stack([x, y]), v=np.zeros((2, n)), mass=cfg.rho0 * spacing**2,
                           rho=np.full(n, cfg.rho0), h=h_over_d * d * hbar, itype=np.where(fixed, 0, 1),
                           t_ref=cfg.t_ref)
+    if correct:
+        free = consistency.full_support(st.x, st.h, (-length / 2, length / 2, -depth, 0.0), cfg.skf)
+        top = consistency.full_support(st.x, st.h, (-length / 2, length / 2, -depth, np.inf), cfg.skf) & ~free
+        st.gcor[...] = consistency.pair_correction(st.x, st.h, st.mass / st.rho, free, cfg.skf, keep=top)
     return st, spacing
 
 

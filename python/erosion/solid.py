@@ -171,6 +171,7 @@ class SolidState:
     clock: np.ndarray = None   # [steps, time, dt of the last step]
     t_ref: float = 298.0
     damage: np.ndarray = None  # (n,) Johnson-Cook damage D (1: failed); stays 0 without a damage model
+    gcor: np.ndarray = None    # (2, n) the pair correction of a graded lattice (erosion.consistency); 0: none
 
     def __post_init__(self):
         dim, n = np.shape(self.x)
@@ -180,7 +181,7 @@ class SolidState:
             setattr(self, name, core.convert(np.asarray(getattr(self, name), dtype=float)))
         self.itype = np.ascontiguousarray(self.itype, dtype=np.intc)
         defaults = {"e": (n,), "p": (n,), "c": (n,), "tau": (4, n), "eps_p": (n,), "eps_rate": (n,),
-                    "dv": (dim, n), "drho": (n,), "de": (n,), "dtau": (4, n), "damage": (n,)}
+                    "dv": (dim, n), "drho": (n,), "de": (n,), "dtau": (4, n), "damage": (n,), "gcor": (2, n)}
         for name, shape in defaults.items():
             a = getattr(self, name)
             setattr(self, name, core.state_array(shape) if a is None else core.convert(np.asarray(a, float)))
@@ -246,6 +247,7 @@ def advance(cfg: SolidConfig, state: SolidState, nsteps: int, body: Body | None 
     for name in ("tau", "dtau"):
         core.require(name, getattr(s, name), (4, n))
     core.require("tcon", s.tcon, (3, n))
+    core.require("gcor", s.gcor, (2, n))
     core.require("itype", s.itype, (n,), dtype=np.intc)
     if box is None:
         box = (-np.inf, np.inf, -np.inf, np.inf)
@@ -265,7 +267,7 @@ def advance(cfg: SolidConfig, state: SolidState, nsteps: int, body: Body | None 
             body_mode=mode, pb=b.points, nbf=b.normals, corner=b.corners, hb=float(b.h), body_mass=float(b.mass),
             body_inertia=float(b.inertia), chi=float(b.chi), mu=float(b.mu), contact_model=int(b.model),
             contact_range=float(b.range),
-            bstate=b.state, dmg=s.damage, params=cfg.values(), hcols=len(HIST))
+            bstate=b.state, dmg=s.damage, gcor=s.gcor, params=cfg.values(), hcols=len(HIST))
     core.check(ierr, msg)
     return np.asarray(hist).T.copy()
 
