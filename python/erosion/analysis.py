@@ -121,6 +121,35 @@ def running_median(y: np.ndarray, half: int) -> np.ndarray:
     return out
 
 
+def fine_zone_x(x_initial: np.ndarray, spacing, d: float):
+    """(x0, x1): the x range of a graded target's finest cells on its initial lattice (their
+    nodes' x -+ d/2), or None for a uniform target (spacing None)."""
+    if spacing is None:
+        return None
+    fine = np.asarray(spacing) <= d * (1 + 1e-9)
+    return float(x_initial[0][fine].min() - d / 2), float(x_initial[0][fine].max() + d / 2)
+
+
+def crater_zone(xc: np.ndarray, zone) -> np.ndarray:
+    """Mask of the profile bins (centres xc) inside zone = (x0, x1) (all of them for None): the
+    crater measures of a graded target are read over its fine zone only (docs/definitions.md)."""
+    if zone is None:
+        return np.ones(np.shape(xc), dtype=bool)
+    return (xc >= zone[0]) & (xc <= zone[1])
+
+
+def target_crater(x: np.ndarray, body: np.ndarray, x_initial: np.ndarray, d: float, length: float, spacing=None,
+                  smooth: float = 0.0):
+    """The impact summary's crater: (xc, ys, measures, zone). The profile (crater_profile) spans
+    the target; the measures (crater_measures) are read over zone = fine_zone_x (a graded
+    target's finest cells; the whole target for a uniform one): a touch or a gap among the
+    coarse cells outside it, 10 to 20 um wide at the study's 2.5 um, is not the crater."""
+    xc, ys = crater_profile(x, body, d, -length / 2, length / 2, spacing=spacing, smooth=smooth)
+    zone = fine_zone_x(x_initial, spacing, d)
+    inz = crater_zone(xc, zone)
+    return xc, ys, crater_measures(xc[inz], ys[inz], d), zone
+
+
 def crater_measures(xc, ys, d: float, tol_frac: float = 0.25) -> dict:
     """Depth, length, area (per unit thickness), lips of a surface profile."""
     tol = tol_frac * d
@@ -250,8 +279,7 @@ def impact_summary(s, frames, hist) -> dict:
     body = removal.target_body(x, f["v"], itype, f.get("damage"), s.node_spacing,
                                removal.V_AWAY * s.case["impact"]["speed"])
     length = s.case["target"]["length_mm"] * 1e-3
-    xc, ys = crater_profile(x, body, s.d, -length / 2, length / 2, spacing=s.spacing, smooth=s.h)
-    m = crater_measures(xc, ys, s.d)
+    xc, ys, m, zone = target_crater(x, body, frames[0].fields["x"], s.d, length, spacing=s.spacing, smooth=s.h)
     bt = s.thickness
     removed = float(np.sum(f["mass"][~body]) * bt)
     from .solid import BODY as B
@@ -293,6 +321,9 @@ def impact_summary(s, frames, hist) -> dict:
         "max_plastic_strain": float(f["eps_p"].max()), "max_temperature": float(f["temperature"].max()),
         "_profile": (xc, ys),
     }
+    if zone is not None:  # graded: where the measures are read, and the touches outside it (coarse cells)
+        summary["fine_zone_x"] = list(zone)
+        summary["footprints_outside_fine_zone"] = sum(a < zone[0] or b > zone[1] for a, b, _, _ in feet)
     spans = [(e["t_from"], e["t_to"]) for e in hits] or [(e[2], e[3]) for e in feet]
     summary.update(removal.removal_summary(s, frames, hist, body, spans, direction))
     summary["mechanism"] = classify(summary)

@@ -205,6 +205,8 @@ def remeasure(folder, smooth_bins: int, floor: bool = False) -> dict:
         last = f["frames"][sorted(f["frames"])[-1]]
         x = np.ascontiguousarray(last["x"][:, :2].T)
         itype = last["itype"][:]
+        first = f["frames"][sorted(f["frames"])[0]]
+        x_initial = np.ascontiguousarray(first["x"][:, :2].T)
     c["output"]["gif"] = bool(c["output"].get("gif"))  # a sweep's run stores None (no figures)
     s = impact.setup(casemod.resolve(c))
     d = s.d
@@ -212,7 +214,8 @@ def remeasure(folder, smooth_bins: int, floor: bool = False) -> dict:
     body = analysis.main_body(x, itype, s.node_spacing)
     profile = analysis.floor_profile if floor else analysis.crater_profile
     xc, ys = profile(x, body, d, -length / 2, length / 2, spacing=s.spacing, smooth=smooth_bins * d)
-    return analysis.crater_measures(xc, ys, d)
+    inz = analysis.crater_zone(xc, analysis.fine_zone_x(x_initial, s.spacing, d))  # as the summary's
+    return analysis.crater_measures(xc[inz], ys[inz], d)
 
 
 def penetration(folder) -> float:
