@@ -67,7 +67,8 @@ module sph_solid
   !> Scratch of the solid rates, kept between steps of one advance call.
   type :: solid_work_t
     type(neighbour_list_t) :: nl
-    real(rk), allocatable :: kw(:, :)     !< (2, npairs): (dW/dr)/r and W of each pair (grad_i W = kw(1) (x_i - x_j))
+    real(rk), allocatable :: kw(:, :)     !< (2, npairs): (dW/dr)/r and W of each pair (grad_i W = kw(1) (x_i - x_j);
+                                          !< kw(1) includes the pair correction, when set)
     real(rk), allocatable :: lgrad(:, :)  !< (4, n): L11, L12, L21, L22 (L_ab = dv_a/dx_b)
     real(rk), allocatable :: normal(:, :) !< (2, n) outward surface normal, 0 inside (and 0 without want_normal)
     logical :: want_normal = .true.       !< compute the normals (only the contact uses them)
@@ -385,7 +386,7 @@ contains
     do b = 1, ws%nblk
       call pass2_block(ws%blo(b), ws%bhi(b), ws%bjmax(b), n, cfg, as_ni, wdp_inv, shape_inv, x, v, h, rho, mass, c, &
                        ws%sig, ws%rinv, ws%s2, ws%rart, ws%nl%start, ws%nl%nbr, ws%kw, ws%fpair, &
-                       ws%pool(2*ws%boff(b) + 1:2*ws%boff(b + 1)), ws%any_failed, ws%failed, p, ws%corr, ws%gcor)
+                       ws%pool(2*ws%boff(b) + 1:2*ws%boff(b + 1)), ws%any_failed, ws%failed, p)
     end do
     !$omp end do
     !$omp do schedule(static)
@@ -465,10 +466,10 @@ contains
           end if
           if (xsph) rsinv = 1.0_rk/(rho(i) + rho(j))
         end if
-        kw(1, k) = g
-        kw(2, k) = wk
         if (corr) g = g + wk*(dx(1)*(gcor(1, i) - gcor(1, j)) + dx(2)*(gcor(2, i) - gcor(2, j)))
         dw = g*dx
+        kw(1, k) = g
+        kw(2, k) = wk
         dvv = v(:, j) - vi
         ! L_ab += V_j (v_j - v_i)_a dW_b ; for j: V_i (v_j - v_i)_a dW_b as well
         vj = vol(j)
@@ -501,7 +502,7 @@ contains
   !> With anyf, a pair with a failed node (failed(i) or failed(j)) carries only
   !> the compressive parts max(p, 0) of both pressures, and the viscosity.
   subroutine pass2_block(ilo, ihi, jhi, n, cfg, as_ni, wdp_inv, shape_inv, x, v, h, rho, mass, c, sig, rinv, s2, &
-                         rart, start, nbr, kw, fpair, win, anyf, failed, p, corr, gcor)
+                         rart, start, nbr, kw, fpair, win, anyf, failed, p)
     integer, intent(in) :: ilo, ihi, jhi, n, as_ni
     type(solid_config_t), intent(in) :: cfg
     real(rk), intent(in) :: wdp_inv, shape_inv, x(2, n), v(2, n), h(n), rho(n), mass(n), c(n)
@@ -512,8 +513,6 @@ contains
     real(rk), intent(out) :: win(2, ilo:jhi)
     logical, intent(in) :: anyf, failed(n)
     real(rk), intent(in) :: p(n)
-    logical, intent(in) :: corr
-    real(rk), intent(in) :: gcor(2, *)
     integer :: i, j, k
     real(rk) :: dx(2), dw(2), dvv(2), vi(2), fi(2), fij(2), aij(3), fn, vr, rr, mh, rbar, hinv, muv, piv, pc
     logical :: broken
@@ -525,11 +524,7 @@ contains
       do k = start(i), start(i + 1) - 1
         j = nbr(k)
         dx = x(:, i) - x(:, j)
-        if (corr) then
-          dw = (kw(1, k) + kw(2, k)*(dx(1)*(gcor(1, i) - gcor(1, j)) + dx(2)*(gcor(2, i) - gcor(2, j))))*dx
-        else
-          dw = kw(1, k)*dx
-        end if
+        dw = kw(1, k)*dx
         dvv = v(:, j) - vi
         broken = .false.
         if (anyf) broken = failed(i) .or. failed(j)

@@ -35,9 +35,10 @@ moment sum_j V_j (x_j - x_i) (x) g_ij changes by at most 6.4e-4 over the crater,
 the jumps). Keeping the surface rows, rather than holding c = 0 there, is what keeps it
 that small at the surface (3.1e-3 with c = 0 under the surface).
 
-The core applies g_ij in the velocity gradient and in the momentum equation
-(the energy equation reuses the pair forces, so the internal work still cancels
-exactly); with all c_i zero it runs its uncorrected arithmetic unchanged.
+The core applies g_ij in the velocity gradient and in the momentum equation (its
+first pair pass computes g_ij and keeps it for the second; the energy equation
+reuses the pair forces, so the internal work still cancels exactly); with all c_i
+zero it runs its uncorrected arithmetic unchanged.
 """
 
 from __future__ import annotations
