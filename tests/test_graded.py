@@ -161,7 +161,7 @@ def plane_waves():
 @pytest.mark.slow
 def test_plane_wave_is_not_reflected_by_a_level_jump(plane_waves):
     """The graded run minus the uniform one above the jump: what the jump reflects, below 2 % of the
-    incident peak (measured 1.3 %). About 1 min."""
+    incident peak (measured 0.85 % with the pair correction, 1.27 % without). About 1 min."""
     (tg, vg), (tu, vu) = plane_waves
     incident = np.abs(vu[:, 0]).max()
     assert incident > 0.09

@@ -49,6 +49,7 @@ contains
     type(status_t) :: st
     real(rk), allocatable :: x(:, :), v(:, :), mass(:), rho(:), e(:), p(:), c(:), h(:), tau(:, :), eps_p(:), &
                              eps_rate(:), temp(:), dv(:, :), drho(:), de(:), dtau(:, :), tcon(:, :), hist(:, :)
+    real(rk), allocatable :: gcor(:, :)  ! the graded lattice's pair correction (gcor.dat; zeros without it)
     integer, allocatable :: itype(:)
     integer :: u, io, n, i, k, istep, nframe, ufr, uh
     real(rk) :: time, dt_prev, next_frame
@@ -141,7 +142,29 @@ contains
       de = 0.0_rk
       dtau = 0.0_rk
       tcon = -1.0_rk
+      call read_gcor()
     end subroutine read_target
+
+    !> gcor.dat (optional; a graded target's pair correction, erosion.consistency): per node
+    !> index, c_x, c_y. Without the file the correction is zero (the core's uncorrected sums).
+    subroutine read_gcor()
+      logical :: there
+      allocate (gcor(2, n))
+      gcor = 0.0_rk
+      inquire (file=dir//'gcor.dat', exist=there)
+      if (.not. there) return
+      open (newunit=u, file=dir//'gcor.dat', status='old', action='read', iostat=io, iomsg=msg)
+      if (io_failed()) return
+      do i = 1, n
+        read (u, *, iostat=io, iomsg=msg) k, gcor(:, i)
+        if (io /= 0) then
+          msg = 'gcor.dat: '//trim(msg)
+          call fail_io()
+          return
+        end if
+      end do
+      close (u)
+    end subroutine read_gcor
 
     !> body.dat: the boundary points of the body in its frame; the body's constants from &body, checked by the core.
     subroutine read_body()
@@ -195,7 +218,8 @@ contains
         if (max_steps > 0) k = min(k, max_steps - istep)
         if (k <= 0) exit
         call solid_advance(cfg, n, x, v, mass, rho, e, p, c, h, itype, tau, eps_p, eps_rate, temp, dv, drho, de, &
-                           dtau, tcon, b, istep, time, dt_prev, k, 0.0_rk, 1.0_rk, box, hist(:, 1:k), st)
+                           dtau, tcon, b, istep, time, dt_prev, k, 0.0_rk, 1.0_rk, box, hist(:, 1:k), st, &
+                           gcor=gcor)
         if (.not. status_ok(st)) then
           ierr = st%code
           msg = st%msg

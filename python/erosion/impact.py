@@ -453,6 +453,11 @@ def write_deck(case: dict, deck_dir) -> Path:
         vals = (st.x[0, i], st.x[1, i], st.v[0, i], st.v[1, i], st.mass[i], st.rho[i], st.e[i], st.h[i])
         lines.append(f"{i + 1} {int(st.itype[i])} " + " ".join(repr(float(a)) for a in vals))
     io.write_text(d / "target.dat", "\n".join(lines) + "\n")
+    if np.any(st.gcor):  # a graded target's pair correction (erosion.consistency)
+        io.write_text(d / "gcor.dat", "\n".join(f"{i + 1} {float(st.gcor[0, i])!r} {float(st.gcor[1, i])!r}"
+                                                for i in range(st.n)) + "\n")
+    else:
+        (d / "gcor.dat").unlink(missing_ok=True)  # none: not one left from an earlier deck
     lines = [f"{b.points.shape[1]:d}"]
     for k in range(b.points.shape[1]):
         lines.append(" ".join(repr(float(a)) for a in (*b.points[:, k], *b.normals[:, k])) + f" {int(b.corners[k])}")
