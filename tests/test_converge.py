@@ -151,6 +151,7 @@ def test_converge_runs_the_levels_writes_the_report_and_keeps_finished_levels(tm
                   "removed_mass", "penetration", "crater_depth_floor"):
             assert lv[k] is not None, k
         assert lv["crater_depth_floor"] >= lv["crater_depth"] - 1e-12  # the floor is never above the top
+        assert lv["footprints_outside_fine_zone"] is None  # a uniform target has no fine zone
         assert (tmp_path / "conv" / "cases").is_dir() and os.path.isfile(os.path.join(lv["folder"], "results.h5"))
         summ = json.loads(open(os.path.join(lv["folder"], "summary.json")).read())
         assert summ["rebound_speed"] == lv["rebound_speed"]

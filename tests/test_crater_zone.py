@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from erosion import analysis, lattice, solid
+from erosion import analysis, converge, lattice, solid
 
 CFG = solid.SolidConfig.from_material("ofhc-copper")
 D = 2.5e-6
@@ -50,3 +50,11 @@ def test_uniform_target_is_measured_over_its_whole_length():
     assert zone is None
     assert m == analysis.crater_measures(*analysis.crater_profile(st.x, body, d, -0.2e-3, 0.2e-3, smooth=1.2 * d), d)
     assert m["crater_depth"] == pytest.approx(2 * d)
+
+
+def test_converge_warns_of_a_level_whose_contact_left_the_fine_zone():
+    levels = [{"spacing_mm": 0.01, "footprints_outside_fine_zone": None},
+              {"spacing_mm": 0.0025, "footprints_outside_fine_zone": 0},
+              {"spacing_mm": 0.00125, "footprints_outside_fine_zone": 3}]
+    lines = converge.zone_warnings(levels)
+    assert len(lines) == 1 and "1.25 um" in lines[0] and "(3 footprint(s))" in lines[0]

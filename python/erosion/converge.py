@@ -248,6 +248,11 @@ def level_record(row: dict, folder) -> dict:
     except (OSError, KeyError) as exc:
         rec["crater_depth_single_bin"] = rec["lip_height_single_bin"] = rec["crater_depth_floor"] = None
         rec["remeasure_error"] = str(exc)
+    try:  # a graded level whose contact reached cells coarser than its spacing (docs/study.md)
+        summ = json.loads((Path(folder) / "summary.json").read_text())
+        rec["footprints_outside_fine_zone"] = summ.get("footprints_outside_fine_zone")
+    except (OSError, ValueError):
+        rec["footprints_outside_fine_zone"] = None
     try:
         rec["penetration"] = penetration(folder)
     except (OSError, KeyError) as exc:
@@ -268,6 +273,14 @@ def report(levels: list, tolerances: dict, formal_order: float = 1.0, max_order:
             quantities[k] = analyse(vals, d, tolerances.get(k), formal_order, max_order)
     return {"levels": levels, "quantities": quantities,
             "tolerances": tolerances, "formal_order": formal_order, "max_order": max_order}
+
+
+def zone_warnings(levels: list) -> list:
+    """A line per graded level whose particle touched the surface outside the fine zone: its crater is
+    read over the zone and what happened beyond it is not resolved at the level's spacing."""
+    return [f"warning: at {lv['spacing_mm'] * 1e3:.4g} um the particle touched the surface outside the fine zone "
+            f"({lv['footprints_outside_fine_zone']} footprint(s)); widen it (target.fine_from_mm, target.fine_to_mm)"
+            for lv in levels if lv.get("footprints_outside_fine_zone")]
 
 
 def format_line(k: str, q: dict) -> str:
@@ -431,6 +444,8 @@ def main(argv=None) -> int:
     for k, _, _ in QUANTITIES:
         if k in rep["quantities"]:
             print(format_line(k, rep["quantities"][k]))
+    for line in zone_warnings(levels):
+        print(line)
     print(f"results in {out / 'convergence.json'}")
     if len(done) < len(cases):
         return 1
