@@ -67,7 +67,8 @@ module sph_solid
   !> Scratch of the solid rates, kept between steps of one advance call.
   type :: solid_work_t
     type(neighbour_list_t) :: nl
-    real(rk), allocatable :: kw(:, :)     !< (2, npairs): (dW/dr)/r and W of each pair (grad_i W = kw(1) (x_i - x_j))
+    real(rk), allocatable :: kw(:, :)     !< (2, npairs): (dW/dr)/r and W of each pair (grad_i W = kw(1) (x_i - x_j);
+                                          !< kw(1) includes the pair correction, when set)
     real(rk), allocatable :: lgrad(:, :)  !< (4, n): L11, L12, L21, L22 (L_ab = dv_a/dx_b)
     real(rk), allocatable :: normal(:, :) !< (2, n) outward surface normal, 0 inside (and 0 without want_normal)
     logical :: want_normal = .true.       !< compute the normals (only the contact uses them)
@@ -90,6 +91,10 @@ module sph_solid
     real(rk), allocatable :: x2(:, :), v2(:, :) !< (2, n) x and v with y = 0, for the pair loops in 1D
     logical, allocatable :: failed(:)     !< (n) D >= 1 (set from the damage in solid_rates)
     logical :: any_failed = .false.
+    ! The pair correction of a graded lattice (python/erosion/consistency.py): grad_i W of a pair
+    ! gains W_ij ((x_i - x_j) . (gcor_i - gcor_j)) (x_i - x_j), radial and antisymmetric.
+    logical :: corr = .false.
+    real(rk), allocatable :: gcor(:, :)   !< (2, n), set by solid_advance when given and not all zero
   end type solid_work_t
 
   !> Blocks of the pair sums (results are the same for any thread count up to this)
@@ -321,7 +326,8 @@ contains
     do b = 1, ws%nblk
       call pass1_block(ws%blo(b), ws%bhi(b), ws%bjmax(b), n, cfg%skf, dim, cubic2d, cfg%xsph, ws%want_normal, &
                        x, v, h, ws%vol, &
-                       rho, mass, ws%nl%start, ws%nl%nbr, ws%kw, ws%pool(8*ws%boff(b) + 1:8*ws%boff(b + 1)))
+                       rho, mass, ws%nl%start, ws%nl%nbr, ws%kw, ws%pool(8*ws%boff(b) + 1:8*ws%boff(b + 1)), &
+                       ws%corr, ws%gcor)
     end do
     !$omp end do
     !$omp do schedule(static)
@@ -399,9 +405,10 @@ contains
   !> gradient (1:4), the colour gradient (5:6, if colour) and the XSPH velocity (7:8),
   !> those of i and of j both into the block's window win(:, ilo:jhi).
   subroutine pass1_block(ilo, ihi, jhi, n, skf, dim, cubic2d, xsph, colour, x, v, h, vol, rho, mass, start, nbr, &
-                         kw, win)
+                         kw, win, corr, gcor)
     integer, intent(in) :: ilo, ihi, jhi, n, skf, dim
-    logical, intent(in) :: cubic2d, xsph, colour
+    logical, intent(in) :: cubic2d, xsph, colour, corr
+    real(rk), intent(in) :: gcor(2, *)
     real(rk), intent(in) :: x(2, n), v(2, n), h(n), vol(n), rho(n), mass(n)
     integer, intent(in) :: start(n + 1), nbr(*)
     real(rk), intent(inout) :: kw(2, *)
@@ -459,6 +466,7 @@ contains
           end if
           if (xsph) rsinv = 1.0_rk/(rho(i) + rho(j))
         end if
+        if (corr) g = g + wk*(dx(1)*(gcor(1, i) - gcor(1, j)) + dx(2)*(gcor(2, i) - gcor(2, j)))
         dw = g*dx
         kw(1, k) = g
         kw(2, k) = wk
