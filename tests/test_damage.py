@@ -217,3 +217,31 @@ def test_the_damage_is_state_that_the_checkpoint_carries(tmp_path):
     r2.load_checkpoint()
     np.testing.assert_array_equal(s2.state.damage, s.state.damage)
     assert "damage" in s.state.arrays()
+
+
+@pytest.mark.parametrize("line, fragment", [
+    ("damage = 1", "solid: damage = 1: erosion-sph decks do not support damage (allowed: 0, none)"),
+    ("damage = 0, jc_d1 = 0.54", "solid: jc_d1: a damage constant, which erosion-sph decks do not use"),
+    ("jc_d5 = 1.12", "solid: jc_d5: a damage constant"),
+])
+def test_an_erosion_sph_deck_refuses_damage(tmp_path, erosion_sph, line, fragment):
+    """erosion-sph does not carry the damage: a deck asking for it, or setting a damage constant
+    that it would ignore, is an input error naming the key, before any output."""
+    import subprocess
+
+    from test_reliability import tiny_case
+
+    d = tmp_path / "deck"
+    nml = impact.write_deck(tiny_case(**{"numerics.max_steps": 10}), d)
+    text = nml.read_text()
+    assert "damage" not in text and "jc_d" not in text  # the Python side writes none
+    nml.write_text(text.replace("&solid\n", f"&solid\n  {line}\n", 1))
+    r = subprocess.run([str(erosion_sph), str(nml)], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 1, (r.stdout, r.stderr)
+    assert fragment in r.stderr, r.stderr
+    assert not (d / "frames.dat").exists()
+    # damage = 0 (none) alone is allowed and runs
+    nml.write_text(text.replace("&solid\n", "&solid\n  damage = 0\n", 1))
+    r = subprocess.run([str(erosion_sph), str(nml)], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert (d / "frames.dat").exists()

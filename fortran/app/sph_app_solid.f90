@@ -3,7 +3,9 @@
 !>
 !> Deck groups: &run (mode = 'solid', t_end, max_steps, n_frames, box), &solid
 !> (key = value items, the keys of the core's parameter table sph_solid_params,
-!> set and checked by name: sph_app_deck; an unknown key is an error) and &body (the rigid particle: mode, hb,
+!> set and checked by name: sph_app_deck; an unknown key is an error; damage
+!> other than 0 (none) and the damage constants jc_d1 .. jc_d5 are refused:
+!> decks do not carry the damage, deck_solid_param) and &body (the rigid particle: mode, hb,
 !> mass, inertia, chi, mu, model, xc, yc, vx, vy, theta, omega). Input files in
 !> the deck's directory: target.dat (n, then per node: index, itype, x, y,
 !> vx, vy, mass, rho, e, h) and body.dat (nb, then per boundary point: x, y,
@@ -16,8 +18,9 @@
 !> --post DIR` turns them into results.h5, summary.json and the figures.
 module sph_app_solid
   use sph_kinds, only: rk
-  use sph_status, only: status_t, status_ok
-  use sph_solid, only: solid_config_t
+  use sph_status, only: status_t, status_ok, status_set, SPH_ERR_INPUT
+  use sph_params, only: param_t, OP_SET
+  use sph_solid, only: solid_config_t, DAMAGE_NONE
   use sph_solid_params, only: solid_param
   use sph_app_deck, only: read_param_group
   use sph_contact, only: body_t, body_check, body_set_constants
@@ -85,7 +88,7 @@ contains
       call fail_io()
       return
     end if
-    call read_param_group(u, 'solid', solid_param, cfg, ierr, msg)
+    call read_param_group(u, 'solid', deck_solid_param, cfg, ierr, msg)
     if (ierr /= 0) then
       close (u)
       return
@@ -308,4 +311,29 @@ contains
       nframe = nframe + 1
     end subroutine write_frame
   end subroutine run_solid_deck
+
+  !> The solid's table as a deck sets it: solid_param, refusing a damage model other than
+  !> none and the damage constants (the program neither carries nor writes the damage: a
+  !> damage run is python -m erosion.run's, and a constant would be ignored).
+  subroutine deck_solid_param(i, p, st, found, cfg)
+    integer, intent(in) :: i
+    type(param_t), intent(inout) :: p
+    type(status_t), intent(inout) :: st
+    logical, intent(out) :: found
+    class(*), intent(inout), optional, target :: cfg
+    character(len=40) :: buf
+    call solid_param(i, p, st, found, cfg)
+    if (.not. (found .and. p%op == OP_SET .and. status_ok(st))) return
+    select case (trim(p%name))
+    case ('damage')
+      if (nint(p%value) /= DAMAGE_NONE) then
+        write (buf, '(i0)') nint(p%value)
+        call status_set(st, SPH_ERR_INPUT, 'solid: damage = '//trim(adjustl(buf))//': erosion-sph decks do not '// &
+                        'support damage (allowed: 0, none); run the case with python -m erosion.run')
+      end if
+    case ('jc_d1', 'jc_d2', 'jc_d3', 'jc_d4', 'jc_d5')
+      call status_set(st, SPH_ERR_INPUT, 'solid: '//trim(p%name)//': a damage constant, which erosion-sph '// &
+                      'decks do not use (they do not support damage): remove the key')
+    end select
+  end subroutine deck_solid_param
 end module sph_app_solid
