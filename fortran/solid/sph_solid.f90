@@ -4,6 +4,14 @@
 !> Per pair (i, j), with grad_i W_ij for x_i - x_j and the pair's mean h:
 !> * velocity gradient L_i^ab = sum_j m_j/rho_j (v_j^a - v_i^a) dW^b, and the
 !>   continuity equation drho_i/dt = -rho_i tr L_i (paper Eq. 1, first line);
+!>   with grad_corr, L_i B_i^-1 instead, B_i^cb = sum_j m_j/rho_j (x_j^c - x_i^c) dW^b
+!>   (Randles & Libersky 1996, Bonet & Lok 1999): exact for a linear velocity
+!>   field also where the kernel is cut by a free surface (the stress rate and
+!>   the density rate use it; the momentum equation is not changed);
+!> * with delta > 0, the density diffusion of delta-SPH (Molteni & Colagrossi
+!>   2009) added to drho_i/dt: delta c0 sum_j V_j h_ij 2 (rho_j - rho_i)
+!>   (x_j - x_i) . grad_i W / |x_j - x_i|^2 (zero for a uniform density, also
+!>   at a free surface; it damps the density's node-to-node noise);
 !> * momentum dv_i/dt = sum_j m_j A_ij . dW + f_i/m_i (paper Eq. 1) with
 !>   A_ij = (sigma_i + sigma_j)/(rho_i rho_j) (form 1, the paper's) or
 !>   sigma_i/rho_i^2 + sigma_j/rho_j^2 (form 2, Liu & Liu ch. 8), minus the
@@ -16,7 +24,10 @@
 !> * the colour-function gradient, whose direction is the outward surface
 !>   normal n_i of a target node used by the contact (paper Eq. 8).
 !> Particle types: itype > 0 material that moves; itype = 0 material held
-!> fixed (the boundary layers: v = 0, but rho, e, tau evolve).
+!> fixed (the boundary layers: v = 0, but rho, e, tau evolve); itype < 0
+!> material driven at its given velocity (a grip: v is kept as set, x moves
+!> with it; rho, e, tau evolve). The force on the held and driven nodes is
+!> the reaction.
 !> With damage (cfg%damage = DAMAGE_JOHNSON_COOK, sph_damage) a failed node
 !> (D >= 1) has p >= 0 and no deviator, and a pair with a failed node carries
 !> only the compressive pressures (no shear, no tension, no artificial stress)
@@ -50,6 +61,8 @@ module sph_solid
     real(rk) :: alpha = 1.0_rk, beta = 1.0_rk, etq = 0.1_rk
     logical :: art_stress = .false.
     real(rk) :: as_eps = 0.3_rk, as_n = 4.0_rk, as_dp = 0.0_rk !< GMS epsilon, exponent, spacing
+    logical :: grad_corr = .false.   !< velocity gradient by the corrected kernel gradient L B^-1 (Bonet & Lok 1999)
+    real(rk) :: delta = 0.0_rk       !< density diffusion of delta-SPH (Molteni & Colagrossi 2009); 0: none
     logical :: xsph = .false.        !< XSPH: particles move with v + eps sum_j 2 m_j/(rho_i+rho_j) (v_j-v_i) W_ij
     real(rk) :: xsph_eps = 0.5_rk
     integer :: eos = EOS_KIND_MG
@@ -77,6 +90,7 @@ module sph_solid
     real(rk), allocatable :: xsph(:, :)   !< (2, n) XSPH velocity correction
     real(rk), allocatable :: rinv(:)      !< (n) 1/rho of this evaluation
     real(rk), allocatable :: vol(:)       !< (n) m/rho of this evaluation
+    real(rk), allocatable :: ddiff(:)     !< (n) the density diffusion rate (delta > 0)
     real(rk), allocatable :: s2(:, :)     !< (3, n) sigma/rho^2 (momentum form 2)
     real(rk) :: wdp = 1.0_rk              !< W(as_dp) for the artificial stress
     real(rk) :: reaction(2) = 0.0_rk      !< sum of m a over the fixed nodes: the boundary's reaction
@@ -107,6 +121,7 @@ contains
       'solid: art_stress needs as_dp (the initial particle spacing) > 0')
     if (cfg%strength /= STRENGTH_ELASTIC .and. .not. cfg%cv > 0.0_rk) call status_set(st, SPH_ERR_INPUT, &
       'solid: cv must be > 0')
+    if (cfg%grad_corr .and. cfg%dim /= 2) call status_set(st, SPH_ERR_INPUT, 'solid: grad_corr needs dim = 2')
     if (cfg%damage /= DAMAGE_NONE .and. cfg%strength == STRENGTH_ELASTIC) call status_set(st, SPH_ERR_INPUT, &
       'solid: damage needs a plastic strength (strength 1 or 2)')
     if (cfg%damage /= DAMAGE_NONE .and. .not. (cfg%t_melt > cfg%t_ref .and. cfg%eps_rate_0 > 0.0_rk)) &
@@ -133,10 +148,11 @@ contains
     integer, intent(in) :: n, npairs
     if (allocated(ws%lgrad)) then
       if (size(ws%lgrad, 2) /= n) deallocate (ws%lgrad, ws%normal, ws%sig, ws%rart, ws%xsph, ws%rinv, ws%s2, ws%vol, &
-                                              ws%failed)
+                                              ws%failed, ws%ddiff)
     end if
     if (.not. allocated(ws%lgrad)) allocate (ws%lgrad(4, n), ws%normal(2, n), ws%sig(3, n), ws%rart(3, n), &
-                                              ws%xsph(2, n), ws%rinv(n), ws%s2(3, n), ws%vol(n), ws%failed(n))
+                                              ws%xsph(2, n), ws%rinv(n), ws%s2(3, n), ws%vol(n), ws%failed(n), &
+                                              ws%ddiff(n))
     if (allocated(ws%kw)) then
       if (size(ws%kw, 2) < npairs) deallocate (ws%kw, ws%fpair)
     end if
@@ -342,11 +358,31 @@ contains
       end do
     end do
     !$omp end do
+    if (cfg%grad_corr .or. cfg%delta > 0.0_rk) then
+      ! B_i and the density diffusion into the pool (the loop above ended every read of the
+      ! pass-1 sums), then L_i B_i^-1
+      !$omp do schedule(static)
+      do b = 1, ws%nblk
+        call extra_block(ws%blo(b), ws%bhi(b), ws%bjmax(b), n, x, h, rho, ws%vol, ws%nl%start, ws%nl%nbr, ws%kw, &
+                         ws%pool(5*ws%boff(b) + 1:5*ws%boff(b + 1)))
+      end do
+      !$omp end do
+      !$omp do schedule(static)
+      do bi = 1, ws%nblk
+        do i = ws%blo(bi), ws%bhi(bi)
+          call window_sum(ws, bi, i, 5, s8(1:5))
+          if (cfg%grad_corr) call correct_gradient(s8(1:4), ws%lgrad(:, i))
+          ws%ddiff(i) = cfg%delta*cfg%c0*s8(5)
+        end do
+      end do
+      !$omp end do
+    end if
 
     ! Per particle: density rate, EOS, stress rate, stress, artificial stress.
     !$omp do schedule(static)
     do i = 1, n
       drho(i) = -rho(i)*(ws%lgrad(1, i) + ws%lgrad(4, i))
+      if (cfg%delta > 0.0_rk) drho(i) = drho(i) + ws%ddiff(i)
       call solid_eos(cfg, rho(i), e(i), p(i), c(i))
       if (ws%any_failed) then
         if (ws%failed(i)) p(i) = max(p(i), 0.0_rk)  ! a failed node carries no tension
@@ -488,6 +524,52 @@ contains
       win(7:8, i) = win(7:8, i) + xi
     end do
   end subroutine pass1_block
+
+  !> The sums of the particles ilo..ihi of one block (and of their j) into its window
+  !> win(:, ilo:jhi), from the kernel gradients of pass 1: B_i^cb = sum_j V_j (x_j - x_i)^c
+  !> grad_i W^b (1:4 = 11, 12, 21, 22) and the density diffusion sum (5)
+  !> sum_j V_j h_ij 2 (rho_j - rho_i) (x_j - x_i) . grad_i W / |x_j - x_i|^2.
+  subroutine extra_block(ilo, ihi, jhi, n, x, h, rho, vol, start, nbr, kw, win)
+    integer, intent(in) :: ilo, ihi, jhi, n
+    real(rk), intent(in) :: x(2, n), h(n), rho(n), vol(n)
+    integer, intent(in) :: start(n + 1), nbr(*)
+    real(rk), intent(in) :: kw(2, *)
+    real(rk), intent(out) :: win(5, ilo:jhi)
+    integer :: i, j, k
+    real(rk) :: dx(2), bi(5), t(5)
+    win = 0.0_rk
+    do i = ilo, ihi
+      bi = 0.0_rk
+      do k = start(i), start(i + 1) - 1
+        j = nbr(k)
+        dx = x(:, j) - x(:, i)
+        ! (x_j - x_i) (x) grad_i W with grad_i W = -kw(1) dx, the same for j (with V_i);
+        ! (x_j - x_i) . grad_i W / r^2 = -kw(1); the diffusion of j has (rho_i - rho_j)
+        t(1:4) = -kw(1, k)*[dx(1)*dx(1), dx(1)*dx(2), dx(2)*dx(1), dx(2)*dx(2)]
+        t(5) = -kw(1, k)*(h(i) + h(j))*(rho(j) - rho(i))
+        bi = bi + vol(j)*t
+        win(1:4, j) = win(1:4, j) + vol(i)*t(1:4)
+        win(5, j) = win(5, j) - vol(i)*t(5)
+      end do
+      win(:, i) = win(:, i) + bi
+    end do
+  end subroutine extra_block
+
+  !> l (11, 12, 21, 22) times the inverse of b (the same order): the corrected gradient;
+  !> l unchanged where b is near singular (a node with too few neighbours to span 2D).
+  pure subroutine correct_gradient(b, l)
+    real(rk), intent(in) :: b(4)
+    real(rk), intent(inout) :: l(4)
+    real(rk) :: det, bi(4), l0(4)
+    det = b(1)*b(4) - b(2)*b(3)
+    if (.not. det > 1.0e-2_rk*max(b(1)*b(4), 1.0e-300_rk)) return
+    bi = [b(4), -b(2), -b(3), b(1)]/det
+    l0 = l
+    l(1) = l0(1)*bi(1) + l0(2)*bi(3)
+    l(2) = l0(1)*bi(2) + l0(2)*bi(4)
+    l(3) = l0(3)*bi(1) + l0(4)*bi(3)
+    l(4) = l0(3)*bi(2) + l0(4)*bi(4)
+  end subroutine correct_gradient
 
   !> Pass 2 over the particles ilo..ihi of one block: A_ij of each pair (kept
   !> for the energy) and the momentum sums into the block's window win(:, ilo:jhi).

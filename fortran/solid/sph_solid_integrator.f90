@@ -230,7 +230,8 @@ contains
     end do
   end subroutine solid_contact
 
-  !> Velocities to t_{n+1/2} (the fixed nodes held at rest) and vbar, the time-centred
+  !> Velocities to t_{n+1/2} (the fixed nodes held at rest, the driven ones at their given
+  !> velocity) and vbar, the time-centred
   !> velocity of the energy rate.
   subroutine solid_velocities(dim, n, itype, dtbar, dv, v, vbar)
     integer, intent(in) :: dim, n, itype(n)
@@ -243,6 +244,8 @@ contains
     do i = 1, n
       if (itype(i) > 0) then
         vnew(1:dim) = v(:, i) + dtbar*dv(:, i)
+      else if (itype(i) < 0) then
+        vnew(1:dim) = v(:, i)  ! a driven node keeps its given velocity
       else
         vnew(1:dim) = 0.0_rk
       end if
@@ -298,6 +301,8 @@ contains
           else
             x(:, i) = x(:, i) + dt*v(:, i)
           end if
+        else if (itype(i) < 0) then
+          x(:, i) = x(:, i) + dt*v(:, i)
         end if
         ekin = ekin + mass(i)*sum(v(:, i)**2)
         eint = eint + mass(i)*e(i)

@@ -78,6 +78,8 @@ contains
     case (33); call preal(p, st, 'jc_d3', c%jc_d3, -BIG, BIG, '[]')
     case (34); call preal(p, st, 'jc_d4', c%jc_d4, -BIG, BIG, '[]')
     case (35); call preal(p, st, 'jc_d5', c%jc_d5, -BIG, BIG, '[]')
+    case (36); call pbool(p, st, 'grad_corr', c%grad_corr)      ! corrected velocity gradient (Bonet & Lok 1999)
+    case (37); call preal(p, st, 'delta', c%delta, 0.0_rk, 1.0_rk, '[]')  ! delta-SPH density diffusion
     case default
       found = .false.
     end select
