@@ -121,7 +121,7 @@ def bar():
     n0 = core.threads()
     core.set_threads(1)  # 1320 nodes: a second thread gains little and suffers on a busy machine
     try:
-        return tensile.run_bar(d=0.05e-3)  # about 13,000 steps (8 s of CPU)
+        return tensile.run_bar(d=0.05e-3)  # about 9,800 steps (10 s of CPU)
     finally:
         core.set_threads(n0)
 
@@ -137,11 +137,11 @@ def test_tensile_bar_fails_in_the_neck(bar):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="at 0.05 mm the first node fails at the bar's free edge at a section strain "
-                   "of 0.44 against eps_f = 0.67 (ratio 0.66): the SPH neck is under a hydrostatic tension (mean "
-                   "kernel-averaged -p/sigma_eq about 2, plane strain 0.58-1) and strains most at its free edges "
-                   "(0.85 against 0.29 at the centre); a kernel-averaged pressure for the triaxiality gave 0.65; "
-                   "docs/damage.md")
+@pytest.mark.xfail(strict=False, reason="at 0.05 mm the section strain at the first failure is 0.60 against eps_f = "
+                   "1.02 at the section's triaxiality 0.91 (ratio 0.59; 0.95 at 0.1 mm, 0.43 at 0.025 mm): with the "
+                   "pressure noise removed (delta-SPH) and a driven grip the SPH neck localises into crossing shear "
+                   "bands a few nodes wide, and the first node fails at their crossing at eps_p 0.92 while the section "
+                   "has strained 0.60; the localisation narrows with the spacing (not converged); docs/damage.md")
 def test_section_strain_at_failure_is_eps_f_at_the_measured_triaxiality(bar):
     assert bar["ratio"] == pytest.approx(1.0, abs=0.10)
 

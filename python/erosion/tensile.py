@@ -1,11 +1,19 @@
 """A plane-strain tensile bar of copper pulled to failure (Johnson-Cook damage).
 
-The bar (width W, gauge length L, spacing d) has a shallow notch at mid
-length (one node column taken off each side over notch_rows rows) so that
-the neck forms there. The bottom grip (grip_rows rows) is held fixed; the
-top grip is pulled at a constant speed V (its velocity is set to (0, V)
-every `chunk` steps); the bar starts with the linear velocity ramp of a
+The bar (width W, gauge length L, spacing d) may have a shallow notch at mid
+length (one node column taken off each side over notch_rows rows); by default
+the neck is seeded by a band of warm_width at mid length warm_k warmer. The
+bottom grip (grip_rows rows) is held fixed; the top grip is pulled at a
+constant speed V: by default its nodes are driven (itype -1: they keep the
+velocity (0, V) and move with it, the core's grip), else (driven=False, the
+first version) their velocity is reset to (0, V) every `chunk` steps and they
+move freely in between. The bar starts with the linear velocity ramp of a
 uniform stretch so that no shock runs through it.
+
+The numerics of the bar (docs/damage.md, where each was measured): h = 1.5 d,
+the Gray-Monaghan-Swift artificial stress with epsilon 1.0 and the delta-SPH
+density diffusion (delta = 0.1); the first version's are h_factor=1.2,
+as_eps=0.3, delta=0.0, driven=False, warm_rows=4.
 
 At the first failure (a node of the gauge reaching D = 1) the run stops and
 reports, for the material section through that node (the nodes that started
@@ -28,7 +36,8 @@ from . import solid
 
 
 def bar_state(cfg: solid.SolidConfig, width: float, length: float, d: float, grip_rows: int, notch_rows: int,
-              speed: float, warm_rows: int = 0, warm_k: float = 0.0):
+              speed: float, warm_rows: int = 0, warm_k: float = 0.0, h_factor: float = 1.2,
+              driven: bool = False):
     nx = int(round(width / d))
     ny = int(round(length / d)) + 2 * grip_rows
     x = solid.lattice(-nx * d / 2, nx * d / 2, 0.0, ny * d, d)
@@ -38,23 +47,29 @@ def bar_state(cfg: solid.SolidConfig, width: float, length: float, d: float, gri
     notch = (np.abs(row - mid) < notch_rows / 2) & ((col == 0) | (col == nx - 1))
     x, col, row = x[:, ~notch], col[~notch], row[~notch]
     n = x.shape[1]
-    itype = np.where(row < grip_rows, 0, 1)
     top = row >= ny - grip_rows
+    itype = np.where(row < grip_rows, 0, np.where(top & driven, -1, 1))
     y0 = grip_rows * d
     span = (ny - 2 * grip_rows) * d
     v = np.zeros((2, n))
     v[1] = np.clip((x[1] - y0) / span, 0.0, 1.0) * speed
     st = solid.SolidState(x=x, v=v, mass=np.full(n, cfg.rho0 * d * d), rho=np.full(n, cfg.rho0),
-                          h=np.full(n, 1.2 * d), itype=itype, t_ref=cfg.t_ref)
+                          h=np.full(n, h_factor * d), itype=itype, t_ref=cfg.t_ref)
     st.temp[np.abs(row - mid) < warm_rows / 2] += warm_k
     return st, top, row, col, grip_rows, ny
 
 
 def run_bar(d: float = 0.05e-3, width: float = 1.0e-3, length: float = 3.0e-3, speed: float = 20.0,
-            grip_rows: int = 3, notch_rows: int = 0, warm_rows: int = 4, warm_k: float = 30.0, chunk: int = 10,
-            art_stress: bool = True, max_time: float = 3.0e-4, material: str = "ofhc-copper") -> dict:
-    cfg = solid.SolidConfig.from_material(material, damage=1, art_stress=art_stress, as_dp=d)
-    st, top, row, col, g, ny = bar_state(cfg, width, length, d, grip_rows, notch_rows, speed, warm_rows, warm_k)
+            grip_rows: int = 3, notch_rows: int = 0, warm_width: float = 0.2e-3, warm_k: float = 30.0,
+            chunk: int = 10, art_stress: bool = True, max_time: float = 3.0e-4, material: str = "ofhc-copper",
+            h_factor: float = 1.5, driven: bool = True, warm_rows: int | None = None, as_eps: float = 1.0,
+            delta: float = 0.1, **numerics) -> dict:
+    cfg = solid.SolidConfig.from_material(material, damage=1, art_stress=art_stress, as_dp=d, as_eps=as_eps,
+                                          delta=delta, **numerics)
+    if warm_rows is None:
+        warm_rows = max(1, int(round(warm_width / d)))
+    st, top, row, col, g, ny = bar_state(cfg, width, length, d, grip_rows, notch_rows, speed, warm_rows, warm_k,
+                                          h_factor, driven)
     gauge = (row >= g) & (row < ny - g)
     n = st.n
     w_eta = np.zeros(n)
@@ -63,7 +78,8 @@ def run_bar(d: float = 0.05e-3, width: float = 1.0e-3, length: float = 3.0e-3, s
     eps_prev = st.eps_p.copy()
     res = {"failed": False}
     while st.time < max_time:
-        st.v[:, top] = [[0.0], [speed]]
+        if not driven:
+            st.v[:, top] = [[0.0], [speed]]
         solid.advance(cfg, st, chunk)
         de = st.eps_p - eps_prev
         eps_prev = st.eps_p.copy()
