@@ -223,6 +223,7 @@ def test_the_damage_is_state_that_the_checkpoint_carries(tmp_path):
     ("damage = 1", "solid: damage = 1: erosion-sph decks do not support damage (allowed: 0, none)"),
     ("damage = 0, jc_d1 = 0.54", "solid: jc_d1: a damage constant, which erosion-sph decks do not use"),
     ("jc_d5 = 1.12", "solid: jc_d5: a damage constant"),
+    ("damage_href = 0.0", "solid: damage_href: a damage constant"),
 ])
 def test_an_erosion_sph_deck_refuses_damage(tmp_path, erosion_sph, line, fragment):
     """erosion-sph does not carry the damage: a deck asking for it, or setting a damage constant
@@ -245,3 +246,28 @@ def test_an_erosion_sph_deck_refuses_damage(tmp_path, erosion_sph, line, fragmen
     r = subprocess.run([str(erosion_sph), str(nml)], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stderr
     assert (d / "frames.dat").exists()
+
+
+def test_the_regularised_failure_strain_scales_with_the_smoothing_length():
+    """damage_href > 0: eps_f damage_href / h, so a node of h = damage_href / 2 collects half the damage
+    (before any failure the damage does not feed back on the flow)."""
+    runs = []
+    for href in (0.0, 2.4e-4):  # h = 1.2e-4
+        cfg = jc_damage_cfg(damage_href=href)
+        st = free_block(cfg, 1.0, nx=20, ny=6)
+        st.v[0] = 2.0e4 * (st.x[0] - st.x[0].mean())
+        solid.advance(cfg, st, 100)
+        runs.append(st.damage.copy())
+    assert runs[0].max() > 1e-3 and runs[0].max() < 1.0
+    np.testing.assert_allclose(runs[1], 0.5 * runs[0], rtol=1e-12, atol=1e-300)
+
+
+def test_the_damage_spacing_key():
+    with pytest.raises(case.CaseError, match="target.damage_spacing_mm = 0.1 is ignored with target.damage"):
+        case.apply_set(case.load("default"), "target.damage_spacing_mm", 0.1)  # ignored without damage
+    c = case.apply_set(case.load("default"), "target.damage", "johnson-cook")
+    c = case.apply_set(c, "target.damage_spacing_mm", 0.1)
+    c = case.apply_set(c, "target.spacing_mm", 0.2)
+    s = impact.setup(c)
+    assert s.cfg.damage_href == pytest.approx(0.1e-3 * 1.2, rel=1e-12)
+    assert impact.setup(case.load("default")).cfg.damage_href == 0.0

@@ -75,6 +75,9 @@ module sph_solid
     real(rk) :: cfl = 0.3_rk
     integer :: damage = DAMAGE_NONE
     real(rk) :: jc_d1 = 0.54_rk, jc_d2 = 4.89_rk, jc_d3 = -3.03_rk, jc_d4 = 0.014_rk, jc_d5 = 1.12_rk
+    !> > 0: the smoothing length at which eps_f holds as fitted; a node of smoothing length h fails at
+    !> eps_f damage_href / h (a fracture energy per unit band width, Hillerborg et al. 1976); 0: eps_f as it is
+    real(rk) :: damage_href = 0.0_rk
   end type solid_config_t
 
   !> Scratch of the solid rates, kept between steps of one advance call.

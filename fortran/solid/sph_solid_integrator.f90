@@ -10,7 +10,7 @@
 !> stress) brings tau back to the yield surface; the plastic strain, its rate
 !> and the temperature (plastic work, Taylor-Quinney factor) follow.
 !> With damage (cfg%damage = DAMAGE_JOHNSON_COOK) each plastic increment adds
-!> deps_p / eps_f to the damage D (sph_damage, at the pressure of this step's
+!> deps_p / eps_f to the damage D (with damage_href > 0: deps_p h / (eps_f damage_href)) (sph_damage, at the pressure of this step's
 !> rates and the returned von Mises stress); at D >= 1 the node has failed:
 !> D is held at 1, tau = 0 and the plastic strain stops growing.
 module sph_solid_integrator
@@ -101,7 +101,7 @@ contains
                                                      tcon, idxbuf, dv)
       call solid_velocities(dim, n, itype, dtbar, dv, v, vbar)
       call solid_energy_rate(cfg, n, mass, vbar, de, ws)
-      call solid_correct(cfg, n, nb, itype, dt, dtbar, box, ws, x, v, mass, rho, e, p, tau, eps_p, eps_rate, &
+      call solid_correct(cfg, n, nb, itype, dt, dtbar, box, ws, x, v, mass, rho, e, p, h, tau, eps_p, eps_rate, &
                          temp, drho, de, dtau, bsum, bbad, dmg)
       call body_advance(body, vb_min, om_min, dt, dtbar)
       time = time + dt
@@ -259,11 +259,11 @@ contains
   !> t_{n+1}; by fixed blocks of particles, the block sums of the history's energies
   !> (bsum(:, b) = sum m v^2, sum m e) and the first bad particle of each block for
   !> solid_check_state (bbad(1, b): non-finite, bbad(2, b): a moving node outside the box).
-  subroutine solid_correct(cfg, n, nb, itype, dt, dtbar, box, ws, x, v, mass, rho, e, p, tau, eps_p, eps_rate, &
+  subroutine solid_correct(cfg, n, nb, itype, dt, dtbar, box, ws, x, v, mass, rho, e, p, h, tau, eps_p, eps_rate, &
                            temp, drho, de, dtau, bsum, bbad, dmg)
     type(solid_config_t), intent(in) :: cfg
     integer, intent(in) :: n, nb, itype(n)
-    real(rk), intent(in) :: dt, dtbar, box(4), v(cfg%dim, n), mass(n), p(n), drho(n), de(n), dtau(4, n)
+    real(rk), intent(in) :: dt, dtbar, box(4), v(cfg%dim, n), mass(n), p(n), h(n), drho(n), de(n), dtau(4, n)
     type(solid_work_t), intent(in) :: ws
     real(rk), intent(inout) :: x(cfg%dim, n), rho(n), e(n), tau(4, n), eps_p(n), eps_rate(n), temp(n)
     real(rk), intent(out) :: bsum(2, nb)
@@ -290,7 +290,7 @@ contains
           eps_rate(i) = 0.0_rk
         else if (cfg%strength /= STRENGTH_ELASTIC) then
           if (dmgon) then
-            call plastic_correct(cfg, dtbar, rho(i), p(i), tau(:, i), eps_p(i), eps_rate(i), temp(i), dmg(i))
+            call plastic_correct(cfg, dtbar, rho(i), p(i), tau(:, i), eps_p(i), eps_rate(i), temp(i), dmg(i), h(i))
           else
             call plastic_correct(cfg, dtbar, rho(i), p(i), tau(:, i), eps_p(i), eps_rate(i), temp(i))
           end if
@@ -322,20 +322,23 @@ contains
   !> tau to the yield surface, the plastic strain and its rate, the damage increment (with
   !> dmg present: at this step's pressure p, from the rates' EOS, and the returned von Mises
   !> stress; at D >= 1 the node fails: D = 1, tau = 0) and the plastic heating.
-  subroutine plastic_correct(cfg, dtbar, rho, p, tau, eps_p, eps_rate, temp, dmg)
+  subroutine plastic_correct(cfg, dtbar, rho, p, tau, eps_p, eps_rate, temp, dmg, h)
     type(solid_config_t), intent(in) :: cfg
     real(rk), intent(in) :: dtbar, rho, p
     real(rk), intent(inout) :: tau(4), eps_p, eps_rate, temp
     real(rk), intent(inout), optional :: dmg
-    real(rk) :: sy, deps
+    real(rk), intent(in), optional :: h  !< the node's smoothing length (with dmg; used when cfg%damage_href > 0)
+    real(rk) :: sy, deps, dd
     sy = solid_yield_stress(cfg, eps_p, eps_rate, temp)
     call radial_return(tau(1), tau(2), tau(3), tau(4), sy, cfg%shear_modulus, deps)
     eps_p = eps_p + deps
     eps_rate = deps/dtbar
     if (present(dmg)) then
-      dmg = dmg + jc_damage_increment(deps, p, von_mises(tau(1), tau(2), tau(3), tau(4)), eps_rate, temp, &
-                                      cfg%jc_d1, cfg%jc_d2, cfg%jc_d3, cfg%jc_d4, cfg%jc_d5, cfg%t_ref, &
-                                      cfg%t_melt, cfg%eps_rate_0)
+      dd = jc_damage_increment(deps, p, von_mises(tau(1), tau(2), tau(3), tau(4)), eps_rate, temp, &
+                               cfg%jc_d1, cfg%jc_d2, cfg%jc_d3, cfg%jc_d4, cfg%jc_d5, cfg%t_ref, &
+                               cfg%t_melt, cfg%eps_rate_0)
+      if (cfg%damage_href > 0.0_rk) dd = dd*h/cfg%damage_href  ! eps_f damage_href / h
+      dmg = dmg + dd
       if (dmg >= 1.0_rk) then
         dmg = 1.0_rk
         tau = 0.0_rk

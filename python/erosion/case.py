@@ -72,6 +72,9 @@ SCHEMA = {
         "band_layers": (int, 6, (">= 2", lambda v: v >= 2), "graded: each level's band is more than this many "
                         "of its own spacings thick"),
         "damage": (str, "none", None, "none | johnson-cook (Johnson-Cook 1985 failure; docs/model.md)"),
+        "damage_spacing_mm": (float, 0.0, _NONNEG, "johnson-cook: the spacing at which eps_f holds as fitted; > 0 "
+                              "scales eps_f by it over each node's spacing (a fracture energy per band width, "
+                              "docs/damage.md); 0 = eps_f as fitted at every spacing"),
     },
     "numerics": {
         "kernel": (str, "cubic", None, "cubic | gauss | quintic"),
@@ -236,6 +239,7 @@ USED_WHEN = {
     "particle.vertices_mm": ("particle.shape", ("polygon",)),
     "particle.vertices_file": ("particle.shape", ("polygon",)),
     "numerics.art_stress_eps": ("numerics.art_stress", (True,)),
+    "target.damage_spacing_mm": ("target.damage", ("johnson-cook",)),
     "numerics.xsph_eps": ("numerics.xsph", (True,)),
 }
 

@@ -72,7 +72,8 @@ def setup(case: dict) -> ImpactSetup:
                                               form=nu["form"], alpha=nu["alpha"], beta=nu["beta"], etq=nu["etq"],
                                               art_stress=nu["art_stress"], as_eps=nu["art_stress_eps"], as_dp=d,
                                               xsph=nu["xsph"], xsph_eps=nu["xsph_eps"],
-                                              cfl=nu["cfl"], strength=strength, damage=damage)
+                                              cfl=nu["cfl"], strength=strength, damage=damage,
+                                              damage_href=t.get("damage_spacing_mm", 0.0) * MM * t["h_factor"])
     except ValueError as exc:
         raise CaseError(f"target.damage = {t['damage']!r}: {exc}") from None
     length, depth = t["length_mm"] * MM, t["depth_mm"] * MM
@@ -463,7 +464,8 @@ def write_deck(case: dict, deck_dir) -> Path:
     if s.cfg.damage:
         raise CaseError("--deck: target.damage = 'johnson-cook' is not supported by erosion-sph decks yet "
                         "(run the case with python -m erosion.run)")
-    cfg = {k: v for k, v in s.cfg.as_dict().items() if k != "dim" and k != "damage" and k not in solid.DAMAGE_KEYS}
+    cfg = {k: v for k, v in s.cfg.as_dict().items()
+           if k not in ("dim", "damage", "damage_href") and k not in solid.DAMAGE_KEYS}
     body = {"bmode": int(b.mode), "hb": b.h, "mass_b": b.mass, "inertia": b.inertia, "chi": b.chi, "mu": b.mu,
             "model": int(b.model),
             **{k: b.state[getattr(solid.BODY, k)] for k in ("xc", "yc", "vx", "vy", "theta", "omega")}}
