@@ -121,9 +121,10 @@ def run_bar(d: float = 0.05e-3, width: float = 1.0e-3, length: float = 3.0e-3, s
     return res
 
 
-if __name__ == "__main__":  # python -m erosion.tensile [d_mm]
+if __name__ == "__main__":  # python -m erosion.tensile [d_mm [JSON of run_bar's keywords]]
     import json
     import sys
 
     d_mm = float(sys.argv[1]) if len(sys.argv) > 1 else 0.05
-    print(json.dumps(run_bar(d=d_mm * 1e-3), indent=1))
+    kw = json.loads(sys.argv[2]) if len(sys.argv) > 2 else {}
+    print(json.dumps(run_bar(d=d_mm * 1e-3, **kw), indent=1))
