@@ -121,7 +121,7 @@ def bar():
     n0 = core.threads()
     core.set_threads(1)  # 1320 nodes: a second thread gains little and suffers on a busy machine
     try:
-        return tensile.run_bar(d=0.05e-3)  # about 9,800 steps (10 s of CPU)
+        return tensile.run_bar(d=0.05e-3, probe_times=(3.0e-5,))  # about 9,800 steps (10 s of CPU)
     finally:
         core.set_threads(n0)
 
@@ -134,6 +134,11 @@ def test_tensile_bar_fails_in_the_neck(bar):
     assert abs(bar["failed_row"] - bar["mid_row"]) <= 4
     # the section has thinned: a neck
     assert bar["section_width"] < 0.85 * bar["section_width0"]
+    # the probe at 30 us, before the failure: the neck and its largest strain were still growing
+    (probe,) = bar["probes"]
+    assert probe["time"] < bar["time"]
+    assert 0.0 < probe["peak_section_strain"] < bar["section_strain"]
+    assert 0.0 < probe["max_eps_p_mid"] < bar["failed_eps_p"]
 
 
 @pytest.mark.slow

@@ -59,11 +59,20 @@ def bar_state(cfg: solid.SolidConfig, width: float, length: float, d: float, gri
     return st, top, row, col, grip_rows, ny
 
 
+def section_width(x: np.ndarray, sec: np.ndarray) -> float:
+    """The width of a material section (its nodes' span times n / (n - 1))."""
+    ns = int(sec.sum())
+    return float(x[0][sec].max() - x[0][sec].min()) * ns / (ns - 1)
+
+
 def run_bar(d: float = 0.05e-3, width: float = 1.0e-3, length: float = 3.0e-3, speed: float = 20.0,
             grip_rows: int = 3, notch_rows: int = 0, warm_width: float = 0.2e-3, warm_k: float = 30.0,
             chunk: int = 10, art_stress: bool = True, max_time: float = 3.0e-4, material: str = "ofhc-copper",
             h_factor: float = 1.5, driven: bool = True, warm_rows: int | None = None, as_eps: float = 1.0,
-            delta: float = 0.1, **numerics) -> dict:
+            delta: float = 0.1, probe_times: tuple = (), **numerics) -> dict:
+    """The bar to its first failure (or max_time). probe_times: at each (s), before the failure, the
+    largest section strain of the gauge and the largest plastic strain within 0.5 mm of mid length
+    (res["probes"])."""
     cfg = solid.SolidConfig.from_material(material, damage=1, art_stress=art_stress, as_dp=d, as_eps=as_eps,
                                           delta=delta, **numerics)
     if warm_rows is None:
@@ -76,7 +85,9 @@ def run_bar(d: float = 0.05e-3, width: float = 1.0e-3, length: float = 3.0e-3, s
     w_rate = np.zeros(n)
     w_temp = np.zeros(n)
     eps_prev = st.eps_p.copy()
-    res = {"failed": False}
+    res = {"failed": False, "probes": []}
+    probes = sorted(probe_times)
+    mid_zone = np.abs((row - (ny - 1) / 2) * d) < 0.5e-3
     while st.time < max_time:
         if not driven:
             st.v[:, top] = [[0.0], [speed]]
@@ -92,15 +103,20 @@ def run_bar(d: float = 0.05e-3, width: float = 1.0e-3, length: float = 3.0e-3, s
         if np.any(hit):
             res["failed"] = True
             break
+        while probes and st.time >= probes[0]:
+            probes.pop(0)
+            strains = [2.0 / np.sqrt(3.0) * np.log(int((row == r).sum()) * d / section_width(st.x, row == r))
+                       for r in range(g, ny - g)]
+            res["probes"].append({"time": st.time, "peak_section_strain": float(max(strains)),
+                                  "max_eps_p_mid": float(st.eps_p[mid_zone].max())})
     res.update(time=st.time, steps=st.step, n_nodes=n, elongation=st.x[1][top].mean() - (ny - g + (g - 1) / 2) * d
                - 0.5 * d)
     if not res["failed"]:
         return res
     i = int(np.flatnonzero(hit)[np.argmax(st.eps_p[hit])])
     sec = row == row[i]
-    span = float(st.x[0][sec].max() - st.x[0][sec].min())
     ns = int(sec.sum())
-    w_now = span * ns / (ns - 1)
+    w_now = section_width(st.x, sec)
     w0 = ns * d
     wsum = st.eps_p[sec].sum()
     eta_bar = float(w_eta[sec].sum() / wsum)
