@@ -22,19 +22,10 @@ from erosion.io import checkpoint
 from erosion.impact import driver as impact
 from erosion import run as runmod
 
+from builders import tiny_case
+
 RESULTS = ("results.h5", "results.xdmf", "summary.json", "crater_profile.png", "study.json", "sweep.csv",
            "deck.nml", "target.dat")
-
-
-def tiny_case(**sets):
-    """A 1 mm square on a 4 mm x 1.5 mm block at 0.1 mm (about 600 nodes)."""
-    c = case.load("default")
-    base = {"particle.shape": "square", "particle.side_mm": 1.0, "target.length_mm": 4.0,
-            "target.depth_mm": 1.5, "target.spacing_mm": 0.1, "impact.x_mm": 0.0, "output.gif": False,
-            "numerics.t_end": 2.0e-5}
-    for k, v in {**base, **sets}.items():
-        c = case.apply_set(c, k, v)
-    return c
 
 
 def no_results(d):

@@ -1,4 +1,4 @@
-"""The pair correction of the graded lattice (erosion.consistency): sum_j V_j g_ij = 0 with full support."""
+"""The pair correction of the graded lattice (erosion.model.consistency): sum_j V_j g_ij = 0 with full support."""
 
 import numpy as np
 import pytest

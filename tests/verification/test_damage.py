@@ -124,7 +124,7 @@ def bar():
     n0 = core.threads()
     core.set_threads(1)  # 1320 nodes: a second thread gains little and suffers on a busy machine
     try:
-        return tensile.run_bar(d=0.05e-3)  # about 13,000 steps (8 s of CPU)
+        return tensile.run_bar(d=0.05e-3, probe_times=(3.0e-5,))  # about 9,800 steps (10 s of CPU)
     finally:
         core.set_threads(n0)
 
@@ -137,14 +137,19 @@ def test_tensile_bar_fails_in_the_neck(bar):
     assert abs(bar["failed_row"] - bar["mid_row"]) <= 4
     # the section has thinned: a neck
     assert bar["section_width"] < 0.85 * bar["section_width0"]
+    # the probe at 30 us, before the failure: the neck and its largest strain were still growing
+    (probe,) = bar["probes"]
+    assert probe["time"] < bar["time"]
+    assert 0.0 < probe["peak_section_strain"] < bar["section_strain"]
+    assert 0.0 < probe["max_eps_p_mid"] < bar["failed_eps_p"]
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="at 0.05 mm the first node fails at the bar's free edge at a section strain "
-                   "of 0.44 against eps_f = 0.67 (ratio 0.66): the SPH neck is under a hydrostatic tension (mean "
-                   "kernel-averaged -p/sigma_eq about 2, plane strain 0.58-1) and strains most at its free edges "
-                   "(0.85 against 0.29 at the centre); a kernel-averaged pressure for the triaxiality gave 0.65; "
-                   "docs/damage.md")
+@pytest.mark.xfail(strict=False, reason="at 0.05 mm the section strain at the first failure is 0.60 against eps_f = "
+                   "1.02 at the section's triaxiality 0.91 (ratio 0.59; 0.95 at 0.1 mm, 0.43 at 0.025 mm): with the "
+                   "pressure noise removed (delta-SPH) and a driven grip the SPH neck localises into crossing shear "
+                   "bands a few nodes wide, and the first node fails at their crossing at eps_p 0.92 while the section "
+                   "has strained 0.60; the localisation narrows with the spacing (not converged); docs/damage.md")
 def test_section_strain_at_failure_is_eps_f_at_the_measured_triaxiality(bar):
     assert bar["ratio"] == pytest.approx(1.0, abs=0.10)
 
@@ -179,7 +184,7 @@ def test_impact_with_damage_writes_the_damage_and_keeps_the_energy_balance(tmp_p
 
     import h5py
 
-    from test_impact import small_case
+    from builders import small_case
 
     # a 1 mm rhombus with the default case's positive rake, fast, into the less ductile 6061-T6: it cuts
     c = small_case(**{"particle.shape": "rhombus", "target.material": "al6061-t6", "target.damage": "johnson-cook",
@@ -208,7 +213,7 @@ def test_impact_with_damage_writes_the_damage_and_keeps_the_energy_balance(tmp_p
 
 
 def test_the_damage_is_state_that_the_checkpoint_carries(tmp_path):
-    from test_impact import small_case
+    from builders import small_case
 
     c = small_case(**{"target.damage": "johnson-cook"})
     s = impact.setup(c)
@@ -220,3 +225,57 @@ def test_the_damage_is_state_that_the_checkpoint_carries(tmp_path):
     r2.load_checkpoint()
     np.testing.assert_array_equal(s2.state.damage, s.state.damage)
     assert "damage" in s.state.arrays()
+
+
+@pytest.mark.parametrize("line, fragment", [
+    ("damage = 1", "solid: damage = 1: erosion-sph decks do not support damage (allowed: 0, none)"),
+    ("damage = 0, jc_d1 = 0.54", "solid: jc_d1: a damage constant, which erosion-sph decks do not use"),
+    ("jc_d5 = 1.12", "solid: jc_d5: a damage constant"),
+    ("damage_href = 0.0", "solid: damage_href: a damage constant"),
+])
+def test_an_erosion_sph_deck_refuses_damage(tmp_path, erosion_sph, line, fragment):
+    """erosion-sph does not carry the damage: a deck asking for it, or setting a damage constant
+    that it would ignore, is an input error naming the key, before any output."""
+    import subprocess
+
+    from builders import tiny_case
+
+    d = tmp_path / "deck"
+    nml = impact.write_deck(tiny_case(**{"numerics.max_steps": 10}), d)
+    text = nml.read_text()
+    assert "damage" not in text and "jc_d" not in text  # the Python side writes none
+    nml.write_text(text.replace("&solid\n", f"&solid\n  {line}\n", 1))
+    r = subprocess.run([str(erosion_sph), str(nml)], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 1, (r.stdout, r.stderr)
+    assert fragment in r.stderr, r.stderr
+    assert not (d / "frames.dat").exists()
+    # damage = 0 (none) alone is allowed and runs
+    nml.write_text(text.replace("&solid\n", "&solid\n  damage = 0\n", 1))
+    r = subprocess.run([str(erosion_sph), str(nml)], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert (d / "frames.dat").exists()
+
+
+def test_the_regularised_failure_strain_scales_with_the_smoothing_length():
+    """damage_href > 0: eps_f damage_href / h, so a node of h = damage_href / 2 collects half the damage
+    (before any failure the damage does not feed back on the flow)."""
+    runs = []
+    for href in (0.0, 2.4e-4):  # h = 1.2e-4
+        cfg = jc_damage_cfg(damage_href=href)
+        st = free_block(cfg, 1.0, nx=20, ny=6)
+        st.v[0] = 2.0e4 * (st.x[0] - st.x[0].mean())
+        solid.advance(cfg, st, 100)
+        runs.append(st.damage.copy())
+    assert runs[0].max() > 1e-3 and runs[0].max() < 1.0
+    np.testing.assert_allclose(runs[1], 0.5 * runs[0], rtol=1e-12, atol=1e-300)
+
+
+def test_the_damage_spacing_key():
+    with pytest.raises(case.CaseError, match="target.damage_spacing_mm = 0.1 is ignored with target.damage"):
+        case.apply_set(case.load("default"), "target.damage_spacing_mm", 0.1)  # ignored without damage
+    c = case.apply_set(case.load("default"), "target.damage", "johnson-cook")
+    c = case.apply_set(c, "target.damage_spacing_mm", 0.1)
+    c = case.apply_set(c, "target.spacing_mm", 0.2)
+    s = impact.setup(c)
+    assert s.cfg.damage_href == pytest.approx(0.1e-3 * 1.2, rel=1e-12)
+    assert impact.setup(case.load("default")).cfg.damage_href == 0.0

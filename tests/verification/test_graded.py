@@ -214,7 +214,7 @@ def test_uniform_prestress_stays_uniform_on_the_uniform_lattice():
 
 
 def test_uniform_prestress_stays_uniform_across_the_level_jumps():
-    """With the pair correction (erosion.consistency) the graded block keeps the pre-stress to
+    """With the pair correction (erosion.model.consistency) the graded block keeps the pre-stress to
     round-off (measured 1e-13, as the uniform lattice); without it the pressure deviates by 0.25 p0."""
     assert _patch_test(graded=True) < 1e-3
     assert _patch_test(graded=True, correct=False) > 0.1  # the jumps do push without the correction

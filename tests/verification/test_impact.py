@@ -10,17 +10,7 @@ from erosion import case
 from erosion.impact import driver as impact
 from erosion.model import solid
 
-
-def small_case(**sets):
-    """A quick impact: a 1 mm square on a small copper block at 0.1 mm spacing."""
-    c = case.load("default")
-    base = {"particle.shape": "square", "particle.side_mm": 1.0, "target.length_mm": 6.0,
-            "target.depth_mm": 2.5, "target.spacing_mm": 0.1, "impact.speed": 85.0, "impact.x_mm": 0.0,
-            "output.gif": False, "numerics.t_end": 1.5e-4}
-    base.update(sets)
-    for k, v in base.items():
-        c = case.apply_set(c, k, v)
-    return c
+from builders import small_case
 
 
 def run(c, tmp_path):

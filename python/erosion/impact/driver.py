@@ -78,7 +78,8 @@ def setup(case: dict) -> ImpactSetup:
                                               form=nu["form"], alpha=nu["alpha"], beta=nu["beta"], etq=nu["etq"],
                                               art_stress=nu["art_stress"], as_eps=nu["art_stress_eps"], as_dp=d,
                                               xsph=nu["xsph"], xsph_eps=nu["xsph_eps"],
-                                              cfl=nu["cfl"], strength=strength, damage=damage)
+                                              cfl=nu["cfl"], strength=strength, damage=damage,
+                                              damage_href=t.get("damage_spacing_mm", 0.0) * MM * t["h_factor"])
     except ValueError as exc:
         raise CaseError(f"target.damage = {t['damage']!r}: {exc}") from None
     length, depth = t["length_mm"] * MM, t["depth_mm"] * MM
@@ -459,7 +460,7 @@ def write_deck(case: dict, deck_dir) -> Path:
         vals = (st.x[0, i], st.x[1, i], st.v[0, i], st.v[1, i], st.mass[i], st.rho[i], st.e[i], st.h[i])
         lines.append(f"{i + 1} {int(st.itype[i])} " + " ".join(repr(float(a)) for a in vals))
     io.write_text(d / "target.dat", "\n".join(lines) + "\n")
-    if np.any(st.gcor):  # a graded target's pair correction (erosion.consistency)
+    if np.any(st.gcor):  # a graded target's pair correction (erosion.model.consistency)
         io.write_text(d / "gcor.dat", "\n".join(f"{i + 1} {float(st.gcor[0, i])!r} {float(st.gcor[1, i])!r}"
                                                 for i in range(st.n)) + "\n")
     else:
@@ -474,7 +475,8 @@ def write_deck(case: dict, deck_dir) -> Path:
     if s.cfg.damage:
         raise CaseError("--deck: target.damage = 'johnson-cook' is not supported by erosion-sph decks yet "
                         "(run the case with python -m erosion.run)")
-    cfg = {k: v for k, v in s.cfg.as_dict().items() if k != "dim" and k != "damage" and k not in solid.DAMAGE_KEYS}
+    cfg = {k: v for k, v in s.cfg.as_dict().items()
+           if k not in ("dim", "damage", "damage_href") and k not in solid.DAMAGE_KEYS}
     body = {"bmode": int(b.mode), "hb": b.h, "mass_b": b.mass, "inertia": b.inertia, "chi": b.chi, "mu": b.mu,
             "model": int(b.model),
             **{k: b.state[getattr(solid.BODY, k)] for k in ("xc", "yc", "vx", "vy", "theta", "omega")}}

@@ -171,7 +171,7 @@ def graded_block(cfg: solid.SolidConfig, length: float, depth: float, d: float, 
     and clipped to the block. levels = 0 picks ``auto_levels``. The nodes within
     fixed_layers of their own spacing of the bottom (and of the sides when
     fixed_sides) are held fixed (itype 0). Nodes are ordered by x, then y.
-    With correct (the default) the state carries the pair correction of erosion.consistency
+    With correct (the default) the state carries the pair correction of erosion.model.consistency
     (st.gcor), so that sum_j V_j grad W_ij vanishes at every node with a full kernel support,
     and the nodes under the free surface keep their own sum.
     """

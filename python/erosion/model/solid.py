@@ -173,7 +173,7 @@ class SolidState:
     clock: np.ndarray = None   # [steps, time, dt of the last step]
     t_ref: float = 298.0
     damage: np.ndarray = None  # (n,) Johnson-Cook damage D (1: failed); stays 0 without a damage model
-    gcor: np.ndarray = None    # (2, n) the pair correction of a graded lattice (erosion.consistency); 0: none
+    gcor: np.ndarray = None    # (2, n) the pair correction of a graded lattice (erosion.model.consistency); 0: none
 
     def __post_init__(self):
         dim, n = np.shape(self.x)

@@ -1,11 +1,19 @@
 """A plane-strain tensile bar of copper pulled to failure (Johnson-Cook damage).
 
-The bar (width W, gauge length L, spacing d) has a shallow notch at mid
-length (one node column taken off each side over notch_rows rows) so that
-the neck forms there. The bottom grip (grip_rows rows) is held fixed; the
-top grip is pulled at a constant speed V (its velocity is set to (0, V)
-every `chunk` steps); the bar starts with the linear velocity ramp of a
+The bar (width W, gauge length L, spacing d) may have a shallow notch at mid
+length (one node column taken off each side over notch_rows rows); by default
+the neck is seeded by a band of warm_width at mid length warm_k warmer. The
+bottom grip (grip_rows rows) is held fixed; the top grip is pulled at a
+constant speed V: by default its nodes are driven (itype -1: they keep the
+velocity (0, V) and move with it, the core's grip), else (driven=False, the
+first version) their velocity is reset to (0, V) every `chunk` steps and they
+move freely in between. The bar starts with the linear velocity ramp of a
 uniform stretch so that no shock runs through it.
+
+The numerics of the bar (docs/damage.md, where each was measured): h = 1.5 d,
+the Gray-Monaghan-Swift artificial stress with epsilon 1.0 and the delta-SPH
+density diffusion (delta = 0.1); the first version's are h_factor=1.2,
+as_eps=0.3, delta=0.0, driven=False, warm_rows=4.
 
 At the first failure (a node of the gauge reaching D = 1) the run stops and
 reports, for the material section through that node (the nodes that started
@@ -28,7 +36,8 @@ from ...model import solid
 
 
 def bar_state(cfg: solid.SolidConfig, width: float, length: float, d: float, grip_rows: int, notch_rows: int,
-              speed: float, warm_rows: int = 0, warm_k: float = 0.0):
+              speed: float, warm_rows: int = 0, warm_k: float = 0.0, h_factor: float = 1.2,
+              driven: bool = False):
     nx = int(round(width / d))
     ny = int(round(length / d)) + 2 * grip_rows
     x = solid.lattice(-nx * d / 2, nx * d / 2, 0.0, ny * d, d)
@@ -38,32 +47,50 @@ def bar_state(cfg: solid.SolidConfig, width: float, length: float, d: float, gri
     notch = (np.abs(row - mid) < notch_rows / 2) & ((col == 0) | (col == nx - 1))
     x, col, row = x[:, ~notch], col[~notch], row[~notch]
     n = x.shape[1]
-    itype = np.where(row < grip_rows, 0, 1)
     top = row >= ny - grip_rows
+    itype = np.where(row < grip_rows, 0, np.where(top & driven, -1, 1))
     y0 = grip_rows * d
     span = (ny - 2 * grip_rows) * d
     v = np.zeros((2, n))
     v[1] = np.clip((x[1] - y0) / span, 0.0, 1.0) * speed
     st = solid.SolidState(x=x, v=v, mass=np.full(n, cfg.rho0 * d * d), rho=np.full(n, cfg.rho0),
-                          h=np.full(n, 1.2 * d), itype=itype, t_ref=cfg.t_ref)
+                          h=np.full(n, h_factor * d), itype=itype, t_ref=cfg.t_ref)
     st.temp[np.abs(row - mid) < warm_rows / 2] += warm_k
     return st, top, row, col, grip_rows, ny
 
 
+def section_width(x: np.ndarray, sec: np.ndarray) -> float:
+    """The width of a material section (its nodes' span times n / (n - 1))."""
+    ns = int(sec.sum())
+    return float(x[0][sec].max() - x[0][sec].min()) * ns / (ns - 1)
+
+
 def run_bar(d: float = 0.05e-3, width: float = 1.0e-3, length: float = 3.0e-3, speed: float = 20.0,
-            grip_rows: int = 3, notch_rows: int = 0, warm_rows: int = 4, warm_k: float = 30.0, chunk: int = 10,
-            art_stress: bool = True, max_time: float = 3.0e-4, material: str = "ofhc-copper") -> dict:
-    cfg = solid.SolidConfig.from_material(material, damage=1, art_stress=art_stress, as_dp=d)
-    st, top, row, col, g, ny = bar_state(cfg, width, length, d, grip_rows, notch_rows, speed, warm_rows, warm_k)
+            grip_rows: int = 3, notch_rows: int = 0, warm_width: float = 0.2e-3, warm_k: float = 30.0,
+            chunk: int = 10, art_stress: bool = True, max_time: float = 3.0e-4, material: str = "ofhc-copper",
+            h_factor: float = 1.5, driven: bool = True, warm_rows: int | None = None, as_eps: float = 1.0,
+            delta: float = 0.1, probe_times: tuple = (), **numerics) -> dict:
+    """The bar to its first failure (or max_time). probe_times: at each (s), before the failure, the
+    largest section strain of the gauge and the largest plastic strain within 0.5 mm of mid length
+    (res["probes"])."""
+    cfg = solid.SolidConfig.from_material(material, damage=1, art_stress=art_stress, as_dp=d, as_eps=as_eps,
+                                          delta=delta, **numerics)
+    if warm_rows is None:
+        warm_rows = max(1, int(round(warm_width / d)))
+    st, top, row, col, g, ny = bar_state(cfg, width, length, d, grip_rows, notch_rows, speed, warm_rows, warm_k,
+                                          h_factor, driven)
     gauge = (row >= g) & (row < ny - g)
     n = st.n
     w_eta = np.zeros(n)
     w_rate = np.zeros(n)
     w_temp = np.zeros(n)
     eps_prev = st.eps_p.copy()
-    res = {"failed": False}
+    res = {"failed": False, "probes": []}
+    probes = sorted(probe_times)
+    mid_zone = np.abs((row - (ny - 1) / 2) * d) < 0.5e-3
     while st.time < max_time:
-        st.v[:, top] = [[0.0], [speed]]
+        if not driven:
+            st.v[:, top] = [[0.0], [speed]]
         solid.advance(cfg, st, chunk)
         de = st.eps_p - eps_prev
         eps_prev = st.eps_p.copy()
@@ -76,15 +103,20 @@ def run_bar(d: float = 0.05e-3, width: float = 1.0e-3, length: float = 3.0e-3, s
         if np.any(hit):
             res["failed"] = True
             break
+        while probes and st.time >= probes[0]:
+            probes.pop(0)
+            strains = [2.0 / np.sqrt(3.0) * np.log(int((row == r).sum()) * d / section_width(st.x, row == r))
+                       for r in range(g, ny - g)]
+            res["probes"].append({"time": st.time, "peak_section_strain": float(max(strains)),
+                                  "max_eps_p_mid": float(st.eps_p[mid_zone].max())})
     res.update(time=st.time, steps=st.step, n_nodes=n, elongation=st.x[1][top].mean() - (ny - g + (g - 1) / 2) * d
                - 0.5 * d)
     if not res["failed"]:
         return res
     i = int(np.flatnonzero(hit)[np.argmax(st.eps_p[hit])])
     sec = row == row[i]
-    span = float(st.x[0][sec].max() - st.x[0][sec].min())
     ns = int(sec.sum())
-    w_now = span * ns / (ns - 1)
+    w_now = section_width(st.x, sec)
     w0 = ns * d
     wsum = st.eps_p[sec].sum()
     eta_bar = float(w_eta[sec].sum() / wsum)
@@ -105,9 +137,10 @@ def run_bar(d: float = 0.05e-3, width: float = 1.0e-3, length: float = 3.0e-3, s
     return res
 
 
-if __name__ == "__main__":  # python -m erosion.verify.solid.tensile [d_mm]
+if __name__ == "__main__":  # python -m erosion.verify.solid.tensile [d_mm [JSON of run_bar's keywords]]
     import json
     import sys
 
     d_mm = float(sys.argv[1]) if len(sys.argv) > 1 else 0.05
-    print(json.dumps(run_bar(d=d_mm * 1e-3), indent=1))
+    kw = json.loads(sys.argv[2]) if len(sys.argv) > 2 else {}
+    print(json.dumps(run_bar(d=d_mm * 1e-3, **kw), indent=1))
