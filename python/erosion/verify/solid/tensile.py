@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...model import solid
+from ...model import solid, stepping
 
 
 def bar_state(cfg: solid.SolidConfig, width: float, length: float, d: float, grip_rows: int, notch_rows: int,
@@ -88,27 +88,35 @@ def run_bar(d: float = 0.05e-3, width: float = 1.0e-3, length: float = 3.0e-3, s
     res = {"failed": False, "probes": []}
     probes = sorted(probe_times)
     mid_zone = np.abs((row - (ny - 1) / 2) * d) < 0.5e-3
-    while st.time < max_time:
+    hit = np.zeros(n, dtype=bool)
+
+    def advance(k: int) -> np.ndarray:
         if not driven:
             st.v[:, top] = [[0.0], [speed]]
-        solid.advance(cfg, st, chunk)
+        return solid.advance(cfg, st, k)
+
+    def after(_rows) -> bool:  # the plastic history of each node, the first failure, the probes
+        nonlocal eps_prev, hit
         de = st.eps_p - eps_prev
         eps_prev = st.eps_p.copy()
         vm = st.von_mises()
         eta = np.where(vm > 0, -st.p / np.where(vm > 0, vm, 1.0), 0.0)
-        w_eta += eta * de
-        w_rate += st.eps_rate * de
-        w_temp += st.temp * de
+        w_eta[:] += eta * de
+        w_rate[:] += st.eps_rate * de
+        w_temp[:] += st.temp * de
         hit = gauge & (st.damage >= 1.0)
         if np.any(hit):
             res["failed"] = True
-            break
+            return True
         while probes and st.time >= probes[0]:
             probes.pop(0)
             strains = [2.0 / np.sqrt(3.0) * np.log(int((row == r).sum()) * d / section_width(st.x, row == r))
                        for r in range(g, ny - g)]
             res["probes"].append({"time": st.time, "peak_section_strain": float(max(strains)),
                                   "max_eps_p_mid": float(st.eps_p[mid_zone].max())})
+        return False
+
+    stepping.advance_in_chunks(st, advance, max_time, chunk=chunk, after=after)
     res.update(time=st.time, steps=st.step, n_nodes=n, elongation=st.x[1][top].mean() - (ny - g + (g - 1) / 2) * d
                - 0.5 * d)
     if not res["failed"]:
