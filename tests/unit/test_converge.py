@@ -189,3 +189,32 @@ def test_converge_errors(tmp_path, capsys, extra, msg):
     assert converge.main(TINY + extra + ["--out", str(tmp_path / "c")]) == 2
     assert msg in capsys.readouterr().err
     assert not (tmp_path / "c" / "convergence.json").exists()
+
+
+def test_every_level_of_a_graded_case_refines_the_zone_of_the_case_itself():
+    from erosion import case as casemod
+    from erosion.impact.driver import setup
+
+    base = casemod.load("study")
+    for k, v in {"target.spacing_mm": 0.01, "target.length_mm": 0.8, "target.depth_mm": 0.2,
+                 "impact.x_mm": -0.2}.items():
+        base = casemod.apply_set(base, k, v)
+    cases = converge.level_cases(base, [0.01, 0.005])
+    zone = converge.pin_fine_zone(cases, base, setup)
+    assert set(zone) == set(converge.FINE_KEYS)
+    alone = setup(base)
+    pinned = [setup(sc.case) for sc in cases]
+    # the level at the case's own spacing is the case as it runs alone, to the bit
+    assert np.array_equal(pinned[0].state.x, alone.state.x) and np.array_equal(pinned[0].state.h, alone.state.h)
+    for s in pinned:  # and every level's fine nodes fill that same zone
+        fine = s.spacing == s.d
+        x, y = s.state.x[0][fine], s.state.x[1][fine]
+        assert x.min() - s.d / 2 == pytest.approx(zone["target.fine_from_mm"] * 1e-3, abs=1e-12)
+        assert x.max() + s.d / 2 == pytest.approx(zone["target.fine_to_mm"] * 1e-3, abs=1e-12)
+        assert -(y.min() - s.d / 2) == pytest.approx(zone["target.fine_depth_mm"] * 1e-3, abs=1e-12)
+    # derived per level, the finer zone would be smaller: its margin is 12 fine spacings
+    own = setup(casemod.apply_set(base, "target.spacing_mm", 0.005))
+    f = own.spacing == own.d
+    assert own.state.x[0][f].max() + own.d / 2 < zone["target.fine_to_mm"] * 1e-3 - 1e-9
+    assert converge.pin_fine_zone(converge.level_cases(casemod.load("default"), [0.2, 0.1]),
+                                  casemod.load("default"), setup) is None  # a uniform target

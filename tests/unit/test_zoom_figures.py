@@ -59,8 +59,10 @@ def test_impact_gif_has_sixty_frames_or_more_over_the_contact(tmp_path):
     from PIL import Image
 
     c = case.load("study")
+    # a frame is offered after each 50-step chunk from the first contact on; at 10 um this small
+    # case ends 1 us after its contact (41 chunks): 3 us of flight after it give it > 60 chunks
     for k, v in {"target.spacing_mm": 0.01, "target.length_mm": 0.6, "target.depth_mm": 0.15,
-                 "impact.x_mm": -0.2}.items():
+                 "impact.x_mm": -0.2, "numerics.quiet_time": 3e-6}.items():
         c = case.apply_set(c, k, v)
     s = impact.run_impact(c, tmp_path, quiet=True, threads=1)
     with Image.open(tmp_path / "impact.gif") as im:

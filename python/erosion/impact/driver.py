@@ -25,6 +25,7 @@ from ..geometry import polygon as geometry
 from ..model import materials, solid, stepping
 from ..case import CaseError
 from ..model.particle import build_polygon, read_vertices  # noqa: F401  (erosion.impact.build_polygon)
+from . import flight
 from .end import ImpactEnd
 from ..io.progress import Progress
 from ..model.solidrun import frame_fields
@@ -175,6 +176,7 @@ class ImpactRun:
         self._signal = None
         self.interrupt_after_steps = None  # testing: act as if SIGTERM arrived after this step
         self._main = None  # the target's connected body, cached by the stop check (checkpointed)
+        self._outline = None  # the particle's outline in pieces, for the stop check
         # the animation's frames over the contact (not in results.h5)
         self.anim = animation.ContactFrames(self.out / "anim.partial") if s.case["output"]["gif"] else None
 
@@ -257,10 +259,10 @@ class ImpactRun:
         """True when the particle has left contact and, in free flight, can never touch again.
 
         Checked every few chunks once there has been no contact for numerics.quiet_time:
-        the free flight (straight line, constant spin) of every vertex is followed until
+        the free flight (straight line, constant spin) of the outline is followed until
         the whole particle is above the target's connected body plus the contact range;
-        if no vertex comes within the contact range on the way, the run ends.
-        Detached chips are ignored.
+        if no piece of the outline comes within reach of the nodes under it on the way
+        (impact/flight.py), the run ends. Detached chips are ignored.
         """
         s, st = self.s, self.s.state
         # the cadence follows the step count (not calls), so that a resumed run checks
@@ -282,16 +284,18 @@ class ImpactRun:
         # then: chips only drift away, so membership hardly changes in flight.
         if self._main is None or check % 500 == 0:
             self._main = analysis.main_body(st.x, st.itype, s.node_spacing)
-        surf = float(st.x[1][self._main].max()) + s.h * s.body.range + 0.5 * s.d
-        rel = s.polygon.vertices  # body frame
-        radius = float(np.hypot(rel[:, 0], rel[:, 1]).max())
-        horizon = max(0.0, (surf + radius - b[B.yc]) / b[B.vy])
-        nsamp = int(min(20000, max(200, horizon * abs(b[B.omega]) / 0.02)))
-        tt = np.linspace(0.0, horizon, nsamp)
-        ang = b[B.theta] + b[B.omega] * tt
-        c, sn = np.cos(ang), np.sin(ang)
-        y = b[B.yc] + b[B.vy] * tt[:, None] + sn[:, None] * rel[None, :, 0] + c[:, None] * rel[None, :, 1]
-        if float(y.min()) > surf:
+        m = self._main
+        # a node's reach: its contact distance (crange h_ik <= crange max(h_i, h)) and half its cell
+        reach = s.body.range * np.maximum(st.h[m], s.h) + 0.5 * np.broadcast_to(s.node_spacing, st.h.shape)[m]
+        xm, ym = st.x[0][m], st.x[1][m]
+        roof = float((ym + reach).max())
+        x0 = float((xm - reach).min())
+        nb = int(np.ceil((float((xm + reach).max()) - x0) / s.d)) + 1
+        profile = (x0, s.d, flight.reach_profile(xm, ym, reach, x0, s.d, nb))
+        if self._outline is None:
+            self._outline = flight.outline_points(s.polygon.vertices, 2.0 * s.d)
+        if not flight.touches_in_flight(self._outline, b[B.xc], b[B.yc], b[B.theta], b[B.vx], b[B.vy], b[B.omega],
+                                        roof, profile):
             self.stop_reason = "the particle left the target and cannot touch it again in free flight"
             return True
         return False

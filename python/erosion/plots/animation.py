@@ -1,7 +1,7 @@
 """Frames for the impact animation, taken over the contact, apart from results.h5.
 
 results.h5 keeps ``output.frames`` frames spread over the whole run (the default
-case's 40 frames over 1 ms put 6 in its 122 us of contact). The animation needs
+case's 40 frames over 1 ms put 3 in its 58 us run). The animation needs
 many more over the contact. ``ContactFrames`` takes a light frame (positions and
 plastic strain as float32, the body state) every few chunks from the first
 contact to the end of the run, on disk in ``DIR/anim.partial/`` (one .npz per

@@ -190,6 +190,43 @@ def level_cases(base: dict, spacings: list) -> list:
     return out
 
 
+FINE_KEYS = ("target.fine_from_mm", "target.fine_to_mm", "target.fine_depth_mm")
+
+
+def pin_fine_zone(cases: list, base: dict, setup) -> dict | None:
+    """Give every level of a graded case the fine zone derived at the case's own spacing.
+
+    A zone derived per level shrinks with the spacing (its margin is 12 fine spacings), so the
+    finer levels would refine a smaller region and put coarse cells where the coarser levels had
+    fine ones. Pinned, every level refines the same region, and the level at the case's own
+    spacing is the case as it runs alone. The zone is that of the case's
+    fine nodes (whole cells), written into each level's case (the list is updated in place) as
+    target.fine_from_mm, fine_to_mm and fine_depth_mm. Nothing changes for a uniform target or a
+    zone the case sets itself. (A level coarser than the case's spacing widens the zone to its
+    own whole cells.) Returns the keys set (None: none)."""
+    t = base["target"]
+    if t["grading"] != "graded" or (t["fine_from_mm"] < t["fine_to_mm"] and t["fine_depth_mm"] > 0):
+        return None
+    first = setup(base)
+    fine = np.asarray(first.spacing) == first.d
+    x, y = first.state.x[0][fine], first.state.x[1][fine]
+    half = 0.5 * first.d
+    zone = {}
+    if not t["fine_from_mm"] < t["fine_to_mm"]:
+        zone[FINE_KEYS[0]] = round(float(x.min() - half) * 1e3, 9)
+        zone[FINE_KEYS[1]] = round(float(x.max() + half) * 1e3, 9)
+    if not t["fine_depth_mm"] > 0:
+        zone[FINE_KEYS[2]] = round(float(-(y.min() - half)) * 1e3, 9)
+    from . import sweep
+
+    for i, sc in enumerate(cases):
+        c = sc.case
+        for k, v in zone.items():
+            c = casemod.apply_set(c, k, v)
+        cases[i] = sweep.StudyCase(sc.case_id, sc.label, sc.values, c)  # with its new digest
+    return zone
+
+
 def remeasure(folder, smooth_bins: int, floor: bool = False) -> dict:
     """The crater measures of a finished run folder from its last frame, with a profile
     median over 2 smooth_bins + 1 bins (0: the single-bin profile of the nodes' tops).
@@ -415,6 +452,7 @@ def main(argv=None) -> int:
         from ..impact.driver import setup
 
         setup(cases[0].case)  # a bad case fails here, once, with its message (exit 2)
+        zone = pin_fine_zone(cases, base, setup)
         out = Path(args.out or os.path.join("runs", f"converge-{base['name']}"))
         table = sweep.run_study(cases, out, workers=args.jobs, threads=args.threads, quiet=args.quiet,
                                 figures=False)
@@ -434,6 +472,7 @@ def main(argv=None) -> int:
         return 1
     rep = report(levels, tol, args.formal_order, args.max_order)
     rep["case"] = base["name"]
+    rep["fine_zone"] = zone  # the zone given to every level (None: uniform, or the case sets its own)
     rep["command"] = "python -m erosion.converge " + " ".join(argv if argv is not None else sys.argv[1:])
     io.write_json(out / "convergence.json", rep)
     if not args.no_figure and len(levels) >= 2:
