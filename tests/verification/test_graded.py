@@ -6,6 +6,7 @@ import pytest
 from erosion import case as casemod
 from erosion.impact import driver as impact
 from erosion.model import lattice, solid
+from erosion.verify.solid import planewave
 
 CFG = solid.SolidConfig.from_material("ofhc-copper")
 
@@ -170,13 +171,37 @@ def test_plane_wave_is_not_reflected_by_a_level_jump(plane_waves):
     assert np.abs(np.interp(t, tg, vg[:, 0]) - vu[: t.size, 0]).max() < 0.02 * incident
 
 
+@pytest.fixture(scope="module")
+def crossing():
+    return planewave.Geometry(80, below=20), planewave.crossing(80, below=20)
+
+
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="the 2d cells damp the pulse (40 d = 20 coarse spacings long) more: the "
-                   "artificial viscosity grows with h; transmitted peak 0.95 of the uniform run's (measured; "
-                   "1.03 without viscosity in a longer run, the fine-to-coarse amplification of Bazant 1978)")
-def test_plane_wave_crosses_a_level_jump_with_its_amplitude(plane_waves):
-    (tg, vg), (tu, vu) = plane_waves
-    assert np.abs(vg[:, 1]).max() == pytest.approx(np.abs(vu[:, 1]).max(), rel=0.02)
+def test_plane_wave_crosses_a_level_jump_with_its_amplitude(crossing):
+    """The jump's own transmission (erosion.verify.solid.planewave.transmission): a cos^2 pulse 80 d
+    long (40 coarse spacings), the viscosity as used (alpha = beta = 1); its peak 5, 10 and 20 coarse
+    spacings under the jump over its peak 10 d over it, divided by what the uniform fine lattice does
+    to the pulse from there to the jump and the uniform coarse lattice from the jump down: 1 within 2 %
+    (measured 1.0068, 1.0046, 1.0023; without viscosity 1.0053, 1.0051, 1.0057). About 30 s.
+
+    The graded run's raw peak under the jump is lower than the uniform fine run's: the viscosity of
+    the 2d cells (it scales with h) damps the pulse about twice as fast as the fine cells'. The loss
+    grows with the path in coarse cells and falls as 1 / pulse^2: it is the coarse lattice's, not the
+    jump's. 30 d (15 coarse spacings) under the jump, graded / uniform fine: 0.9486 for a 40 d pulse
+    (20 coarse spacings; the first version of this test read 0.949 at 31 d and was a strict xfail),
+    0.9874 for 80 d; without viscosity 1.0275 and 1.0040 (the uniform coarse lattice over the fine one
+    there: 1.0141 and 1.0006, its own dispersion). The jump's own transmission of the 40 d pulse:
+    1.0052, 0.9974, 0.9874 at 5, 10, 20 coarse spacings (without viscosity 1.0059, 1.0091, 1.0074):
+    within 2 %, but the reference, which multiplies the two legs' losses, holds only to about 1 % for
+    the short pulse so far down (the pulse reaches the jump narrower than the uniform coarse run's and
+    so damps faster). docs/model.md (Graded target) has the table; `python -m
+    erosion.verify.solid.planewave` reproduces it."""
+    geo, pr = crossing
+    d = 10e-6
+    assert planewave.at(pr["fine"], -geo.jump * d) > 0.095  # the pulse reaches the jump
+    for below in (5, 10, 20):
+        t = planewave.transmission(pr["graded"], pr["fine"], pr["coarse"], geo, d, below, above=10)
+        assert t == pytest.approx(1.0, abs=0.02), below
 
 
 def _prestress(cfg, st, p0):
