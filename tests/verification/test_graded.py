@@ -171,34 +171,34 @@ def test_plane_wave_is_not_reflected_by_a_level_jump(plane_waves):
     assert np.abs(np.interp(t, tg, vg[:, 0]) - vu[: t.size, 0]).max() < 0.02 * incident
 
 
-@pytest.fixture(scope="module")
-def crossing():
-    return planewave.Geometry(80, below=20), planewave.crossing(80, below=20)
+@pytest.fixture(scope="module", params=[80, 40], ids=["pulse80d", "pulse40d"])
+def crossing(request):
+    return planewave.Geometry(request.param, below=20), planewave.crossing(request.param, below=20)
 
 
 @pytest.mark.slow
 def test_plane_wave_crosses_a_level_jump_with_its_amplitude(crossing):
     """The jump's own transmission (erosion.verify.solid.planewave.transmission): a cos^2 pulse 80 d
-    long (40 coarse spacings), the viscosity as used (alpha = beta = 1); its peak 5, 10 and 20 coarse
-    spacings under the jump over its peak 10 d over it, divided by what the uniform fine lattice does
-    to the pulse from there to the jump and the uniform coarse lattice from the jump down: 1 within 2 %
-    (measured 1.0068, 1.0046, 1.0023; without viscosity 1.0053, 1.0051, 1.0057). About 30 s.
+    long (40 coarse spacings) and one 40 d long (20), the viscosity as used (alpha = beta = 1); the
+    peak 5, 10 and 20 coarse spacings under the jump over the peak 10 d over it, divided by what the
+    uniform fine lattice does to the pulse from there to the jump and the uniform coarse lattice from
+    the jump down: 1 within 2 %. Measured 1.0068, 1.0046, 1.0023 for 80 d (without viscosity 1.0053,
+    1.0051, 1.0057) and 1.0052, 0.9974, 0.9874 for 40 d (without 1.0059, 1.0091, 1.0074). For the
+    short pulse so far down the reference, which multiplies the two legs' losses, holds only to about
+    1 %: the pulse reaches the jump narrower than the uniform coarse run's and so damps faster in the
+    coarse cells. About 30 s (80 d) and 10 s (40 d).
 
     The graded run's raw peak under the jump is lower than the uniform fine run's: the viscosity of
     the 2d cells (it scales with h) damps the pulse about twice as fast as the fine cells'. The loss
     grows with the path in coarse cells and falls as 1 / pulse^2: it is the coarse lattice's, not the
-    jump's. 30 d (15 coarse spacings) under the jump, graded / uniform fine: 0.9486 for a 40 d pulse
-    (20 coarse spacings; the first version of this test read 0.949 at 31 d and was a strict xfail),
-    0.9874 for 80 d; without viscosity 1.0275 and 1.0040 (the uniform coarse lattice over the fine one
-    there: 1.0141 and 1.0006, its own dispersion). The jump's own transmission of the 40 d pulse:
-    1.0052, 0.9974, 0.9874 at 5, 10, 20 coarse spacings (without viscosity 1.0059, 1.0091, 1.0074):
-    within 2 %, but the reference, which multiplies the two legs' losses, holds only to about 1 % for
-    the short pulse so far down (the pulse reaches the jump narrower than the uniform coarse run's and
-    so damps faster). docs/model.md (Graded target) has the table; `python -m
-    erosion.verify.solid.planewave` reproduces it."""
+    jump's. 30 d (15 coarse spacings) under the jump, graded / uniform fine: 0.9486 for the 40 d pulse
+    (the first version of this test compared these raw peaks, read 0.949 at 31 d and was a strict
+    xfail), 0.9874 for 80 d; without viscosity 1.0275 and 1.0040 (the uniform coarse lattice over the
+    fine one there: 1.0141 and 1.0006, its own dispersion). docs/model.md (Graded target) has the
+    table; `python -m erosion.verify.solid.planewave` reproduces it."""
     geo, pr = crossing
     d = 10e-6
-    assert planewave.at(pr["fine"], -geo.jump * d) > 0.095  # the pulse reaches the jump
+    assert planewave.at(pr["fine"], -geo.jump * d) > 0.09  # the pulse reaches the jump
     for below in (5, 10, 20):
         t = planewave.transmission(pr["graded"], pr["fine"], pr["coarse"], geo, d, below, above=10)
         assert t == pytest.approx(1.0, abs=0.02), below
