@@ -265,12 +265,13 @@ end subroutine api_fluid_advance
 !> params: the solid's parameters in the order of the table of sph_solid_params
 !> (api_param_info('solid', ...)), each checked there. Integers: body_mode 0 none, 1 free,
 !> 2 prescribed. With the parameter damage = 1 (Johnson-Cook) the per-node damage
-!> dmg(n) is advanced; it is not touched with damage 0.
+!> dmg(n) is advanced; it is not touched with damage 0. With damage_length > 0 (the nonlocal
+!> damage, sph_nonlocal) enl(n), the nonlocal plastic strain, is advanced too; else not touched.
 subroutine api_solid_advance(dim, n, nb, x, v, mass, rho, e, p, c, h, itype, tau, eps_p, eps_rate, temp, &
                              dv, drho, de, dtau, tcon, clock, nsteps, dt_fixed, dt_max, box, np, params, &
                              body_mode, pb, nbf, corner, hb, body_mass, body_inertia, chi, mu, contact_model, &
                              contact_range, bslots, bstate, &
-                             hcols, hist, ierr, errmsg, dmg, gcor)
+                             hcols, hist, ierr, errmsg, dmg, gcor, enl)
   use iso_c_binding, only: c_double
   use sph_status, only: status_t, status_ok
   use sph_solid, only: solid_config_t
@@ -300,6 +301,7 @@ subroutine api_solid_advance(dim, n, nb, x, v, mass, rho, e, p, c, h, itype, tau
   character(len=512), intent(out) :: errmsg
   real(c_double), intent(inout) :: dmg(n)
   real(c_double), intent(in) :: gcor(2, n)  !< the pair correction of a graded lattice (zeros: none)
+  real(c_double), intent(inout) :: enl(n)   !< the nonlocal plastic strain (damage_length > 0)
   !f2py threadsafe
   type(solid_config_t) :: cfg
   type(body_t) :: body
@@ -330,7 +332,7 @@ subroutine api_solid_advance(dim, n, nb, x, v, mass, rho, e, p, c, h, itype, tau
   time = clock(2)
   dt_prev = clock(3)
   call solid_advance(cfg, n, x, v, mass, rho, e, p, c, h, itype, tau, eps_p, eps_rate, temp, dv, drho, de, &
-                     dtau, tcon, body, istep, time, dt_prev, nsteps, dt_fixed, dt_max, box, hist, st, dmg, gcor)
+                     dtau, tcon, body, istep, time, dt_prev, nsteps, dt_fixed, dt_max, box, hist, st, dmg, gcor, enl)
   clock = [real(istep, c_double), time, dt_prev]
   call body_to_state(body, bstate)
   ierr = st%code

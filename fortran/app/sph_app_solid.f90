@@ -4,7 +4,7 @@
 !> Deck groups: &run (mode = 'solid', t_end, max_steps, n_frames, box), &solid
 !> (key = value items, the keys of the core's parameter table sph_solid_params,
 !> set and checked by name: sph_app_deck; an unknown key is an error; damage
-!> other than 0 (none) and the damage constants jc_d1 .. jc_d5, damage_href are refused:
+!> other than 0 (none) and the damage constants jc_d1 .. jc_d5, damage_href, damage_length are refused:
 !> decks do not carry the damage, deck_solid_param) and &body (the rigid particle: mode, hb,
 !> mass, inertia, chi, mu, model, xc, yc, vx, vy, theta, omega). Input files in
 !> the deck's directory: target.dat (n, then per node: index, itype, x, y,
@@ -355,7 +355,7 @@ contains
         call status_set(st, SPH_ERR_INPUT, 'solid: damage = '//trim(adjustl(buf))//': erosion-sph decks do not '// &
                         'support damage (allowed: 0, none); run the case with python -m erosion.run')
       end if
-    case ('jc_d1', 'jc_d2', 'jc_d3', 'jc_d4', 'jc_d5', 'damage_href')
+    case ('jc_d1', 'jc_d2', 'jc_d3', 'jc_d4', 'jc_d5', 'damage_href', 'damage_length')
       call status_set(st, SPH_ERR_INPUT, 'solid: '//trim(p%name)//': a damage constant, which erosion-sph '// &
                       'decks do not use (they do not support damage): remove the key')
     end select

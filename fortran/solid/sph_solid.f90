@@ -43,7 +43,7 @@ module sph_solid
   private
   public :: solid_config_t, solid_work_t, solid_check, solid_rates, solid_energy_rate, solid_yield_stress, &
             EOS_KIND_MG, EOS_KIND_LINEAR, STRENGTH_ELASTIC, STRENGTH_JOHNSON_COOK, STRENGTH_PERFECT, &
-            DAMAGE_NONE, DAMAGE_JOHNSON_COOK
+            DAMAGE_NONE, DAMAGE_JOHNSON_COOK, window_sum
 
   integer, parameter :: EOS_KIND_MG = 1 !< Hugoniot polynomial form (docs/model.md)
   integer, parameter :: EOS_KIND_LINEAR = 2        !< p = rho0 c0^2 (rho/rho0 - 1) (GMS 2001 rings)
@@ -78,6 +78,9 @@ module sph_solid
     !> > 0: the smoothing length at which eps_f holds as fitted; a node of smoothing length h fails at
     !> eps_f damage_href / h (a fracture energy per unit band width, Hillerborg et al. 1976); 0: eps_f as it is
     real(rk) :: damage_href = 0.0_rk
+    !> > 0: the material length l (m) of the nonlocal damage (sph_nonlocal: the damage grows with the
+    !> implicit-gradient average of eps_p over l); 0: the local damage
+    real(rk) :: damage_length = 0.0_rk
   end type solid_config_t
 
   !> Scratch of the solid rates, kept between steps of one advance call.
@@ -134,6 +137,10 @@ contains
       'solid: damage needs a plastic strength (strength 1 or 2)')
     if (cfg%damage /= DAMAGE_NONE .and. .not. (cfg%t_melt > cfg%t_ref .and. cfg%eps_rate_0 > 0.0_rk)) &
       call status_set(st, SPH_ERR_INPUT, 'solid: damage needs t_melt > t_ref and eps_rate_0 > 0')
+    if (cfg%damage_length > 0.0_rk .and. cfg%damage == DAMAGE_NONE) call status_set(st, SPH_ERR_INPUT, &
+      'solid: damage_length > 0 (the nonlocal damage) needs damage = 1 (johnson-cook)')
+    if (cfg%damage_length > 0.0_rk .and. cfg%damage_href > 0.0_rk) call status_set(st, SPH_ERR_INPUT, &
+      'solid: damage_length > 0 (the nonlocal damage) and damage_href > 0 (eps_f scaled by h) exclude each other')
   end subroutine solid_check
 
   !> Current flow stress of one particle.

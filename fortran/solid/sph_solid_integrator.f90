@@ -12,7 +12,9 @@
 !> With damage (cfg%damage = DAMAGE_JOHNSON_COOK) each plastic increment adds
 !> deps_p / eps_f to the damage D (with damage_href > 0: deps_p h / (eps_f damage_href)) (sph_damage, at the pressure of this step's
 !> rates and the returned von Mises stress); at D >= 1 the node has failed:
-!> D is held at 1, tau = 0 and the plastic strain stops growing.
+!> D is held at 1, tau = 0 and the plastic strain stops growing. With damage_length > 0 the
+!> damage grows instead with the step's increment of the nonlocal plastic strain enl, after the
+!> plastic correction of every node (sph_nonlocal).
 module sph_solid_integrator
   use sph_kinds, only: rk
   use sph_status, only: status_t, status_set, status_ok, SPH_ERR_INPUT, SPH_ERR_NONFINITE, SPH_ERR_RUNAWAY
@@ -20,6 +22,7 @@ module sph_solid_integrator
                        STRENGTH_ELASTIC, DAMAGE_NONE
   use sph_strength, only: radial_return, plastic_heating, von_mises
   use sph_damage, only: jc_damage_increment
+  use sph_nonlocal, only: nonlocal_damage
   use sph_contact, only: body_t, contact_forces, body_check, BODY_NONE, BODY_FREE, BODY_PRESCRIBED
   use sph_records, only: NHIST, NBSTATE, body_to_state, H_TIME, H_DT, H_XC, &
                          H_CONTACTS, H_TARGET_KINETIC, H_TARGET_INTERNAL, H_REACTION_X, H_REACTION_Y, &
@@ -38,13 +41,14 @@ contains
   !> pose, velocity, force and contact count, the target's kinetic and internal
   !> energy, the force on the fixed layers, the largest contact penetration and
   !> the bit mask of the polygon vertices in contact (bit v: vertex v + 1). dmg: the damage D
-  !> of each node, needed when cfg%damage /= DAMAGE_NONE (not touched otherwise).
+  !> of each node, needed when cfg%damage /= DAMAGE_NONE (not touched otherwise); enl: the nonlocal
+  !> plastic strain of each node, needed when cfg%damage_length > 0 (not touched otherwise).
   !> One step is the routines below in this order: solid_predict and body_predict, solid_rates,
   !> solid_time_step, solid_contact, solid_velocities and solid_energy_rate, solid_correct,
   !> body_advance, history_row and solid_check_state.
   subroutine solid_advance(cfg, n, x, v, mass, rho, e, p, c, h, itype, tau, eps_p, eps_rate, temp, &
                            dv, drho, de, dtau, tcon, body, istep, time, dt_prev, nsteps, dt_fixed, dt_max, &
-                           box, hist, st, dmg, gcor)
+                           box, hist, st, dmg, gcor, enl)
     type(solid_config_t), intent(in) :: cfg
     integer, intent(in) :: n, itype(n), nsteps
     real(rk), intent(inout) :: x(cfg%dim, n), v(cfg%dim, n), mass(n), rho(n), e(n), p(n), c(n), h(n)
@@ -59,17 +63,19 @@ contains
     type(status_t), intent(inout) :: st
     real(rk), intent(inout), optional :: dmg(n)
     real(rk), intent(in), optional :: gcor(2, n)
+    real(rk), intent(inout), optional :: enl(n)
     type(solid_work_t) :: ws
     real(rk), allocatable :: vp(:, :), rhop(:), ep(:), taup(:, :), fnode(:, :), vbar(:, :), bsum(:, :)
     integer, allocatable :: idxbuf(:), bbad(:, :)
     real(rk) :: dt, dtbar, vb_min(2), om_min
     integer :: s, dim, nb
-    logical :: dmgon
+    logical :: dmgon, nlon
 
     dim = cfg%dim
     dmgon = cfg%damage /= DAMAGE_NONE
+    nlon = dmgon .and. cfg%damage_length > 0.0_rk
     hist = 0.0_rk
-    call advance_check(cfg, body, nsteps, dt_max, present(dmg), st)
+    call advance_check(cfg, body, nsteps, dt_max, present(dmg), present(enl), st)
     if (.not. status_ok(st)) return
     allocate (vp(dim, n), rhop(n), ep(n), taup(4, n), fnode(2, n), vbar(dim, n), idxbuf(256))
     ! The sums of the history and the state check go by fixed blocks of particles, added
@@ -114,6 +120,7 @@ contains
       call solid_energy_rate(cfg, n, mass, vbar, de, ws)
       call solid_correct(cfg, n, nb, itype, dt, dtbar, box, ws, x, v, mass, rho, e, p, h, tau, eps_p, eps_rate, &
                          temp, drho, de, dtau, bsum, bbad, dmg)
+      if (nlon) call nonlocal_damage(cfg, n, ws, eps_p, p, eps_rate, temp, tau, dmg, enl)
       call body_advance(body, vb_min, om_min, dt, dtbar)
       time = time + dt
       dt_prev = dt
@@ -124,12 +131,12 @@ contains
   end subroutine solid_advance
 
   !> The input checks of solid_advance: the configuration, the step counts and the body.
-  subroutine advance_check(cfg, body, nsteps, dt_max, have_dmg, st)
+  subroutine advance_check(cfg, body, nsteps, dt_max, have_dmg, have_enl, st)
     type(solid_config_t), intent(in) :: cfg
     type(body_t), intent(in) :: body
     integer, intent(in) :: nsteps
     real(rk), intent(in) :: dt_max
-    logical, intent(in) :: have_dmg
+    logical, intent(in) :: have_dmg, have_enl
     type(status_t), intent(inout) :: st
     call solid_check(cfg, st)
     if (nsteps < 0) call status_set(st, SPH_ERR_INPUT, 'nsteps must be >= 0')
@@ -140,6 +147,8 @@ contains
       call status_set(st, SPH_ERR_INPUT, 'body mass and inertia must be > 0')
     if (cfg%damage /= DAMAGE_NONE .and. .not. have_dmg) &
       call status_set(st, SPH_ERR_INPUT, 'damage: the damage array is missing')
+    if (cfg%damage /= DAMAGE_NONE .and. cfg%damage_length > 0.0_rk .and. .not. have_enl) &
+      call status_set(st, SPH_ERR_INPUT, 'damage_length: the nonlocal plastic strain array is missing')
   end subroutine advance_check
 
   !> Predictor to t_n, into vp, rhop, ep, taup (v, rho, e, tau stay at t_{n-1/2}), with the
@@ -300,7 +309,7 @@ contains
           tau(:, i) = 0.0_rk
           eps_rate(i) = 0.0_rk
         else if (cfg%strength /= STRENGTH_ELASTIC) then
-          if (dmgon) then
+          if (dmgon .and. cfg%damage_length == 0.0_rk) then
             call plastic_correct(cfg, dtbar, rho(i), p(i), tau(:, i), eps_p(i), eps_rate(i), temp(i), dmg(i), h(i))
           else
             call plastic_correct(cfg, dtbar, rho(i), p(i), tau(:, i), eps_p(i), eps_rate(i), temp(i))

@@ -81,6 +81,7 @@ contains
     case (36); call pbool(p, st, 'grad_corr', c%grad_corr)      ! corrected velocity gradient (Bonet & Lok 1999)
     case (37); call preal(p, st, 'delta', c%delta, 0.0_rk, 1.0_rk, '[]')  ! delta-SPH density diffusion
     case (38); call preal(p, st, 'damage_href', c%damage_href, 0.0_rk, BIG, '[]')  ! eps_f regularised by h
+    case (39); call preal(p, st, 'damage_length', c%damage_length, 0.0_rk, BIG, '[]')  ! nonlocal damage (sph_nonlocal)
     case default
       found = .false.
     end select

@@ -75,6 +75,9 @@ SCHEMA = {
         "damage_spacing_mm": (float, 0.0, _NONNEG, "johnson-cook: the spacing at which eps_f holds as fitted; > 0 "
                               "scales eps_f by it over each node's spacing (a fracture energy per band width, "
                               "docs/damage.md); 0 = eps_f as fitted at every spacing"),
+        "damage_length_mm": (float, 0.0, _NONNEG, "johnson-cook: the material length l of the nonlocal damage "
+                             "[mm]; > 0: the damage grows with the plastic strain averaged over l (implicit "
+                             "gradient, docs/model.md); 0 = local damage"),
     },
     "numerics": {
         "kernel": (str, "cubic", None, "cubic | gauss | quintic"),
@@ -241,6 +244,7 @@ USED_WHEN = {
     "particle.vertices_file": ("particle.shape", ("polygon",)),
     "numerics.art_stress_eps": ("numerics.art_stress", (True,)),
     "target.damage_spacing_mm": ("target.damage", ("johnson-cook",)),
+    "target.damage_length_mm": ("target.damage", ("johnson-cook",)),
     "numerics.xsph_eps": ("numerics.xsph", (True,)),
 }
 

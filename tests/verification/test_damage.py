@@ -232,6 +232,7 @@ def test_the_damage_is_state_that_the_checkpoint_carries(tmp_path):
     ("damage = 0, jc_d1 = 0.54", "solid: jc_d1: a damage constant, which erosion-sph decks do not use"),
     ("jc_d5 = 1.12", "solid: jc_d5: a damage constant"),
     ("damage_href = 0.0", "solid: damage_href: a damage constant"),
+    ("damage_length = 0.0", "solid: damage_length: a damage constant"),
 ])
 def test_an_erosion_sph_deck_refuses_damage(tmp_path, erosion_sph, line, fragment):
     """erosion-sph does not carry the damage: a deck asking for it, or setting a damage constant

@@ -72,6 +72,10 @@ def setup(case: dict) -> ImpactSetup:
     if damage and strength == 0:
         raise CaseError("target.damage = 'johnson-cook' needs a plastic target: target.strength = 'elastic' "
                         "has no plastic strain (use johnson-cook or perfectly-plastic)")
+    if t.get("damage_length_mm", 0.0) > 0.0 and t.get("damage_spacing_mm", 0.0) > 0.0:
+        raise CaseError(f"target.damage_length_mm = {t['damage_length_mm']!r} (the nonlocal damage) and "
+                        f"target.damage_spacing_mm = {t['damage_spacing_mm']!r} (eps_f scaled by the spacing) "
+                        "exclude each other: set one of them to 0")
     try:
         cfg = solid.SolidConfig.from_material(t["material"], dim=2,
                                               skf=solid.KERNEL[nu["kernel"]],
@@ -79,7 +83,8 @@ def setup(case: dict) -> ImpactSetup:
                                               art_stress=nu["art_stress"], as_eps=nu["art_stress_eps"], as_dp=d,
                                               xsph=nu["xsph"], xsph_eps=nu["xsph_eps"],
                                               cfl=nu["cfl"], strength=strength, damage=damage,
-                                              damage_href=t.get("damage_spacing_mm", 0.0) * MM * t["h_factor"])
+                                              damage_href=t.get("damage_spacing_mm", 0.0) * MM * t["h_factor"],
+                                              damage_length=t.get("damage_length_mm", 0.0) * MM)
     except ValueError as exc:
         raise CaseError(f"target.damage = {t['damage']!r}: {exc}") from None
     length, depth = t["length_mm"] * MM, t["depth_mm"] * MM
@@ -476,7 +481,7 @@ def write_deck(case: dict, deck_dir) -> Path:
         raise CaseError("--deck: target.damage = 'johnson-cook' is not supported by erosion-sph decks yet "
                         "(run the case with python -m erosion.run)")
     cfg = {k: v for k, v in s.cfg.as_dict().items()
-           if k not in ("dim", "damage", "damage_href") and k not in solid.DAMAGE_KEYS}
+           if k not in ("dim", "damage", "damage_href", "damage_length") and k not in solid.DAMAGE_KEYS}
     body = {"bmode": int(b.mode), "hb": b.h, "mass_b": b.mass, "inertia": b.inertia, "chi": b.chi, "mu": b.mu,
             "model": int(b.model),
             **{k: b.state[getattr(solid.BODY, k)] for k in ("xc", "yc", "vx", "vy", "theta", "omega")}}

@@ -174,6 +174,7 @@ class SolidState:
     t_ref: float = 298.0
     damage: np.ndarray = None  # (n,) Johnson-Cook damage D (1: failed); stays 0 without a damage model
     gcor: np.ndarray = None    # (2, n) the pair correction of a graded lattice (erosion.model.consistency); 0: none
+    eps_nl: np.ndarray = None  # (n,) the nonlocal plastic strain of the nonlocal damage (damage_length > 0); else 0
 
     def __post_init__(self):
         dim, n = np.shape(self.x)
@@ -183,7 +184,8 @@ class SolidState:
             setattr(self, name, core.convert(np.asarray(getattr(self, name), dtype=float)))
         self.itype = np.ascontiguousarray(self.itype, dtype=np.intc)
         defaults = {"e": (n,), "p": (n,), "c": (n,), "tau": (4, n), "eps_p": (n,), "eps_rate": (n,),
-                    "dv": (dim, n), "drho": (n,), "de": (n,), "dtau": (4, n), "damage": (n,), "gcor": (2, n)}
+                    "dv": (dim, n), "drho": (n,), "de": (n,), "dtau": (4, n), "damage": (n,), "gcor": (2, n),
+                    "eps_nl": (n,)}
         for name, shape in defaults.items():
             a = getattr(self, name)
             setattr(self, name, core.state_array(shape) if a is None else core.convert(np.asarray(a, float)))
@@ -244,7 +246,7 @@ def advance(cfg: SolidConfig, state: SolidState, nsteps: int, body: Body | None 
         raise ValueError(f"dim = {cfg.dim} in the configuration but the positions have dim {dim}")
     for name in ("x", "v", "dv"):
         core.require(name, getattr(s, name), (dim, n))
-    for name in ("mass", "rho", "e", "p", "c", "h", "eps_p", "eps_rate", "temp", "drho", "de", "damage"):
+    for name in ("mass", "rho", "e", "p", "c", "h", "eps_p", "eps_rate", "temp", "drho", "de", "damage", "eps_nl"):
         core.require(name, getattr(s, name), (n,))
     for name in ("tau", "dtau"):
         core.require(name, getattr(s, name), (4, n))
@@ -269,7 +271,7 @@ def advance(cfg: SolidConfig, state: SolidState, nsteps: int, body: Body | None 
             body_mode=mode, pb=b.points, nbf=b.normals, corner=b.corners, hb=float(b.h), body_mass=float(b.mass),
             body_inertia=float(b.inertia), chi=float(b.chi), mu=float(b.mu), contact_model=int(b.model),
             contact_range=float(b.range),
-            bstate=b.state, dmg=s.damage, gcor=s.gcor, params=cfg.values(), hcols=len(HIST))
+            bstate=b.state, dmg=s.damage, gcor=s.gcor, enl=s.eps_nl, params=cfg.values(), hcols=len(HIST))
     core.check(ierr, msg)
     return np.asarray(hist).T.copy()
 

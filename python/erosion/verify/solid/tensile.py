@@ -69,10 +69,12 @@ def run_bar(d: float = 0.05e-3, width: float = 1.0e-3, length: float = 3.0e-3, s
             grip_rows: int = 3, notch_rows: int = 0, warm_width: float = 0.2e-3, warm_k: float = 30.0,
             chunk: int = 10, art_stress: bool = True, max_time: float = 3.0e-4, material: str = "ofhc-copper",
             h_factor: float = 1.5, driven: bool = True, warm_rows: int | None = None, as_eps: float = 1.0,
-            delta: float = 0.1, probe_times: tuple = (), **numerics) -> dict:
+            delta: float = 0.1, probe_times: tuple = (), torn_load: float = 0.1, **numerics) -> dict:
     """The bar to its first failure (or max_time). probe_times: at each (s), before the failure, the
     largest section strain of the gauge and the largest plastic strain within 0.5 mm of mid length
-    (res["probes"])."""
+    (res["probes"]). The run also stops when the bar has come apart with no node failed: the force
+    across the section a quarter of the gauge above the bottom grip fallen below torn_load times its peak (res["torn"]; then "tear_time", the peak
+    section strain and the largest damage then)."""
     cfg = solid.SolidConfig.from_material(material, damage=1, art_stress=art_stress, as_dp=d, as_eps=as_eps,
                                           delta=delta, **numerics)
     if warm_rows is None:
@@ -85,15 +87,21 @@ def run_bar(d: float = 0.05e-3, width: float = 1.0e-3, length: float = 3.0e-3, s
     w_rate = np.zeros(n)
     w_temp = np.zeros(n)
     eps_prev = st.eps_p.copy()
-    res = {"failed": False, "probes": []}
+    res = {"failed": False, "torn": False, "probes": []}
     probes = sorted(probe_times)
     mid_zone = np.abs((row - (ny - 1) / 2) * d) < 0.5e-3
     hit = np.zeros(n, dtype=bool)
+    load = [0.0]  # the peak force across the quarter section
+    quarter = row == g + (ny - 2 * g) // 4
 
     def advance(k: int) -> np.ndarray:
         if not driven:
             st.v[:, top] = [[0.0], [speed]]
         return solid.advance(cfg, st, k)
+
+    def peak_section_strain() -> float:
+        return float(max(2.0 / np.sqrt(3.0) * np.log(int((row == r).sum()) * d / section_width(st.x, row == r))
+                         for r in range(g, ny - g)))
 
     def after(_rows) -> bool:  # the plastic history of each node, the first failure, the probes
         nonlocal eps_prev, hit
@@ -108,11 +116,15 @@ def run_bar(d: float = 0.05e-3, width: float = 1.0e-3, length: float = 3.0e-3, s
         if np.any(hit):
             res["failed"] = True
             return True
+        force = float(np.sum(st.tau[1][quarter] - st.p[quarter]))  # sigma_yy over the section, / d
+        load[0] = max(load[0], force)
+        if force < torn_load * load[0]:
+            res.update(torn=True, tear_time=st.time, tear_section_strain=peak_section_strain(),
+                       tear_max_damage=float(st.damage[gauge].max()))
+            return True
         while probes and st.time >= probes[0]:
             probes.pop(0)
-            strains = [2.0 / np.sqrt(3.0) * np.log(int((row == r).sum()) * d / section_width(st.x, row == r))
-                       for r in range(g, ny - g)]
-            res["probes"].append({"time": st.time, "peak_section_strain": float(max(strains)),
+            res["probes"].append({"time": st.time, "peak_section_strain": peak_section_strain(),
                                   "max_eps_p_mid": float(st.eps_p[mid_zone].max())})
         return False
 
