@@ -149,9 +149,37 @@ def test_tensile_bar_fails_in_the_neck(bar):
                    "1.02 at the section's triaxiality 0.91 (ratio 0.59; 0.95 at 0.1 mm, 0.43 at 0.025 mm): with the "
                    "pressure noise removed (delta-SPH) and a driven grip the SPH neck localises into crossing shear "
                    "bands a few nodes wide, and the first node fails at their crossing at eps_p 0.92 while the section "
-                   "has strained 0.60; the localisation narrows with the spacing (not converged); docs/damage.md")
+                   "has strained 0.60; the localisation narrows with the spacing (not converged). Without any failure "
+                   "the SPH bar itself comes apart along the bands at a section strain of about 0.60 at 0.05 mm (0.54 "
+                   "at 0.025 mm, 1.84 at 0.1 mm): the local damage fails at about that point; docs/damage.md")
 def test_section_strain_at_failure_is_eps_f_at_the_measured_triaxiality(bar):
     assert bar["ratio"] == pytest.approx(1.0, abs=0.10)
+
+
+@pytest.fixture(scope="module")
+def nonlocal_bar():
+    from erosion import core
+    from erosion.verify.solid import tensile
+
+    n0 = core.threads()
+    core.set_threads(1)
+    try:
+        return tensile.run_bar(d=0.05e-3, damage_length=0.2e-3)  # about 14,800 steps (30 s of CPU)
+    finally:
+        core.set_threads(n0)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=False, reason="with the nonlocal damage (l = 0.2 mm) no node has failed when the SPH bar "
+                   "comes apart along its shear bands (section strain 0.59, largest D 0.58 at 0.05 mm; l = 0.1 mm: "
+                   "D 0.82; at 0.025 mm D 0.42 and 0.51); at 0.1 mm the ratio is 1.21 (l = 0.2 mm) and 1.02 "
+                   "(l = 0.1 mm); before a failure the damage does not act on the motion, so the nonlocal damage "
+                   "cannot delay the SPH bar's own separation; docs/damage.md")
+def test_with_the_nonlocal_damage_the_section_strain_at_failure_is_eps_f(nonlocal_bar):
+    print({k: nonlocal_bar.get(k) for k in ("failed", "torn", "tear_time", "tear_section_strain", "tear_max_damage",
+                                            "ratio")})
+    assert nonlocal_bar["failed"]
+    assert nonlocal_bar["ratio"] == pytest.approx(1.0, abs=0.10)
 
 
 def test_removed_material_is_what_failed_nodes_no_longer_hold():
