@@ -290,8 +290,9 @@ class ImpactRun:
         if self._main is None or check % 500 == 0:
             self._main = analysis.main_body(st.x, st.itype, s.node_spacing)
         m = self._main
-        # a node's reach: its contact distance (crange h_ik <= crange max(h_i, h)) and half its cell
-        reach = s.body.range * np.maximum(st.h[m], s.h) + 0.5 * np.broadcast_to(s.node_spacing, st.h.shape)[m]
+        # a node's reach: its contact distance crange h_ik (h_ik = (h_i + h)/2, h the particle's
+        # boundary points'), and half a fine spacing more
+        reach = s.body.range * 0.5 * (st.h[m] + s.h) + 0.5 * s.d
         xm, ym = st.x[0][m], st.x[1][m]
         roof = float((ym + reach).max())
         x0 = float((xm - reach).min())

@@ -17,7 +17,7 @@ Two tests, the second only where the first fails:
 
 Both are conservative: a piece is compared with its lowest end against the
 highest reach under its whole span, and the reach of a node is a square of half
-width r around it (r = its contact distance plus half its cell), not a disc.
+width r around it (r = its contact distance plus half the fine spacing), not a disc.
 """
 
 from __future__ import annotations
