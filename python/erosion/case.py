@@ -42,6 +42,9 @@ SCHEMA = {
         "boundary_spacing_mm": (float, 0.0, _NONNEG, "boundary point spacing [mm]; 0 = the target spacing (with "
                                 "contact.range = spacing: the contact distance, if smaller)"),
         "reference_vertex": (int, 0, _NONNEG, "vertex that defines the orientation line (centroid -> vertex)"),
+        "corner_radius_mm": (float, 0.0, _NONNEG, "tip radius of every corner [mm]: each corner becomes an arc "
+                             "tangent to its two edges (mass, inertia and boundary points follow it; the "
+                             "impact descriptors use the sharp corners); 0 = sharp"),
     },
     "impact": {
         "speed": (float, 85.0, _POS, "centroid speed V_i [m/s]"),

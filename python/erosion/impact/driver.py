@@ -24,7 +24,7 @@ from ..io import checkpoint, files as io
 from ..geometry import polygon as geometry
 from ..model import materials, solid, stepping
 from ..case import CaseError
-from ..model.particle import build_polygon, read_vertices  # noqa: F401  (erosion.impact.build_polygon)
+from ..model.particle import build_polygon, read_vertices, round_corners  # noqa: F401  (erosion.impact.build_polygon)
 from . import flight
 from .end import ImpactEnd
 from ..io.progress import Progress
@@ -110,8 +110,13 @@ def setup(case: dict) -> ImpactSetup:
         raise CaseError("the particle starts inside the target's contact range: increase impact.gap_mm")
     density = p["density"] or materials.particle_density(p["material"])
     spacing = (p["boundary_spacing_mm"] or t["spacing_mm"] * min(1.0, crange * t["h_factor"])) * MM
-    bp = geometry.boundary_points(placed, spacing)
-    mp = geometry.mass_properties(placed, density, 1.0)  # per unit thickness
+    # rounded corners (particle.corner_radius_mm): the outline, its mass, inertia and centroid and the
+    # boundary points follow the fillets; the descriptors, the placement and the corner tags the sharp corners
+    outline, reach = round_corners(placed, p, spacing)
+    bp = geometry.boundary_points(outline, spacing)
+    mp = geometry.mass_properties(outline, density, 1.0)  # per unit thickness
+    if outline is not placed:
+        centroid = np.array(mp.centroid)
     spacing = None
     if graded:
         st, spacing = graded_target(t, cfg, d, im["x_mm"] * MM, pl.velocity, mp.mass,
@@ -120,7 +125,8 @@ def setup(case: dict) -> ImpactSetup:
     # apart by the corner that touches (analysis.vertex_impacts)
     dist = np.linalg.norm(bp.points[:, None, :] - verts[None, :, :], axis=2)
     near = np.argmin(dist, axis=1)
-    corners = np.where(dist[np.arange(near.size), near] <= h * (1 + 1e-9), near + 1, 0)
+    # (a rounded corner: within h of its arc, i.e. of the sharp vertex plus the arc's tangent length)
+    corners = np.where(dist[np.arange(near.size), near] <= (h + reach[near]) * (1 + 1e-9), near + 1, 0)
     body = solid.Body(points=(bp.points - centroid).T, normals=bp.normals.T, h=h, mass=mp.mass,
                       corners=corners, inertia=mp.moment_of_inertia, mode=1, chi=ct["chi"], mu=ct["friction"],
                       model=solid.CONTACT[ct["model"]], range=crange)
@@ -129,7 +135,7 @@ def setup(case: dict) -> ImpactSetup:
     body.state[[B.vx, B.vy]] = pl.velocity
     body.state[B.omega] = im["omega"]
     box = (-3 * length, 3 * length, -3 * depth - length, 3 * length)
-    body_frame = geometry.Polygon.from_vertices(verts - centroid)
+    body_frame = geometry.Polygon.from_vertices(outline.vertices - centroid)
     return ImpactSetup(case, cfg, st, body, body_frame, pl, desc, d, h, y_contact, p["thickness_mm"] * MM, box,
                        mp.mass, mp.moment_of_inertia, spacing)
 

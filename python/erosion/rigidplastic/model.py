@@ -649,7 +649,7 @@ def classify(r: dict, radius: float, speed: float) -> str:
 #: the case keys the rigid-plastic model reads (besides [particle], [impact] and [rigid_plastic])
 READS = ("target.material", "target.length_mm", "contact.friction")
 #: keys of [particle] and [impact] only the SPH reads
-SPH_ONLY = ("particle.boundary_spacing_mm",)
+SPH_ONLY = ("particle.boundary_spacing_mm", "particle.corner_radius_mm")
 MODELS = ("sph", "rigid-plastic")
 
 
