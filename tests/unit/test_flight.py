@@ -70,3 +70,14 @@ def test_a_particle_moving_down_can_always_touch():
     roof, prof = _target()
     assert flight.touches_in_flight(flight.outline_points(SQUARE, 2e-5), xc=0.0, yc=5e-3, theta=0.0, vx=0.0,
                                     vy=-1.0, omega=0.0, roof=roof, profile=prof)
+
+
+def test_a_touch_late_in_the_flight_is_found_when_the_times_go_in_blocks():
+    roof, prof = _target(pillar_x=6e-4)
+    state = dict(xc=3e-4, yc=1.2e-4, theta=0.0, vx=20.0, vy=10.0, omega=2e5, roof=roof, profile=prof)
+    fine = flight.outline_points(SQUARE, 1e-7)  # 8,000 points: blocks of 125 of the 325 sampled times
+    assert 1_000_000 // len(fine) < 325
+    assert flight.touches_in_flight(fine, **state)
+    assert flight.touches_in_flight(flight.outline_points(SQUARE, 2e-5), **state)
+    far = dict(state, vx=-20.0)  # flying away from the pillar, over the flat top it has cleared
+    assert not flight.touches_in_flight(fine, **far)

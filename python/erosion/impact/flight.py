@@ -94,14 +94,25 @@ def touches_in_flight(outline: np.ndarray, xc: float, yc: float, theta: float, v
     horizon = max(0.0, (roof + radius - yc) / vy)
     nsamp = int(min(20000, max(200, horizon * abs(omega) / 0.02)))
     tt = np.linspace(0.0, horizon, nsamp)
+    table = None if profile is None else RangeMax(profile[2])
+    # the sampled times in blocks, so that a fast spin over a long flight (up to 20,000 times
+    # a few hundred outline points) never holds more than about a million points at once
+    block = max(1, 1_000_000 // len(outline))
+    for k in range(0, nsamp, block):
+        if _block_touches(outline, tt[k:k + block], xc, yc, theta, vx, vy, omega, roof, profile, table):
+            return True
+    return False
+
+
+def _block_touches(outline, tt, xc, yc, theta, vx, vy, omega, roof, profile, table) -> bool:
     ang = theta + omega * tt
     c, s = np.cos(ang)[:, None], np.sin(ang)[:, None]
-    px = xc + vx * tt[:, None] + c * outline[None, :, 0] - s * outline[None, :, 1]
     py = yc + vy * tt[:, None] + s * outline[None, :, 0] + c * outline[None, :, 1]
     if float(py.min()) > roof:
         return False
     if profile is None:
         return True
+    px = xc + vx * tt[:, None] + c * outline[None, :, 0] - s * outline[None, :, 1]
     x0, width, heights = profile
     # the pieces (consecutive outline points) that dip below the roof at some sampled time
     lowy = np.minimum(py[:, :-1], py[:, 1:])
@@ -114,5 +125,4 @@ def touches_in_flight(outline: np.ndarray, xc: float, yc: float, theta: float, v
     lo, hi = np.clip(lo[inside], 0, n - 1), np.clip(hi[inside], 0, n - 1)
     if lo.size == 0:
         return False
-    under = RangeMax(heights)(lo, hi)
-    return bool(np.any(lowy[cand][inside] <= under))
+    return bool(np.any(lowy[cand][inside] <= table(lo, hi)))
