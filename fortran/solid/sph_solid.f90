@@ -43,7 +43,7 @@ module sph_solid
   private
   public :: solid_config_t, solid_work_t, solid_check, solid_rates, solid_energy_rate, solid_yield_stress, &
             EOS_KIND_MG, EOS_KIND_LINEAR, STRENGTH_ELASTIC, STRENGTH_JOHNSON_COOK, STRENGTH_PERFECT, &
-            DAMAGE_NONE, DAMAGE_JOHNSON_COOK, window_sum
+            DAMAGE_NONE, DAMAGE_JOHNSON_COOK, VISC_SWITCH_NONE, VISC_SWITCH_BALSARA, window_sum
 
   integer, parameter :: EOS_KIND_MG = 1 !< Hugoniot polynomial form (docs/model.md)
   integer, parameter :: EOS_KIND_LINEAR = 2        !< p = rho0 c0^2 (rho/rho0 - 1) (GMS 2001 rings)
@@ -52,6 +52,8 @@ module sph_solid
   integer, parameter :: STRENGTH_PERFECT = 2  !< perfectly plastic, sigma_y = jc_a
   integer, parameter :: DAMAGE_NONE = 0
   integer, parameter :: DAMAGE_JOHNSON_COOK = 1 !< Johnson-Cook 1985 failure strain (sph_damage)
+  integer, parameter :: VISC_SWITCH_NONE = 0
+  integer, parameter :: VISC_SWITCH_BALSARA = 1 !< Balsara (1995) shear switch of the viscosity
 
   !> Material and numerics of a solid run.
   type :: solid_config_t
@@ -59,6 +61,9 @@ module sph_solid
     integer :: skf = 1
     integer :: form = 1
     real(rk) :: alpha = 1.0_rk, beta = 1.0_rk, etq = 0.1_rk
+    !> VISC_SWITCH_BALSARA: each pair's viscosity times (f_i + f_j)/2, f = |div v|/(|div v| + |curl v| + 1e-4 c/h)
+    !> (Balsara 1995), so that it acts in compression and not in shear; VISC_SWITCH_NONE: f = 1
+    integer :: visc_switch = VISC_SWITCH_NONE
     logical :: art_stress = .false.
     real(rk) :: as_eps = 0.3_rk, as_n = 4.0_rk, as_dp = 0.0_rk !< GMS epsilon, exponent, spacing
     logical :: grad_corr = .false.   !< velocity gradient by the corrected kernel gradient L B^-1 (Bonet & Lok 1999)
@@ -98,6 +103,7 @@ module sph_solid
     real(rk), allocatable :: rinv(:)      !< (n) 1/rho of this evaluation
     real(rk), allocatable :: vol(:)       !< (n) m/rho of this evaluation
     real(rk), allocatable :: ddiff(:)     !< (n) the density diffusion rate (delta > 0)
+    real(rk), allocatable :: fvisc(:)     !< (n) the viscosity switch f of each node (1 without a switch)
     real(rk), allocatable :: s2(:, :)     !< (3, n) sigma/rho^2 (momentum form 2)
     real(rk) :: wdp = 1.0_rk              !< W(as_dp) for the artificial stress
     real(rk) :: reaction(2) = 0.0_rk      !< sum of m a over the fixed nodes: the boundary's reaction
@@ -163,11 +169,11 @@ contains
     integer, intent(in) :: n, npairs
     if (allocated(ws%lgrad)) then
       if (size(ws%lgrad, 2) /= n) deallocate (ws%lgrad, ws%normal, ws%sig, ws%rart, ws%xsph, ws%rinv, ws%s2, ws%vol, &
-                                              ws%failed, ws%ddiff)
+                                              ws%failed, ws%ddiff, ws%fvisc)
     end if
     if (.not. allocated(ws%lgrad)) allocate (ws%lgrad(4, n), ws%normal(2, n), ws%sig(3, n), ws%rart(3, n), &
                                               ws%xsph(2, n), ws%rinv(n), ws%s2(3, n), ws%vol(n), ws%failed(n), &
-                                              ws%ddiff(n))
+                                              ws%ddiff(n), ws%fvisc(n))
     if (allocated(ws%kw)) then
       if (size(ws%kw, 2) < npairs) deallocate (ws%kw, ws%fpair)
     end if
@@ -336,12 +342,12 @@ contains
     real(rk), intent(inout) :: p(n), c(n)
     type(solid_work_t), intent(inout) :: ws
     integer :: i, b, bi, dim
-    real(rk) :: s8(8), gi(2), gnorm, lmat(2, 2)
+    real(rk) :: s8(8), gi(2), gnorm, lmat(2, 2), divv
     logical :: cubic2d
 
     dim = cfg%dim
     cubic2d = cfg%skf == KERNEL_CUBIC .and. dim == 2
-    !$omp parallel default(shared) private(i, b, bi, s8, gi, gnorm, lmat)
+    !$omp parallel default(shared) private(i, b, bi, s8, gi, gnorm, lmat, divv)
     !$omp do schedule(static)
     do i = 1, n
       ws%vol(i) = mass(i)/rho(i)
@@ -419,6 +425,12 @@ contains
       ws%sig(3, i) = tau(3, i)
       ws%rinv(i) = 1.0_rk/rho(i)
       ws%s2(:, i) = ws%sig(:, i)*ws%rinv(i)**2
+      if (cfg%visc_switch == VISC_SWITCH_BALSARA) then
+        divv = abs(ws%lgrad(1, i) + ws%lgrad(4, i))
+        ws%fvisc(i) = divv/(divv + abs(ws%lgrad(3, i) - ws%lgrad(2, i)) + 1.0e-4_rk*c(i)/h(i))
+      else
+        ws%fvisc(i) = 1.0_rk
+      end if
       if (cfg%art_stress) then
         call artificial_stress(ws%sig(:, i), rho(i), cfg%as_eps, ws%rart(:, i))
       else
@@ -432,7 +444,7 @@ contains
     do b = 1, ws%nblk
       call pass2_block(ws%blo(b), ws%bhi(b), ws%bjmax(b), n, cfg, as_ni, wdp_inv, shape_inv, x, v, h, rho, mass, c, &
                        ws%sig, ws%rinv, ws%s2, ws%rart, ws%nl%start, ws%nl%nbr, ws%kw, ws%fpair, &
-                       ws%pool(2*ws%boff(b) + 1:2*ws%boff(b + 1)), ws%any_failed, ws%failed, p)
+                       ws%pool(2*ws%boff(b) + 1:2*ws%boff(b + 1)), ws%any_failed, ws%failed, p, ws%fvisc)
     end do
     !$omp end do
     !$omp do schedule(static)
@@ -594,7 +606,7 @@ contains
   !> With anyf, a pair with a failed node (failed(i) or failed(j)) carries only
   !> the compressive parts max(p, 0) of both pressures, and the viscosity.
   subroutine pass2_block(ilo, ihi, jhi, n, cfg, as_ni, wdp_inv, shape_inv, x, v, h, rho, mass, c, sig, rinv, s2, &
-                         rart, start, nbr, kw, fpair, win, anyf, failed, p)
+                         rart, start, nbr, kw, fpair, win, anyf, failed, p, fvisc)
     integer, intent(in) :: ilo, ihi, jhi, n, as_ni
     type(solid_config_t), intent(in) :: cfg
     real(rk), intent(in) :: wdp_inv, shape_inv, x(2, n), v(2, n), h(n), rho(n), mass(n), c(n)
@@ -604,7 +616,7 @@ contains
     real(rk), intent(inout) :: fpair(2, *)
     real(rk), intent(out) :: win(2, ilo:jhi)
     logical, intent(in) :: anyf, failed(n)
-    real(rk), intent(in) :: p(n)
+    real(rk), intent(in) :: p(n), fvisc(n)
     integer :: i, j, k
     real(rk) :: dx(2), dw(2), dvv(2), vi(2), fi(2), fij(2), aij(3), fn, vr, rr, mh, rbar, hinv, muv, piv, pc
     logical :: broken
@@ -659,6 +671,7 @@ contains
         hinv = 1.0_rk/((rr + (cfg%etq*mh)**2)*rbar)
         muv = mh*vr*rbar*hinv
         piv = merge((cfg%beta*muv - cfg%alpha*0.5_rk*(c(i) + c(j)))*mh*vr*hinv, 0.0_rk, vr < 0.0_rk)
+        if (cfg%visc_switch /= VISC_SWITCH_NONE) piv = piv*0.5_rk*(fvisc(i) + fvisc(j))
         aij(1) = aij(1) - piv
         aij(2) = aij(2) - piv
         fij(1) = aij(1)*dw(1) + aij(3)*dw(2)

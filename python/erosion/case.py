@@ -88,6 +88,9 @@ SCHEMA = {
         "alpha": (float, 1.0, _NONNEG, "Monaghan viscosity alpha"),
         "beta": (float, 1.0, _NONNEG, "Monaghan viscosity beta"),
         "etq": (float, 0.1, _POS, "viscosity singularity parameter eta"),
+        "viscosity_switch": (str, "none", None, "none | balsara (the viscosity of a pair times the mean of "
+                             "|div v|/(|div v| + |curl v| + 1e-4 c/h) of its nodes: on in compression, off in "
+                             "shear; Balsara 1995, docs/model.md)"),
         "art_stress": (bool, False, None, "Gray-Monaghan-Swift artificial stress"),
         "art_stress_eps": (float, 0.3, _NONNEG, "artificial stress epsilon"),
         "xsph": (bool, False, None, "XSPH: nodes move with the smoothed velocity"),
@@ -210,6 +213,7 @@ def _check_choices(c: dict) -> None:
     # the laws' names are the core's (solid.STRENGTH, ...: fortran/solid/sph_solid_params.f90, sph_contact.f90)
     for key, allowed in (("target.strength", tuple(solid.STRENGTH)), ("target.damage", tuple(solid.DAMAGE)),
                          ("numerics.kernel", tuple(solid.KERNEL)),
+                         ("numerics.viscosity_switch", tuple(solid.VISC_SWITCH)),
                          ("contact.model", tuple(solid.CONTACT)), ("contact.range", ("h", "spacing"))):
         t, k = key.split(".")
         if c[t][k] not in allowed:

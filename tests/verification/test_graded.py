@@ -245,8 +245,9 @@ def test_uniform_prestress_stays_uniform_across_the_level_jumps():
     assert _patch_test(graded=True, correct=False) > 0.1  # the jumps do push without the correction
 
 
-def _free_block(shear: bool):
-    cfg = solid.SolidConfig.from_material("ofhc-copper", **({} if shear else {"shear_modulus": 0.0}))
+def _free_block(shear: bool, switch: str = "none"):
+    kw = {"visc_switch": solid.VISC_SWITCH[switch], **({} if shear else {"shear_modulus": 0.0})}
+    cfg = solid.SolidConfig.from_material("ofhc-copper", **kw)
     d = 10e-6
     st, sp = lattice.graded_block(cfg, 60 * d, 40 * d, d, (-10 * d, 10 * d), 10 * d, levels=3, band=3,
                                   fixed_layers=0, fixed_sides=False)
@@ -261,13 +262,14 @@ def _momenta(st):
     return p, lz
 
 
-@pytest.mark.parametrize("shear", [True, False])
-def test_free_graded_block_keeps_its_momentum(shear):
+@pytest.mark.parametrize("shear,switch", [(True, "none"), (False, "none"), (True, "balsara"), (False, "balsara")])
+def test_free_graded_block_keeps_its_momentum(shear, switch):
     """Random velocities in a free graded block (Johnson-Cook copper), 200 steps. Every pair
     term is applied +/- with the pair's mean h, so linear momentum is kept to round-off; the
     pair forces are central when the stress is a pressure (no shear modulus), and then the
-    angular momentum is kept to round-off too."""
-    cfg, st = _free_block(shear)
+    angular momentum is kept to round-off too. The Balsara switch scales a pair's viscosity by the
+    mean of its two nodes' factors, the same for both: the same holds with it."""
+    cfg, st = _free_block(shear, switch)
     scale_p = float(np.sum(st.mass * np.hypot(st.v[0], st.v[1])))
     scale_l = scale_p * 60 * 10e-6
     p0, l0 = _momenta(st)

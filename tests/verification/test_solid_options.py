@@ -83,3 +83,31 @@ def test_driven_nodes_keep_their_velocity_and_move_with_it():
     assert np.all(st.x[:, st.itype == 0] == x0[:, st.itype == 0])
     inner = st.itype == 1
     assert st.v[1, inner].max() > 0.0  # the grip pulls the free nodes along
+
+
+def _heating(switch, g):
+    """de of the first step in the linear velocity field v = g x, elastic copper, tau = 0 and p = 0:
+    the only energy rate is the viscosity's. Returns (de, interior mask)."""
+    cfg = solid.SolidConfig.from_material("ofhc-copper", strength=solid.STRENGTH["elastic"],
+                                          visc_switch=solid.VISC_SWITCH[switch])
+    st = block(cfg, nx=14, ny=14, v=lambda x: g @ x)
+    solid.advance(cfg, st, 1, dt_fixed=1e-13)
+    inner = (st.x[0] > 4 * D) & (st.x[0] < 10 * D) & (st.x[1] > 4 * D) & (st.x[1] < 10 * D)
+    return st.de, inner
+
+
+def test_the_balsara_switch_turns_the_viscosity_off_in_shear_and_keeps_it_in_compression():
+    """Balsara (1995): f = |div v| / (|div v| + |curl v| + 1e-4 c/h) per node, the pair's viscosity times
+    the mean f. In simple shear (div v = 0) the viscosity's heating vanishes; in a uniform compression
+    (curl v = 0, |div v| = 2e6 /s against 1e-4 c/h = 4e3 /s) it is the unswitched one within 0.5 %."""
+    shear = np.array([[0.0, 1.0e6], [0.0, 0.0]])
+    de0, inner = _heating("none", shear)
+    de1, _ = _heating("balsara", shear)
+    assert de0[inner].min() > 0.0  # the plain viscosity heats a shear flow
+    assert np.abs(de1[inner]).max() < 1e-6 * de0[inner].min()
+    squeeze = np.array([[-1.0e6, 0.0], [0.0, -1.0e6]])
+    de0, inner = _heating("none", squeeze)
+    de1, _ = _heating("balsara", squeeze)
+    assert de0[inner].min() > 0.0
+    np.testing.assert_allclose(de1[inner], de0[inner], rtol=5e-3)
+    assert np.all(de1[inner] < de0[inner])  # f < 1: only ever less viscosity

@@ -81,6 +81,7 @@ def setup(case: dict) -> ImpactSetup:
         cfg = solid.SolidConfig.from_material(t["material"], dim=2,
                                               skf=solid.KERNEL[nu["kernel"]],
                                               form=nu["form"], alpha=nu["alpha"], beta=nu["beta"], etq=nu["etq"],
+                                              visc_switch=solid.VISC_SWITCH[nu["viscosity_switch"]],
                                               art_stress=nu["art_stress"], as_eps=nu["art_stress_eps"], as_dp=d,
                                               xsph=nu["xsph"], xsph_eps=nu["xsph_eps"],
                                               cfl=nu["cfl"], strength=strength, damage=damage,

@@ -49,6 +49,7 @@ KERNEL = _SWITCH["skf"].codes()          # cubic, gauss, quintic
 EOS = _SWITCH["eos"].codes()             # mie-gruneisen, linear
 STRENGTH = _SWITCH["strength"].codes()   # elastic, johnson-cook, perfectly-plastic
 DAMAGE = _SWITCH["damage"].codes()       # none, johnson-cook
+VISC_SWITCH = _SWITCH["visc_switch"].codes()  # none, balsara
 CONTACT = {name: k + 1 for k, name in enumerate(core.names("contact"))}  # radial, paper
 
 
