@@ -671,7 +671,8 @@ contains
         hinv = 1.0_rk/((rr + (cfg%etq*mh)**2)*rbar)
         muv = mh*vr*rbar*hinv
         piv = merge((cfg%beta*muv - cfg%alpha*0.5_rk*(c(i) + c(j)))*mh*vr*hinv, 0.0_rk, vr < 0.0_rk)
-        if (cfg%visc_switch /= VISC_SWITCH_NONE) piv = piv*0.5_rk*(fvisc(i) + fvisc(j))
+        ! (f = 1 without a switch: 0.5 (1 + 1) = 1 exactly, so the product leaves piv bitwise as it is)
+        piv = piv*(0.5_rk*(fvisc(i) + fvisc(j)))
         aij(1) = aij(1) - piv
         aij(2) = aij(2) - piv
         fij(1) = aij(1)*dw(1) + aij(3)*dw(2)
