@@ -85,7 +85,7 @@ def study_b(**sets):
 
 
 def test_rounded_particle_in_the_impact_setup():
-    s0 = study_b()
+    s0 = study_b(**{"particle.corner_radius_mm": 0.0})  # the sharp polygon (the study case rounds to 5 um)
     r = 0.005
     s = study_b(**{"particle.corner_radius_mm": r})
     # the descriptors and the placement come from the sharp corners
@@ -109,8 +109,19 @@ def test_rounded_particle_in_the_impact_setup():
     assert np.all(tags[1:] >= np.bincount(s0.body.corners, minlength=7)[1:])
 
 
+def _study_b_without_the_key():
+    """The study case B 30 with particle.corner_radius_mm left out (its schema default), where the
+    study file sets 5 um."""
+    c = case.load("study")
+    c["particle"].pop("corner_radius_mm", None)
+    for k, v in {"particle.shape": "particle_B", "particle.material": "sic", "impact.orientation_deg": 30}.items():
+        c = case.apply_set(c, k, v)
+    return driver.setup(case.resolve(c))
+
+
 def test_zero_radius_is_the_sharp_setup_bitwise():
-    s0, s = study_b(), study_b(**{"particle.corner_radius_mm": 0.0})
+    s0, s = _study_b_without_the_key(), study_b(**{"particle.corner_radius_mm": 0.0})
+    assert s0.case["particle"]["corner_radius_mm"] == 0.0  # the option is off unless a case sets it
     assert np.array_equal(s.body.points, s0.body.points) and np.array_equal(s.body.corners, s0.body.corners)
     assert s.mass == s0.mass and s.inertia == s0.inertia
     assert np.array_equal(s.body.state, s0.body.state)
