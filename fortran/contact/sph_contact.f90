@@ -153,7 +153,7 @@ contains
     real(rk), intent(inout) :: fnode(2, n)
     integer, allocatable, intent(inout) :: idxbuf(:)
     real(rk) :: r(2), nav(2), hik, rn, rr, pen, fmag, ft(2), vrel(2), vt(2), &
-                vtn, arm(2), f(2), radius, nlen, vtl
+                vtn, arm(2), f(2), radius, nlen, vtl, plo(2), phi(2), nlo(2), nhi(2), hnear
     integer :: k, q, i, cnt, m, ntouch
     b%force = 0.0_rk
     b%torque = 0.0_rk
@@ -170,11 +170,32 @@ contains
       b%best_pen = 0.0_rk
     end if
     call body_points_world(b, b%pw, b%nw)
+    ! The search radius. A node i touches point k only within b%range (h_i + hb)/2
+    ! of it, at most radius0 (the largest h): so only the nodes in the points' box
+    ! widened by radius0 can touch, and the largest h among them (hnear) bounds
+    ! the search exactly. On a graded target hnear is the fine h, not the
+    ! coarsest level's. Points farther than that from the box of those nodes
+    ! have no partner and are not searched. The partners found, and their
+    ! order, are those of the search with radius0.
     radius = b%range*(0.5_rk*(maxval(h) + b%hb))
+    plo = minval(b%pw, dim=2) - radius
+    phi = maxval(b%pw, dim=2) + radius
+    hnear = -1.0_rk
+    nlo = huge(1.0_rk)
+    nhi = -huge(1.0_rk)
+    do i = 1, n
+      if (x(1, i) < plo(1) .or. x(1, i) > phi(1) .or. x(2, i) < plo(2) .or. x(2, i) > phi(2)) cycle
+      hnear = max(hnear, h(i))
+      nlo = min(nlo, x(:, i))
+      nhi = max(nhi, x(:, i))
+    end do
+    radius = b%range*(0.5_rk*(hnear + b%hb))
     ntouch = 0
     ! One contact per SPH node (paper Eq. 5: f_nj is the force on node j): the
     ! boundary point that penetrates it most.
     do k = 1, b%nb
+      if (hnear < 0.0_rk) exit
+      if (any(b%pw(:, k) < nlo - radius) .or. any(b%pw(:, k) > nhi + radius)) cycle
       do
         call neighbours_near(nl, 2, n, x, b%pw(:, k), radius, idxbuf, cnt)
         if (cnt <= size(idxbuf)) exit
