@@ -99,6 +99,9 @@ SCHEMA = {
         "t_end": (float, 1.0e-3, _POS, "end time [s] (the run stops earlier when the particle has left)"),
         "max_steps": (int, 0, _NONNEG, "step limit (0 = none)"),
         "quiet_time": (float, 2.0e-5, _POS, "no contact for this long (and moving away) ends the run [s]"),
+        "skip_flight": (bool, False, None, "start the SPH steps when the particle is one node spacing "
+                        "above the contact range: its free flight down from impact.gap_mm is done exactly "
+                        "(the target at rest does not change); the same run, fewer steps (docs/model.md)"),
     },
     "contact": {
         "chi": (float, 0.0, ("in [0, 1)", lambda v: 0 <= v < 1), "residual penetration chi (paper Eq. 9)"),

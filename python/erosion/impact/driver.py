@@ -52,6 +52,7 @@ class ImpactSetup:
     mass: float                        # per unit thickness
     inertia: float
     spacing: np.ndarray | None = None  # graded target: each node's cell size (None: d everywhere)
+    t_start: float = 0.0               # numerics.skip_flight: the time the SPH steps begin at
 
     @property
     def node_spacing(self):
@@ -142,8 +143,44 @@ def setup(case: dict) -> ImpactSetup:
     body.state[B.omega] = im["omega"]
     box = (-3 * length, 3 * length, -3 * depth - length, 3 * length)
     body_frame = geometry.Polygon.from_vertices(outline.vertices - centroid)
+    t_start = 0.0
+    if nu["skip_flight"]:
+        t_start = flight_to(body_frame.vertices, body.state, y_contact + d, nu["t_end"])
+        body.state[[B.xc, B.yc]] += t_start * body.state[[B.vx, B.vy]]
+        body.state[B.theta] += t_start * body.state[B.omega]
+        st.clock[1] = t_start
     return ImpactSetup(case, cfg, st, body, body_frame, pl, desc, d, h, y_contact, p["thickness_mm"] * MM, box,
-                       mp.mass, mp.moment_of_inertia, spacing)
+                       mp.mass, mp.moment_of_inertia, spacing, t_start)
+
+
+def flight_to(vertices_body, bstate, level: float, t_max: float) -> float:
+    """The time at which the particle, in free flight from bstate (straight line,
+    constant spin), first brings its lowest vertex down to y = level (t_max if it
+    never does within t_max; 0 if it is there already).
+
+    Conservative: each step moves the time on by the remaining height over the
+    fastest rate at which the lowest point can fall, |vy| + |omega| R (R the largest
+    vertex radius), so the time found is never past the crossing; the iteration
+    stops within 1e-6 of the height it started from.
+    """
+    B = solid.BODY
+    rel = np.asarray(vertices_body, dtype=float)
+    xc, yc, vx, vy, th, om = (float(bstate[getattr(B, k)]) for k in ("xc", "yc", "vx", "vy", "theta", "omega"))
+    rate = abs(vy) + abs(om) * float(np.hypot(rel[:, 0], rel[:, 1]).max())
+    if rate <= 0.0:
+        return 0.0
+
+    def above(t):
+        return float(geometry.pose(rel, xc + vx * t, yc + vy * t, th + om * t)[:, 1].min()) - level
+
+    t, g = 0.0, above(0.0)
+    tol = 1e-6 * max(g, 0.0)
+    for _ in range(100000):
+        if g <= tol or t >= t_max:
+            break
+        t = min(t + g / rate, t_max)
+        g = above(t)
+    return max(t, 0.0)
 
 
 def graded_target(t: dict, cfg: solid.SolidConfig, d: float, x_vertex: float, velocity, mass: float, extent):
@@ -421,7 +458,7 @@ def write_results(run: ImpactRun) -> dict:
         w.abort()
         raise
     summary = {"case": s.case["name"], "erosion_version": __version__, "model": "sph", "n_particles": int(s.state.n),
-               "n_steps": int(s.state.step), "t_end": s.state.time, "wall_time_s": run.wall,
+               "n_steps": int(s.state.step), "t_start": s.t_start, "t_end": s.state.time, "wall_time_s": run.wall,
                "threads": core.threads(), "stop_reason": run.stop_reason,
                "particle_steps_per_s": s.state.n * s.state.step / run.wall if run.wall > 0 else None}
     summary.update(res)
@@ -468,6 +505,9 @@ def write_deck(case: dict, deck_dir) -> Path:
     The run goes to numerics.t_end (or numerics.max_steps): the free-flight
     stop of the Python driver is not in the program.
     """
+    if case["numerics"]["skip_flight"]:
+        raise CaseError("--deck: numerics.skip_flight = true is not supported by erosion-sph decks (the program "
+                        "starts at t = 0); set it false (the same run, with the flight stepped)")
     s = setup(case)
     d = Path(deck_dir)
     d.mkdir(parents=True, exist_ok=True)

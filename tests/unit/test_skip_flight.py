@@ -1,0 +1,83 @@
+"""numerics.skip_flight: the particle's free flight down to the target done exactly, not stepped."""
+
+import numpy as np
+import pytest
+
+from erosion import case
+from erosion.errors import CaseError
+from erosion.impact import driver
+from erosion.model import solid
+
+B = solid.BODY
+SQUARE = np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]]) * 1e-4
+
+
+def _state(yc, vy, omega=0.0, theta=0.0):
+    s = np.zeros(len(solid.BODY_NAMES))
+    s[B.yc], s[B.vx], s[B.vy], s[B.omega], s[B.theta] = yc, 30.0, vy, omega, theta
+    return s
+
+
+def _lowest(t, st):
+    from erosion.geometry import polygon as geometry
+
+    v = geometry.pose(SQUARE, st[B.xc] + st[B.vx] * t, st[B.yc] + st[B.vy] * t, st[B.theta] + st[B.omega] * t)
+    return v[:, 1].min()
+
+
+def test_without_spin_the_flight_ends_where_the_straight_line_meets_the_level():
+    st = _state(yc=5e-4, vy=-50.0)
+    t = driver.flight_to(SQUARE, st, 1e-4, 1.0)
+    assert t == pytest.approx((5e-4 - 1e-4 - 1e-4) / 50.0, rel=1e-12)
+
+
+def test_with_spin_the_flight_stops_at_the_first_crossing_and_never_past_it():
+    st = _state(yc=6e-4, vy=-20.0, omega=4.0e5, theta=0.3)
+    level = 1e-4
+    t = driver.flight_to(SQUARE, st, level, 1.0)
+    assert t > 0.0
+    ts = np.linspace(0.0, t, 2001)
+    assert min(_lowest(u, st) for u in ts) >= level - 1e-12  # never below the level before t
+    assert _lowest(t, st) - level <= 1e-6 * (_lowest(0.0, st) - level) + 1e-15
+
+
+def test_a_particle_moving_away_or_already_there_is_not_moved():
+    assert driver.flight_to(SQUARE, _state(yc=5e-4, vy=0.0), 1e-4, 1.0) == 0.0
+    assert driver.flight_to(SQUARE, _state(yc=1.5e-4, vy=-50.0), 1e-4, 1.0) == 0.0
+
+
+def _study(skip):
+    c = case.load("study")
+    # a 0.1 mm gap: 80 um of flight above the one spacing left, about 1,000 steps at 20 um
+    for k, v in {"target.spacing_mm": 0.02, "target.length_mm": 0.8, "target.depth_mm": 0.2, "impact.x_mm": -0.2,
+                 "impact.gap_mm": 0.1, "numerics.skip_flight": skip, "output.gif": False}.items():
+        c = case.apply_set(c, k, v)
+    return c
+
+
+def test_setup_moves_the_particle_along_its_flight_and_leaves_the_target_as_it_is():
+    a, b = driver.setup(_study(False)), driver.setup(_study(True))
+    assert a.t_start == 0.0 and a.state.time == 0.0
+    assert b.t_start > 0.0 and b.state.time == b.t_start
+    for k in ("x", "v", "rho", "e", "tau", "mass", "h", "gcor"):
+        assert np.array_equal(getattr(a.state, k), getattr(b.state, k)), k
+    moved = b.body.state[[B.xc, B.yc]] - a.body.state[[B.xc, B.yc]]
+    assert np.allclose(moved, b.t_start * a.body.state[[B.vx, B.vy]], rtol=1e-12, atol=0)
+    # the lowest vertex ends one fine spacing above the contact range
+    low = driver.body_vertices(b, b.body.state)[:, 1].min()
+    assert low == pytest.approx(b.y_contact + b.d, abs=1e-6 * b.d)
+
+
+def test_a_deck_refuses_the_skipped_flight(tmp_path):
+    with pytest.raises(CaseError, match="numerics.skip_flight"):
+        driver.write_deck(_study(True), tmp_path)
+
+
+def test_the_skipped_flight_takes_fewer_steps_and_starts_where_the_contact_is_near(tmp_path):
+    s = driver.run_impact(_study(True), tmp_path / "skip", quiet=True, threads=1)
+    full = driver.run_impact(_study(False), tmp_path / "full", quiet=True, threads=1)
+    assert s["t_start"] > 0.0 and full["t_start"] == 0.0
+    assert s["n_steps"] < full["n_steps"]
+    # the contact begins within a few steps of the same time
+    dt = full["t_end"] / full["n_steps"]
+    assert abs(s["contact_intervals"][0][0] - full["contact_intervals"][0][0]) < 3 * dt
