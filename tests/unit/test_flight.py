@@ -81,3 +81,17 @@ def test_a_touch_late_in_the_flight_is_found_when_the_times_go_in_blocks():
     assert flight.touches_in_flight(flight.outline_points(SQUARE, 2e-5), **state)
     far = dict(state, vx=-20.0)  # flying away from the pillar, over the flat top it has cleared
     assert not flight.touches_in_flight(fine, **far)
+
+
+def test_a_particle_leaving_slightly_downward_is_clear_once_past_the_end_of_the_target():
+    # the study's C at theta_i = 0 left its contact at 69 m/s sideways and 0.23 m/s down, and the
+    # run went on to 87 us with the particle beyond the target's end, because only a rising particle
+    # could be found clear
+    roof, prof = _target()  # a flat top from x = -1 to 1 mm, reach 5 um
+    out = flight.outline_points(SQUARE, 2e-5)
+    state = dict(xc=9e-4, yc=1.2e-4, theta=0.0, omega=0.0, roof=roof, profile=prof)  # 15 um above the reach
+    assert not flight.touches_in_flight(out, **state, vx=70.0, vy=-0.2)   # 0.7 um lower at the end: clear
+    assert flight.touches_in_flight(out, **state, vx=70.0, vy=-10.0)      # 35 um lower: it can touch
+    assert flight.touches_in_flight(out, **state, vx=-70.0, vy=-1.0)      # back over the target: 27 um lower
+    assert flight.touches_in_flight(out, **dict(state, profile=None), vx=70.0, vy=-0.2)  # no ends known
+    assert not flight.touches_in_flight(out, **dict(state, xc=1.3e-3), vx=70.0, vy=-5.0)  # already past

@@ -327,7 +327,7 @@ class ImpactRun:
         if h["time"][0] > st.time - quiet or np.any(h["contacts"][recent] > 0):
             return False
         b, B = s.body.state, solid.BODY
-        if b[B.vy] <= 0.0:
+        if b[B.vy] <= 0.0 and b[B.vx] == 0.0:
             return False
         # The connected body is found once after the contact ends and refreshed now and
         # then: chips only drift away, so membership hardly changes in flight.

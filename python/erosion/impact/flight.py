@@ -85,14 +85,27 @@ def touches_in_flight(outline: np.ndarray, xc: float, yc: float, theta: float, v
 
     roof: the highest reach of the target (y + contact distance of its highest node).
     profile: (x0, width, heights) of :func:`reach_profile`, for the column test; None: the roof alone.
-    The flight is followed until the whole particle is above the roof (vy > 0), in time steps of
-    at most 0.02 rad of spin.
+    The flight is followed until the whole particle is above the roof (vy > 0) or, with a
+    profile, has passed beyond the end of the target it moves towards (vx != 0; this also ends
+    the flight of a particle that leaves moving slightly down), whichever comes first, in time
+    steps of at most 0.02 rad of spin and half a column of travel. A particle that does
+    neither (vy <= 0 and no way past the target's ends) can touch again.
     """
-    if vy <= 0.0:
-        return True
     radius = float(np.hypot(outline[:, 0], outline[:, 1]).max())
-    horizon = max(0.0, (roof + radius - yc) / vy)
-    nsamp = int(min(20000, max(200, horizon * abs(omega) / 0.02)))
+    horizons = []
+    if vy > 0.0:
+        horizons.append(max(0.0, (roof + radius - yc) / vy))
+    if profile is not None and vx != 0.0:
+        x0, width, heights = profile
+        if vx > 0.0:  # until its left-most point is past the right end
+            horizons.append(max(0.0, (x0 + heights.size * width + radius - xc) / vx))
+        else:
+            horizons.append(max(0.0, (xc + radius - x0) / -vx))
+    if not horizons:
+        return True
+    horizon = min(horizons)
+    travel = 0.0 if profile is None else horizon * float(np.hypot(vx, vy)) / (0.5 * profile[1])
+    nsamp = int(min(20000, max(200, horizon * abs(omega) / 0.02, travel)))
     tt = np.linspace(0.0, horizon, nsamp)
     table = None if profile is None else RangeMax(profile[2])
     # the sampled times in blocks, so that a fast spin over a long flight (up to 20,000 times
