@@ -183,6 +183,7 @@ def test_converge_runs_the_levels_writes_the_report_and_keeps_finished_levels(tm
     (["--tol", "speed=0.1"], "unknown quantity"),
     (["--tol", "energy_loss=-1"], "fraction"),
     (["--jobs", "0"], "--jobs"),
+    (["--perturb", "-1"], "--perturb"),
     (["--set", "target.nope=1"], "nope"),
 ])
 def test_converge_errors(tmp_path, capsys, extra, msg):
@@ -218,3 +219,41 @@ def test_every_level_of_a_graded_case_refines_the_zone_of_the_case_itself():
     assert own.state.x[0][f].max() + own.d / 2 < zone["target.fine_to_mm"] * 1e-3 - 1e-9
     assert converge.pin_fine_zone(converge.level_cases(casemod.load("default"), [0.2, 0.1]),
                                   casemod.load("default"), setup) is None  # a uniform target
+
+
+def test_perturbed_copies_change_only_the_speed_by_k_times_1e_12():
+    from erosion import case as casemod
+
+    base = casemod.load("study")
+    cases = converge.level_cases(base, [0.005, 0.0025])
+    copies = converge.perturbed_cases(cases, 2)
+    assert [c.label for c in copies] == [cases[0].label + "_p1", cases[0].label + "_p2",
+                                         cases[1].label + "_p1", cases[1].label + "_p2"]
+    assert len({c.digest for c in cases + copies}) == 6  # each its own run folder and digest
+    for c, (lv, k) in zip(copies, [(0, 1), (0, 2), (1, 1), (1, 2)]):
+        ref = cases[lv].case
+        assert c.case["impact"]["speed"] == ref["impact"]["speed"] * (1 + k * 1e-12) != ref["impact"]["speed"]
+        c2 = json.loads(json.dumps(c.case))
+        c2["impact"]["speed"], c2["name"] = ref["impact"]["speed"], ref["name"]
+        assert c2 == ref
+
+
+def test_the_spread_is_the_range_over_the_copies_and_is_reported_beside_the_change():
+    q = {k: 1.0 for k, _, _ in converge.QUANTITIES}
+    base = dict(q, crater_depth=10.0, rebound_omega=-2.0)
+    copies = [dict(q, crater_depth=10.4, rebound_omega=-2.2), dict(q, crater_depth=9.9, rebound_omega=-2.0)]
+    sp = converge.spread(base, copies)
+    assert sp["crater_depth"] == pytest.approx(0.05) and sp["rebound_omega"] == pytest.approx(0.1)
+    assert sp["energy_loss"] == 0.0
+    lv = lambda d, depth, s: dict(q, spacing_mm=d, crater_depth=depth, rebound_omega=-2.0, spread=s)
+    rep = converge.report([lv(0.005, 10.0, dict(sp, crater_depth=0.01)), lv(0.0025, 10.3, sp)],
+                          converge.TOLERANCES)
+    cd = rep["quantities"]["crater_depth"]
+    assert cd["spread"] == pytest.approx(0.05)  # the larger of the two finest levels'
+    assert cd["within_spread"] is True and cd["converged"] is True  # 2.9 % < 5 % spread; tolerance unchanged
+    assert "round-off spread 5.0 %: change within it" in converge.format_line("crater_depth", cd)
+    rep = converge.report([lv(0.005, 10.0, sp), lv(0.0025, 13.0, sp)], converge.TOLERANCES)
+    cd = rep["quantities"]["crater_depth"]
+    assert cd["within_spread"] is False and cd["converged"] is False
+    assert "spread" not in converge.report([dict(lv(0.005, 10.0, sp)), dict(q, spacing_mm=0.0025)],
+                                           converge.TOLERANCES)["quantities"]["crater_depth"]

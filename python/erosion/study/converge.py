@@ -190,6 +190,40 @@ def level_cases(base: dict, spacings: list) -> list:
     return out
 
 
+#: --perturb: copy k of a level runs with impact.speed times (1 + k PERTURBATION)
+PERTURBATION = 1e-12
+
+
+def perturbed_cases(cases: list, n: int) -> list:
+    """n copies of each level with the impact speed changed by k x 1e-12 relative (k = 1..n):
+    the spread of their answers is how much the case amplifies round-off at that level
+    (docs/convergence.md). Labels: the level's, then _p1, _p2, ..."""
+    from . import sweep
+
+    out = []
+    for sc in cases:
+        for k in range(1, n + 1):
+            c = json.loads(json.dumps(sc.case))
+            c = casemod.apply_set(c, "impact.speed", c["impact"]["speed"] * (1.0 + k * PERTURBATION))
+            c["name"] = f"{sc.case['name']}_p{k}"
+            out.append(sweep.StudyCase(len(cases) + len(out), f"{sc.label}_p{k}", dict(sc.values), c))
+    return out
+
+
+def spread(base: dict, copies: list) -> dict:
+    """For each quantity, (max - min) / |base| over the level's run and its perturbed copies
+    (None where a value is missing; inf where the base value is 0 and the others are not)."""
+    out = {}
+    for k, _, _ in QUANTITIES:
+        vals = [r.get(k) for r in [base] + copies]
+        if any(v is None or not math.isfinite(float(v)) for v in vals):
+            out[k] = None
+            continue
+        w = max(vals) - min(vals)
+        out[k] = 0.0 if w == 0 else (math.inf if base[k] == 0 else w / abs(base[k]))
+    return out
+
+
 FINE_KEYS = ("target.fine_from_mm", "target.fine_to_mm", "target.fine_depth_mm")
 
 
@@ -300,7 +334,11 @@ def level_record(row: dict, folder) -> dict:
 
 
 def report(levels: list, tolerances: dict, formal_order: float = 1.0, max_order: float = 2.0) -> dict:
-    """convergence.json's content from the level records (coarsest first)."""
+    """convergence.json's content from the level records (coarsest first). Where the levels
+    carry a perturbation spread (--perturb), each quantity also gets ``spread``, the larger of
+    the two finest levels' spreads, and ``within_spread``: change <= spread (the change
+    between the levels is no larger than what round-off alone moves; ``converged`` is
+    still change < tolerance)."""
     d = [lv["spacing_mm"] for lv in levels]
     quantities = {}
     if len(levels) >= 2:
@@ -309,6 +347,10 @@ def report(levels: list, tolerances: dict, formal_order: float = 1.0, max_order:
             if any(v is None or not math.isfinite(float(v)) for v in vals):
                 continue
             quantities[k] = analyse(vals, d, tolerances.get(k), formal_order, max_order)
+            sp = [lv.get("spread", {}).get(k) for lv in levels[-2:]]
+            if all(v is not None for v in sp) and all("spread" in lv for lv in levels[-2:]):
+                quantities[k]["spread"] = max(sp)
+                quantities[k]["within_spread"] = bool(quantities[k]["change"] <= max(sp))
     return {"levels": levels, "quantities": quantities,
             "tolerances": tolerances, "formal_order": formal_order, "max_order": max_order}
 
@@ -332,6 +374,9 @@ def format_line(k: str, q: dict) -> str:
     order = "-" if q["order"] is None else f"{q['order']:.2f}"
     g = "-" if q["gci"] is None or not math.isfinite(q["gci"]) else f"{100 * q['gci']:.1f} %"
     verdict = "" if q["converged"] is None else ("  converged" if q["converged"] else "  NOT converged")
+    if q.get("spread") is not None:
+        sp = "inf" if not math.isfinite(q["spread"]) else f"{100 * q['spread']:.1f} %"
+        verdict += f"  (round-off spread {sp}" + (": change within it)" if q["within_spread"] else ")")
     return (f"{k:18s} {val(q['finest']):>10s} {unit:6s} change {ch:>8s}{tol:11s} order {order:>5s}  "
             f"extrapolated {val(q['extrapolated']):>10s}  GCI {g:>8s}{verdict}")
 
@@ -352,6 +397,10 @@ def figure(path, rep: dict, title: str = "") -> None:
         q = rep["quantities"][k]
         y = np.array([lv[k] for lv in rep["levels"]], dtype=float) * scale
         ax.plot(d_um, y, "o-", color="C0", lw=1.2, ms=4)
+        for dd, lv in zip(d_um, rep["levels"]):  # --perturb: the perturbed copies of the level
+            yp = [r[k] for r in lv.get("perturbed", []) if r.get(k) is not None]
+            if yp:
+                ax.plot([dd] * len(yp), np.array(yp, dtype=float) * scale, "x", color="C0", ms=5, mew=1)
         if k == "crater_depth" and all(lv.get("crater_depth_single_bin") is not None for lv in rep["levels"]):
             yb = np.array([lv["crater_depth_single_bin"] for lv in rep["levels"]]) * scale
             ax.plot(d_um, yb, "s:", color="0.5", lw=1, ms=3, label="single-bin profile")
@@ -374,7 +423,9 @@ def figure(path, rep: dict, title: str = "") -> None:
         ax.set_title(f"{k}: change {ch}" + ("" if q["order"] is None else f", p = {q['order']:.2f}"), fontsize=8)
         ax.tick_params(labelsize=8)
     fig.suptitle((title + ": " if title else "") + "each quantity against the surface spacing (finer to the right); "
-                 "green band: tolerance about the finest, red dashed: Richardson extrapolation", fontsize=9)
+                 "green band: tolerance about the finest, red dashed: Richardson extrapolation"
+                 + (", x: speed perturbed by 1e-12" if any("perturbed" in lv for lv in rep["levels"]) else ""),
+                 fontsize=9)
     fig.tight_layout()
     plots._save(fig, path)
 
@@ -402,6 +453,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="order assumed where the levels give none (two-level GCI; default 1)")
     p.add_argument("--max-order", type=float, default=2.0,
                    help="cap on the observed order used in the GCI (default 2)")
+    p.add_argument("--perturb", type=int, default=0, metavar="N",
+                   help="also run each level N times with impact.speed changed by 1e-12, 2e-12, ... (relative) "
+                        "and report the spread of each quantity beside its change (default 0)")
     p.add_argument("--no-figure", action="store_true", help="skip convergence.png")
     p.add_argument("--quiet", action="store_true", help="no progress output")
     return p
@@ -438,6 +492,8 @@ def main(argv=None) -> int:
             raise ConvergeError(f"--threads {args.threads}: must be >= 1")
         if args.jobs < 1:
             raise ConvergeError(f"--jobs {args.jobs}: must be >= 1")
+        if args.perturb < 0:
+            raise ConvergeError(f"--perturb {args.perturb}: must be >= 0")
         if args.formal_order <= 0 or args.max_order <= 0:
             raise ConvergeError("--formal-order and --max-order must be > 0")
         tol = tolerances_of(args.tol)
@@ -453,9 +509,11 @@ def main(argv=None) -> int:
 
         setup(cases[0].case)  # a bad case fails here, once, with its message (exit 2)
         zone = pin_fine_zone(cases, base, setup)
+        copies = perturbed_cases(cases, args.perturb)
         out = Path(args.out or os.path.join("runs", f"converge-{base['name']}"))
-        table = sweep.run_study(cases, out, workers=args.jobs, threads=args.threads, quiet=args.quiet,
+        table = sweep.run_study(cases + copies, out, workers=args.jobs, threads=args.threads, quiet=args.quiet,
                                 figures=False)
+        table, ptable = table[:len(cases)], table[len(cases):]
     except (ConvergeError, sweep.SweepError, casemod.CaseError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -467,6 +525,16 @@ def main(argv=None) -> int:
         if r["status"] != "done":
             print(f"level {sc.label}: FAILED: {r.get('error', '')}", file=sys.stderr)
     levels = [level_record(r, out / "cases" / sc.label) for sc, r in done]
+    if args.perturb:
+        for lv, (sc, r) in zip(levels, done):
+            mine = [(pc, pr) for pc, pr in zip(copies, ptable) if pc.label.rsplit("_p", 1)[0] == sc.label]
+            if any(pr["status"] != "done" for _, pr in mine):
+                print(f"level {sc.label}: a perturbed run FAILED; no spread", file=sys.stderr)
+                continue
+            recs = [level_record(pr, out / "cases" / pc.label) for pc, pr in mine]
+            lv["spread"] = spread(lv, recs)
+            lv["perturbed"] = [{k: rc[k] for k in [q for q, _, _ in QUANTITIES] + ["n_steps", "wall_time_s"]}
+                               for rc in recs]
     if not levels:
         print("error: no level finished", file=sys.stderr)
         return 1
