@@ -42,6 +42,26 @@ def test_cases_are_the_product_and_particles_map_to_shape_and_material():
         sweep.build_cases(tiny_base(), {"impact.speed": [-5]})
 
 
+def test_workers_get_the_longest_predicted_cases_first(monkeypatch):
+    cases = sweep.build_cases(tiny_base(), {"impact.orientation_deg": [0, 30, 60, 90]})
+    pred = {0.0: 2e-6, 30.0: 9e-6, 60.0: 2e-6, 90.0: float("inf")}  # inf: the model could not run it
+    monkeypatch.setattr(sweep, "predicted_time", lambda c: pred[c["impact"]["orientation_deg"]])
+    order = [sc.case["impact"]["orientation_deg"] for sc in sweep.longest_first(cases)]
+    assert order == [90.0, 30.0, 0.0, 60.0]  # ties keep the case order
+
+
+def test_the_predicted_time_is_the_rigid_plastic_models_and_grows_with_a_slower_rebound():
+    from erosion.rigidplastic import model as rigidplastic
+
+    c = tiny_base()
+    rs = rigidplastic.setup(c)
+    assert sweep.predicted_time(c) == rigidplastic.summary(rs, rigidplastic.run(rs))["t_end"] > 0
+    assert sweep.predicted_time(case.apply_set(c, "impact.speed", 50.0)) > sweep.predicted_time(c)
+    bad = json.loads(json.dumps(c))
+    bad["particle"]["shape"] = "no-such-shape"
+    assert sweep.predicted_time(bad) == float("inf")
+
+
 def test_a_failed_case_does_not_stop_the_others(tmp_path):
     # x_mm = 5 lies beyond the 2 mm target: that case fails in its worker
     cases = sweep.build_cases(tiny_base(), {"impact.x_mm": [-0.5, 5.0]})

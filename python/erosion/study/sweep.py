@@ -350,6 +350,8 @@ def _run_study(cases, out, workers, threads, scheduler, quiet, figures, stop_aft
         write_table(out, list(rows.values()) + list(extra_rows))
 
     if todo:
+        if workers > 1 or scheduler:
+            todo = longest_first(todo)
         args = [(sc.case, str(out / "cases" / sc.label), threads, sc.digest) for sc in todo]
         if scheduler:
             _run_dask(scheduler, todo, args, collect, workers, threads)
@@ -365,6 +367,27 @@ def _run_study(cases, out, workers, threads, scheduler, quiet, figures, stop_aft
 
         sweep_plots.study_figures(out, table)
     return sorted(table + list(extra_rows), key=lambda r: (r["case_id"], r.get("model", "sph") != "sph"))
+
+
+def predicted_time(case: dict) -> float:
+    """The simulated time [s] the rigid-plastic model takes for the case to end (contact and
+    the free flight until clear): a cheap predictor of an SPH run's length (about 0.1 s a case).
+    inf where the model cannot run the case (it is then started first)."""
+    try:
+        from ..rigidplastic import model as rigidplastic
+
+        rs = rigidplastic.setup(case)
+        return float(rigidplastic.summary(rs, rigidplastic.run(rs, "fortran"))["t_end"])
+    except Exception:  # noqa: BLE001 - only an order: the SPH run reports its own errors
+        return math.inf
+
+
+def longest_first(todo: list) -> list:
+    """The cases in the order they are handed to the workers: the longest predicted first
+    (predicted_time; ties in case order), so that a long case does not start last and run on
+    alone. Each case runs on its own, so the order changes the study's wall time, not a result."""
+    pred = [predicted_time(sc.case) for sc in todo]
+    return [sc for _, _, sc in sorted(zip((-p for p in pred), range(len(todo)), todo), key=lambda t: (t[0], t[1]))]
 
 
 def _run_pool(todo, args, collect, workers):
