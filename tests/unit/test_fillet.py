@@ -78,8 +78,9 @@ def test_radius_that_does_not_fit_is_refused():
 
 def study_b(**sets):
     c = case.load("study")
+    # the placement at t = 0: with the flight skipped each outline would be moved on by its own flight time
     for k, v in {"particle.shape": "particle_B", "particle.material": "sic", "impact.orientation_deg": 30,
-                 **sets}.items():
+                 "numerics.skip_flight": False, **sets}.items():
         c = case.apply_set(c, k, v)
     return driver.setup(case.resolve(c))
 
@@ -114,7 +115,8 @@ def _study_b_without_the_key():
     study file sets 5 um."""
     c = case.load("study")
     c["particle"].pop("corner_radius_mm", None)
-    for k, v in {"particle.shape": "particle_B", "particle.material": "sic", "impact.orientation_deg": 30}.items():
+    for k, v in {"particle.shape": "particle_B", "particle.material": "sic", "impact.orientation_deg": 30,
+                 "numerics.skip_flight": False}.items():
         c = case.apply_set(c, k, v)
     return driver.setup(case.resolve(c))
 
