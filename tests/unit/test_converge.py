@@ -251,7 +251,12 @@ def test_the_spread_is_the_range_over_the_copies_and_is_reported_beside_the_chan
     cd = rep["quantities"]["crater_depth"]
     assert cd["spread"] == pytest.approx(0.05)  # the larger of the two finest levels'
     assert cd["within_spread"] is True and cd["converged"] is True  # 2.9 % < 5 % spread; tolerance unchanged
-    assert "round-off spread 5.0 %: change within it" in converge.format_line("crater_depth", cd)
+    assert "round-off spread 5.0 %; of the means 2.9 %: change within it" in converge.format_line("crater_depth", cd)
+    # the change of the level means over the run and its copies
+    lv2 = lambda d, vals: dict(lv(d, vals[0], sp), perturbed=[dict(q, crater_depth=v) for v in vals[1:]])
+    rep = converge.report([lv2(0.005, [10.0, 11.0, 12.0]), lv2(0.0025, [10.0, 10.0, 10.0])], converge.TOLERANCES)
+    assert rep["quantities"]["crater_depth"]["change"] == 0.0
+    assert rep["quantities"]["crater_depth"]["mean_change"] == pytest.approx(0.1)  # 11 against 10
     rep = converge.report([lv(0.005, 10.0, sp), lv(0.0025, 13.0, sp)], converge.TOLERANCES)
     cd = rep["quantities"]["crater_depth"]
     assert cd["within_spread"] is False and cd["converged"] is False

@@ -336,9 +336,10 @@ def level_record(row: dict, folder) -> dict:
 def report(levels: list, tolerances: dict, formal_order: float = 1.0, max_order: float = 2.0) -> dict:
     """convergence.json's content from the level records (coarsest first). Where the levels
     carry a perturbation spread (--perturb), each quantity also gets ``spread``, the larger of
-    the two finest levels' spreads, and ``within_spread``: change <= spread (the change
+    the two finest levels' spreads, ``within_spread``: change <= spread (the change
     between the levels is no larger than what round-off alone moves; ``converged`` is
-    still change < tolerance)."""
+    still change < tolerance), and ``mean_change``: the relative change between the two
+    finest levels' means over their run and its copies."""
     d = [lv["spacing_mm"] for lv in levels]
     quantities = {}
     if len(levels) >= 2:
@@ -351,6 +352,9 @@ def report(levels: list, tolerances: dict, formal_order: float = 1.0, max_order:
             if all(v is not None for v in sp) and all("spread" in lv for lv in levels[-2:]):
                 quantities[k]["spread"] = max(sp)
                 quantities[k]["within_spread"] = bool(quantities[k]["change"] <= max(sp))
+                # the change between the means of each level's run and its copies
+                means = [float(np.mean([lv[k]] + [r[k] for r in lv.get("perturbed", [])])) for lv in levels[-2:]]
+                quantities[k]["mean_change"] = relative_change(means[1], means[0])
     return {"levels": levels, "quantities": quantities,
             "tolerances": tolerances, "formal_order": formal_order, "max_order": max_order}
 
@@ -376,7 +380,9 @@ def format_line(k: str, q: dict) -> str:
     verdict = "" if q["converged"] is None else ("  converged" if q["converged"] else "  NOT converged")
     if q.get("spread") is not None:
         sp = "inf" if not math.isfinite(q["spread"]) else f"{100 * q['spread']:.1f} %"
-        verdict += f"  (round-off spread {sp}" + (": change within it)" if q["within_spread"] else ")")
+        mc = q.get("mean_change")
+        mc = "" if mc is None else ("; of the means inf" if not math.isfinite(mc) else f"; of the means {100 * mc:.1f} %")
+        verdict += f"  (round-off spread {sp}{mc}" + (": change within it)" if q["within_spread"] else ")")
     return (f"{k:18s} {val(q['finest']):>10s} {unit:6s} change {ch:>8s}{tol:11s} order {order:>5s}  "
             f"extrapolated {val(q['extrapolated']):>10s}  GCI {g:>8s}{verdict}")
 
