@@ -81,3 +81,16 @@ def test_the_skipped_flight_takes_fewer_steps_and_starts_where_the_contact_is_ne
     # the contact begins within a few steps of the same time
     dt = full["t_end"] / full["n_steps"]
     assert abs(s["contact_intervals"][0][0] - full["contact_intervals"][0][0]) < 3 * dt
+
+
+def test_a_graded_target_at_rest_does_not_change_in_the_flight_it_skips():
+    """What the skip rests on: stepping the target while the particle is still above it changes
+    nothing (bitwise), except the sound speed, which the first step sets."""
+    s = driver.setup(_study(False))
+    st = s.state
+    before = {k: np.copy(getattr(st, k)) for k in ("x", "v", "rho", "e", "p", "tau", "eps_p", "temp", "h", "gcor")}
+    h = solid.advance(s.cfg, st, 200, body=s.body, box=s.box)
+    assert h[:, solid.HIST.contacts].max() == 0  # still in flight
+    for k, a in before.items():
+        assert np.array_equal(getattr(st, k), a), k
+    assert np.all(st.dv == 0) and np.all(st.drho == 0) and np.all(st.de == 0) and np.all(st.dtau == 0)
