@@ -10,7 +10,7 @@ module sph_strength
   use sph_kinds, only: rk
   implicit none
   private
-  public :: johnson_cook_flow_stress, jaumann_rate, radial_return, von_mises
+  public :: johnson_cook_flow_stress, johnson_cook_floor, jaumann_rate, radial_return, von_mises
   public :: plastic_heating, artificial_stress
 
 contains
@@ -53,6 +53,27 @@ contains
     end if
     sigma_y = hardening*rate_factor*thermal_factor
   end function johnson_cook_flow_stress
+
+  !> A lower bound of johnson_cook_flow_stress at this temperature over every plastic strain
+  !> and strain rate, without its pow and log, for the test of a surely elastic node: with
+  !> B >= 0, C >= 0 (so B eps_p^n >= 0 and the rate factor >= 1) and m >= 1 (so T*^m <= T*),
+  !>   sigma_y >= A (1 - T*),
+  !> returned times (1 - 1e-9), a margin far above the rounding of either side, for
+  !> T* <= 1/2 (where 1 - T* >= 1/2 keeps the rounding relative to it small).
+  !> -1 where no bound is given (other constants, T* > 1/2, NaN).
+  pure elemental function johnson_cook_floor(temperature, a, b, c, m, t_ref, t_melt) result(y)
+    real(rk), intent(in) :: temperature, a, b, c, m, t_ref, t_melt
+    real(rk) :: y      !< the bound (Pa), or -1
+    real(rk) :: t_star
+    y = -1.0_rk
+    if (.not. (a >= 0.0_rk .and. b >= 0.0_rk .and. c >= 0.0_rk .and. m >= 1.0_rk)) return
+    if (temperature <= t_ref) then
+      y = a*(1.0_rk - 1.0e-9_rk)
+    else
+      t_star = max((temperature - t_ref)/(t_melt - t_ref), 0.0_rk)
+      if (t_star <= 0.5_rk) y = a*(1.0_rk - t_star)*(1.0_rk - 1.0e-9_rk)
+    end if
+  end function johnson_cook_floor
 
   !> Jaumann rate of the deviatoric stress in plane strain (paper Eq. 3;
   !> Liu & Liu 2003, ch. 8; Libersky & Petschek 1991):

@@ -19,8 +19,8 @@ module sph_solid_integrator
   use sph_kinds, only: rk
   use sph_status, only: status_t, status_set, status_ok, SPH_ERR_INPUT, SPH_ERR_NONFINITE, SPH_ERR_RUNAWAY
   use sph_solid, only: solid_config_t, solid_work_t, solid_check, solid_rates, solid_energy_rate, solid_yield_stress, &
-                       STRENGTH_ELASTIC, DAMAGE_NONE
-  use sph_strength, only: radial_return, plastic_heating, von_mises
+                       STRENGTH_ELASTIC, STRENGTH_JOHNSON_COOK, DAMAGE_NONE
+  use sph_strength, only: radial_return, plastic_heating, von_mises, johnson_cook_floor
   use sph_damage, only: jc_damage_increment
   use sph_nonlocal, only: nonlocal_damage
   use sph_contact, only: body_t, contact_forces, body_check, BODY_NONE, BODY_FREE, BODY_PRESCRIBED
@@ -182,8 +182,10 @@ contains
           if (dmg(i) >= 1.0_rk) taup(:, i) = 0.0_rk
         end if
         if (cfg%strength /= STRENGTH_ELASTIC) then
-          sy = solid_yield_stress(cfg, eps_p(i), eps_rate(i), temp(i))
-          call radial_return(taup(1, i), taup(2, i), taup(3, i), taup(4, i), sy, cfg%shear_modulus, deps)
+          if (.not. surely_elastic(cfg, taup(:, i), temp(i))) then
+            sy = solid_yield_stress(cfg, eps_p(i), eps_rate(i), temp(i))
+            call radial_return(taup(1, i), taup(2, i), taup(3, i), taup(4, i), sy, cfg%shear_modulus, deps)
+          end if
         end if
       else
         vp(:, i) = v(:, i)
@@ -338,6 +340,23 @@ contains
     !$omp end parallel do
   end subroutine solid_correct
 
+  !> True when the deviator tau (xx, yy, xy, zz) is surely inside the yield surface, so that
+  !> the radial return would leave it unchanged with no plastic strain: sqrt(3 J2) at most
+  !> johnson_cook_floor, a lower bound of the flow stress that needs no pow or log. A node
+  !> it passes takes the radial return's elastic branch bitwise as it would with sigma_y
+  !> computed. False for other strength laws, where no bound is given, and for NaN.
+  pure logical function surely_elastic(cfg, tau, temp) result(ok)
+    type(solid_config_t), intent(in) :: cfg
+    real(rk), intent(in) :: tau(4), temp
+    real(rk) :: ylow, j3
+    ok = .false.
+    if (cfg%strength /= STRENGTH_JOHNSON_COOK) return
+    ylow = johnson_cook_floor(temp, cfg%jc_a, cfg%jc_b, cfg%jc_c, cfg%jc_m, cfg%t_ref, cfg%t_melt)
+    if (.not. ylow >= 0.0_rk) return
+    j3 = 1.5_rk*(tau(1)*tau(1) + tau(2)*tau(2) + tau(4)*tau(4)) + 3.0_rk*tau(3)*tau(3)
+    ok = j3 <= ylow*ylow
+  end function surely_elastic
+
   !> The plastic correction of one particle after its stress update: the radial return of
   !> tau to the yield surface, the plastic strain and its rate, the damage increment (with
   !> dmg present: at this step's pressure p, from the rates' EOS, and the returned von Mises
@@ -349,6 +368,15 @@ contains
     real(rk), intent(inout), optional :: dmg
     real(rk), intent(in), optional :: h  !< the node's smoothing length (with dmg; used when cfg%damage_href > 0)
     real(rk) :: sy, deps, dd
+    if (.not. present(dmg)) then
+      ! elastic for sure: deps = 0, so eps_p and temp stay as they are (no heating) and the
+      ! rate is 0, what the full path below gives bitwise
+      if (surely_elastic(cfg, tau, temp)) then
+        deps = 0.0_rk
+        eps_rate = deps/dtbar
+        return
+      end if
+    end if
     sy = solid_yield_stress(cfg, eps_p, eps_rate, temp)
     call radial_return(tau(1), tau(2), tau(3), tau(4), sy, cfg%shear_modulus, deps)
     eps_p = eps_p + deps

@@ -9,7 +9,7 @@ program test_material_laws
   use sph_kinds, only: rk, pi
   use sph_eos, only: eos_ideal_gas, eos_ideal_gas_book, eos_art_water_book, &
                      eos_weakly_compressible, eos_mie_gruneisen, mg_c2_floor_fraction
-  use sph_strength, only: johnson_cook_flow_stress, jaumann_rate, radial_return, von_mises, &
+  use sph_strength, only: johnson_cook_flow_stress, johnson_cook_floor, jaumann_rate, radial_return, von_mises, &
                           plastic_heating, artificial_stress
   use sph_damage, only: jc_failure_strain, jc_damage_increment
   implicit none
@@ -32,6 +32,7 @@ program test_material_laws
 
   call test_eos()
   call test_johnson_cook()
+  call test_johnson_cook_floor()
   call test_jaumann_pointwise()
   call test_uniaxial_strain()
   call test_pure_shear()
@@ -157,6 +158,56 @@ contains
     y = johnson_cook_flow_stress(0.1_rk, 1.0_rk, 200.0_rk, jc_a, jc_b, jc_n, jc_c, jc_m, t_ref, t_melt, rate0)
     call check('jc_T200_clipped', y, 233015415.25558628921_rk, 1.0e-13_rk, 0.0_rk)
   end subroutine test_johnson_cook
+
+  !> The flow-stress floor behind the elastic fast path of the integrator: never above the
+  !> flow stress over a grid of strains, rates and temperatures up to T* = 1/2 (eps_p = 0
+  !> and rates below rate0 included, where they are equal up to the margin); A (1 - 1e-9)
+  !> at room temperature; no bound (-1) above T* = 1/2, for m < 1, or for C < 0; and a
+  !> deviator exactly at the floor comes back from the radial return unchanged.
+  subroutine test_johnson_cook_floor()
+    real(rk), parameter :: eps(6) = [0.0_rk, 1.0e-14_rk, 1.0e-4_rk, 0.1_rk, 1.0_rk, 10.0_rk]
+    real(rk), parameter :: rate(5) = [0.0_rk, 0.5_rk, 1.0_rk, 1.0e3_rk, 1.0e8_rk]
+    real(rk) :: y, lo, worst, tstar, temp, tau(4), tau0(4), deps
+    integer :: i, j, k, nbad
+    nbad = 0
+    worst = huge(1.0_rk)
+    do k = 0, 60
+      temp = t_ref - 10.0_rk + k*(0.5_rk*(t_melt - t_ref) + 10.0_rk)/60.0_rk
+      lo = johnson_cook_floor(temp, jc_a, jc_b, jc_c, jc_m, t_ref, t_melt)
+      if (.not. lo >= 0.0_rk) nbad = nbad + 1
+      do j = 1, size(rate)
+        do i = 1, size(eps)
+          y = johnson_cook_flow_stress(eps(i), rate(j), temp, jc_a, jc_b, jc_n, jc_c, jc_m, t_ref, t_melt, rate0)
+          worst = min(worst, y - lo)
+        end do
+      end do
+    end do
+    call check('jc_floor_given_to_tstar_half', real(nbad, rk), 0.0_rk, 0.0_rk, 0.0_rk)
+    call check('jc_floor_below_flow_stress', merge(1.0_rk, 0.0_rk, worst >= 0.0_rk), 1.0_rk, 0.0_rk, 0.0_rk)
+    ! the margin is the only gap where the bound is attained (eps_p = 0, rate <= rate0, T* = 0)
+    y = johnson_cook_floor(t_ref, jc_a, jc_b, jc_c, jc_m, t_ref, t_melt)
+    call check('jc_floor_room_temperature', y, jc_a*(1.0_rk - 1.0e-9_rk), 1.0e-15_rk, 0.0_rk)
+    ! A (1 - T*) at T* = 0.3 (T*^m < T* for m = 1.09, so the flow stress lies above it)
+    tstar = 0.3_rk
+    temp = t_ref + tstar*(t_melt - t_ref)
+    y = johnson_cook_floor(temp, jc_a, jc_b, jc_c, jc_m, t_ref, t_melt)
+    call check('jc_floor_tstar_0.3', y, jc_a*0.7_rk*(1.0_rk - 1.0e-9_rk), 1.0e-14_rk, 0.0_rk)
+    y = johnson_cook_floor(t_ref + 0.51_rk*(t_melt - t_ref), jc_a, jc_b, jc_c, jc_m, t_ref, t_melt)
+    call check('jc_floor_none_above_tstar_half', y, -1.0_rk, 0.0_rk, 0.0_rk)
+    y = johnson_cook_floor(t_ref + 10.0_rk, jc_a, jc_b, jc_c, 0.9_rk, t_ref, t_melt)
+    call check('jc_floor_none_for_m_below_1', y, -1.0_rk, 0.0_rk, 0.0_rk)
+    y = johnson_cook_floor(t_ref, jc_a, jc_b, -0.01_rk, jc_m, t_ref, t_melt)
+    call check('jc_floor_none_for_negative_c', y, -1.0_rk, 0.0_rk, 0.0_rk)
+    ! a deviator with sqrt(3 J2) at the floor: the radial return leaves it as it is
+    lo = johnson_cook_floor(t_ref + 100.0_rk, jc_a, jc_b, jc_c, jc_m, t_ref, t_melt)
+    tau0 = [2.0_rk, -1.0_rk, 0.7_rk, -1.0_rk]
+    tau0 = tau0*lo/von_mises(tau0(1), tau0(2), tau0(3), tau0(4))
+    tau = tau0
+    y = johnson_cook_flow_stress(0.2_rk, 10.0_rk, t_ref + 100.0_rk, jc_a, jc_b, jc_n, jc_c, jc_m, t_ref, t_melt, rate0)
+    call radial_return(tau(1), tau(2), tau(3), tau(4), y, shear_g, deps)
+    call check('jc_floor_elastic_return_deps', deps, 0.0_rk, 0.0_rk, 0.0_rk)
+    call check('jc_floor_elastic_return_tau', maxval(abs(tau - tau0)), 0.0_rk, 0.0_rk, 0.0_rk)
+  end subroutine test_johnson_cook_floor
 
   !> The rate against paper Eq. 3 written with indices, and hand values.
   subroutine test_jaumann_pointwise()
