@@ -114,6 +114,7 @@ module sph_solid
     integer :: nblk = 0
     integer, allocatable :: blo(:), bhi(:), bjmax(:), boff(:), bfirst(:)
     real(rk), allocatable :: pool(:)      !< the windows of nc components: block b's at nc*boff(b)
+    real(rk), allocatable :: acc(:, :)    !< (8, n) the window sums of each particle (window_sums)
     real(rk), allocatable :: x2(:, :), v2(:, :) !< (2, n) x and v with y = 0, for the pair loops in 1D
     logical, allocatable :: failed(:)     !< (n) D >= 1 (set from the damage in solid_rates)
     logical :: any_failed = .false.
@@ -164,16 +165,17 @@ contains
     end select
   end function solid_yield_stress
 
+
   subroutine work_setup(ws, n, npairs)
     type(solid_work_t), intent(inout) :: ws
     integer, intent(in) :: n, npairs
     if (allocated(ws%lgrad)) then
       if (size(ws%lgrad, 2) /= n) deallocate (ws%lgrad, ws%normal, ws%sig, ws%rart, ws%xsph, ws%rinv, ws%s2, ws%vol, &
-                                              ws%failed, ws%ddiff, ws%fvisc)
+                                              ws%failed, ws%ddiff, ws%fvisc, ws%acc)
     end if
     if (.not. allocated(ws%lgrad)) allocate (ws%lgrad(4, n), ws%normal(2, n), ws%sig(3, n), ws%rart(3, n), &
                                               ws%xsph(2, n), ws%rinv(n), ws%s2(3, n), ws%vol(n), ws%failed(n), &
-                                              ws%ddiff(n), ws%fvisc(n))
+                                              ws%ddiff(n), ws%fvisc(n), ws%acc(8, n))
     if (allocated(ws%kw)) then
       if (size(ws%kw, 2) < npairs) deallocate (ws%kw, ws%fpair)
     end if
@@ -239,6 +241,24 @@ contains
       end if
     end do
   end subroutine window_sum
+
+  !> window_sum for every particle of block bi at once, into ws%acc(1:nc, blo(bi):bhi(bi)):
+  !> the same additions in the same (block) order for each particle, so bitwise the same
+  !> sums, with the loop over the block's particles innermost (contiguous in the pool).
+  subroutine window_sums(ws, bi, nc)
+    type(solid_work_t), intent(inout) :: ws
+    integer, intent(in) :: bi, nc
+    integer :: b, i, o, ilo, ihi
+    ilo = ws%blo(bi)
+    ihi = ws%bhi(bi)
+    ws%acc(1:nc, ilo:ihi) = 0.0_rk
+    do b = ws%bfirst(bi), bi
+      o = nc*(ws%boff(b) - ws%blo(b))
+      do i = ilo, min(ihi, ws%bjmax(b))
+        ws%acc(1:nc, i) = ws%acc(1:nc, i) + ws%pool(o + nc*i + 1:o + nc*(i + 1))
+      end do
+    end do
+  end subroutine window_sums
 
   !> Pressure and sound speed of one particle (bulk c from the EOS).
   pure elemental subroutine solid_eos(cfg, rho, e, p, c)
@@ -364,8 +384,9 @@ contains
     !$omp end do
     !$omp do schedule(static)
     do bi = 1, ws%nblk
+      call window_sums(ws, bi, 8)
       do i = ws%blo(bi), ws%bhi(bi)
-        call window_sum(ws, bi, i, 8, s8)
+        s8 = ws%acc(1:8, i)
         ws%lgrad(1:4, i) = s8(1:4)
         gi = s8(5:6)
         ws%xsph(1:2, i) = cfg%xsph_eps*s8(7:8)
@@ -391,8 +412,9 @@ contains
       !$omp end do
       !$omp do schedule(static)
       do bi = 1, ws%nblk
+        call window_sums(ws, bi, 5)
         do i = ws%blo(bi), ws%bhi(bi)
-          call window_sum(ws, bi, i, 5, s8(1:5))
+          s8(1:5) = ws%acc(1:5, i)
           if (cfg%grad_corr) call correct_gradient(s8(1:4), ws%lgrad(:, i))
           ws%ddiff(i) = cfg%delta*cfg%c0*s8(5)
         end do
@@ -449,9 +471,9 @@ contains
     !$omp end do
     !$omp do schedule(static)
     do bi = 1, ws%nblk
+      call window_sums(ws, bi, 2)
       do i = ws%blo(bi), ws%bhi(bi)
-        call window_sum(ws, bi, i, 2, s8(1:2))
-        dv(:, i) = s8(1:dim)
+        dv(:, i) = ws%acc(1:dim, i)
       end do
     end do
     !$omp end do
@@ -710,8 +732,7 @@ contains
     real(rk), intent(out) :: de(n)
     type(solid_work_t), intent(inout) :: ws
     integer :: i, b, bi
-    real(rk) :: s1(1)
-    !$omp parallel default(shared) private(i, b, bi, s1)
+    !$omp parallel default(shared) private(i, b, bi)
     !$omp do schedule(static)
     do b = 1, ws%nblk
       call energy_block(ws%blo(b), ws%bhi(b), ws%bjmax(b), n, mass, vbar, ws%nl%start, ws%nl%nbr, ws%fpair, &
@@ -720,9 +741,9 @@ contains
     !$omp end do
     !$omp do schedule(static)
     do bi = 1, ws%nblk
+      call window_sums(ws, bi, 1)
       do i = ws%blo(bi), ws%bhi(bi)
-        call window_sum(ws, bi, i, 1, s1)
-        de(i) = s1(1)
+        de(i) = ws%acc(1, i)
       end do
     end do
     !$omp end do
