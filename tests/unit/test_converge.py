@@ -256,7 +256,14 @@ def test_the_spread_is_the_range_over_the_copies_and_is_reported_beside_the_chan
     lv2 = lambda d, vals: dict(lv(d, vals[0], sp), perturbed=[dict(q, crater_depth=v) for v in vals[1:]])
     rep = converge.report([lv2(0.005, [10.0, 11.0, 12.0]), lv2(0.0025, [10.0, 10.0, 10.0])], converge.TOLERANCES)
     assert rep["quantities"]["crater_depth"]["change"] == 0.0
-    assert rep["quantities"]["crater_depth"]["mean_change"] == pytest.approx(0.1)  # 11 against 10
+    cd = rep["quantities"]["crater_depth"]
+    assert cd["mean_change"] == pytest.approx(0.1)  # 11 against 10
+    # standard error: sqrt(1^2/3 + 0/3) / 10 (sample deviation 1 of 10, 11, 12)
+    assert cd["mean_change_error"] == pytest.approx(math.sqrt(1.0 / 3.0) / 10.0)
+    assert cd["runs_per_level"] == 3 and cd["mean_converged"] is False  # 10 % > 5 %
+    assert "of the means 10.0 % +- 5.8 %" in converge.format_line("crater_depth", cd)
+    rep = converge.report([lv2(0.005, [10.0, 10.4, 10.2]), lv2(0.0025, [10.0, 10.1, 9.9])], converge.TOLERANCES)
+    assert rep["quantities"]["crater_depth"]["mean_converged"] is True  # 10.2 against 10.0: 2 %
     rep = converge.report([lv(0.005, 10.0, sp), lv(0.0025, 13.0, sp)], converge.TOLERANCES)
     cd = rep["quantities"]["crater_depth"]
     assert cd["within_spread"] is False and cd["converged"] is False

@@ -338,8 +338,10 @@ def report(levels: list, tolerances: dict, formal_order: float = 1.0, max_order:
     carry a perturbation spread (--perturb), each quantity also gets ``spread``, the larger of
     the two finest levels' spreads, ``within_spread``: change <= spread (the change
     between the levels is no larger than what round-off alone moves; ``converged`` is
-    still change < tolerance), and ``mean_change``: the relative change between the two
-    finest levels' means over their run and its copies."""
+    still change < tolerance), ``mean_change``: the relative change between the two
+    finest levels' means over their run and its copies, ``mean_change_error``: its standard
+    error (sqrt(s1^2/n1 + s2^2/n2) / |finest mean|, s the levels' sample deviations),
+    ``runs_per_level`` and ``mean_converged``: mean_change < tolerance."""
     d = [lv["spacing_mm"] for lv in levels]
     quantities = {}
     if len(levels) >= 2:
@@ -352,9 +354,20 @@ def report(levels: list, tolerances: dict, formal_order: float = 1.0, max_order:
             if all(v is not None for v in sp) and all("spread" in lv for lv in levels[-2:]):
                 quantities[k]["spread"] = max(sp)
                 quantities[k]["within_spread"] = bool(quantities[k]["change"] <= max(sp))
-                # the change between the means of each level's run and its copies
-                means = [float(np.mean([lv[k]] + [r[k] for r in lv.get("perturbed", [])])) for lv in levels[-2:]]
-                quantities[k]["mean_change"] = relative_change(means[1], means[0])
+                # the change between the means of each level's run and its copies, the standard
+                # error of that change (from each level's sample deviation; None with one run a
+                # level) and the tolerance test applied to it
+                runs = [[lv[k]] + [r[k] for r in lv.get("perturbed", [])] for lv in levels[-2:]]
+                means = [float(np.mean(r)) for r in runs]
+                mc = relative_change(means[1], means[0])
+                quantities[k]["mean_change"] = mc
+                err = None
+                if all(len(r) > 1 for r in runs) and means[1] != 0.0:
+                    err = math.sqrt(sum(float(np.var(r, ddof=1)) / len(r) for r in runs)) / abs(means[1])
+                quantities[k]["mean_change_error"] = err
+                quantities[k]["runs_per_level"] = min(len(r) for r in runs)
+                tol_k = tolerances.get(k)
+                quantities[k]["mean_converged"] = None if tol_k is None else bool(mc < tol_k)
     return {"levels": levels, "quantities": quantities,
             "tolerances": tolerances, "formal_order": formal_order, "max_order": max_order}
 
@@ -381,7 +394,9 @@ def format_line(k: str, q: dict) -> str:
     if q.get("spread") is not None:
         sp = "inf" if not math.isfinite(q["spread"]) else f"{100 * q['spread']:.1f} %"
         mc = q.get("mean_change")
-        mc = "" if mc is None else ("; of the means inf" if not math.isfinite(mc) else f"; of the means {100 * mc:.1f} %")
+        me = q.get("mean_change_error")
+        me = "" if me is None or not math.isfinite(me) else f" +- {100 * me:.1f} %"
+        mc = "" if mc is None else ("; of the means inf" if not math.isfinite(mc) else f"; of the means {100 * mc:.1f} %{me}")
         verdict += f"  (round-off spread {sp}{mc}" + (": change within it)" if q["within_spread"] else ")")
     return (f"{k:18s} {val(q['finest']):>10s} {unit:6s} change {ch:>8s}{tol:11s} order {order:>5s}  "
             f"extrapolated {val(q['extrapolated']):>10s}  GCI {g:>8s}{verdict}")
