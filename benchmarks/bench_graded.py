@@ -13,7 +13,10 @@ and |rebound_omega| by less than 10 % (the issue's tolerances; null if none did)
 time to that answer (the sum of the wall times of the runs it took, the confirming one
 included), their ratio, and the time per particle-step of graded over uniform at each
 spacing (the graded lattice's cost per node; O(N) when the ratio stays near 1).
---set KEY=VALUE (repeatable) passes a case key to every run (e.g. contact.range=spacing).
+The summary also gives, per spacing, graded minus uniform relative to uniform for each
+quantity. --set KEY=VALUE (repeatable) passes a case key to every run, after the case's own
+(e.g. another study case: --set particle.shape=particle_A --set particle.material=quartz
+--set impact.orientation_deg=0).
 Usage: python benchmarks/bench_graded.py [--spacings 0.02 0.01 0.005] [--threads 1] [--set KEY=VALUE]
 """
 
@@ -78,6 +81,10 @@ def main(argv=None):
                                             for u, g in zip(rows["uniform"], rows["graded"])}
     summary["ns_per_particle_step_graded_over_uniform"] = {
         str(u["spacing_mm"]): g["ns_per_particle_step"] / u["ns_per_particle_step"]
+        for u, g in zip(rows["uniform"], rows["graded"])}
+    # graded against uniform at the same spacing: (graded - uniform) / |uniform| per quantity
+    summary["graded_minus_uniform_relative"] = {
+        str(u["spacing_mm"]): {k: (g[k] - u[k]) / abs(u[k]) if u[k] else None for k in QUANTITIES}
         for u, g in zip(rows["uniform"], rows["graded"])}
     print(json.dumps(summary), flush=True)
 
