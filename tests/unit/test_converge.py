@@ -128,6 +128,30 @@ def test_the_floor_profile_sees_under_an_overhang_but_not_into_a_closed_void():
     assert m["crater_depth"] == pytest.approx(4.0)
 
 
+def test_the_floor_profile_of_a_graded_block_does_not_leak_through_its_coarse_cells():
+    """A block with a fine zone (d = 1, |x| < 10, 4 rows) in coarse cells of 2 d, a crater 2
+    deep in the fine zone and a slot 2 wide and 6 deep in the coarse cells at x = 15 (deeper
+    than the fine zone). With nothing overhanging, the floor is the top profile everywhere,
+    the slot included: the slot's air reaches no further than its own walls (read with the
+    coarse cells as their top rows only, it ran under the fine zone and read the crater's
+    floor 4 deeper)."""
+    d = 1.0
+    fx, fy = np.meshgrid(np.arange(-9.5, 10.0, d), np.arange(-0.5, -4.0, -d))
+    cx, cy = np.meshgrid(np.arange(-29.0, 30.0, 2 * d), np.arange(-1.0, -12.5, -2 * d))
+    fx, fy, cx, cy = fx.ravel(), fy.ravel(), cx.ravel(), cy.ravel()
+    keep_c = ~((np.abs(cx) < 10.0) & (cy > -4.0)) & ~((cx == 15.0) & (cy > -6.5))
+    keep_f = ~((np.abs(fx) < 3.0) & (fy > -2.0))  # the crater, 2 deep
+    x = np.vstack([np.concatenate([fx[keep_f], cx[keep_c]]), np.concatenate([fy[keep_f], cy[keep_c]])])
+    sp = np.concatenate([np.full(keep_f.sum(), d), np.full(keep_c.sum(), 2 * d)])
+    body = np.ones(x.shape[1], bool)
+    xc, top = analysis.crater_profile(x, body, d, -30.0, 30.0, spacing=sp)
+    xc, fl = analysis.floor_profile(x, body, d, -30.0, 30.0, spacing=sp)
+    crater = np.abs(xc) < 3.0
+    np.testing.assert_allclose(top[crater], -2.0)
+    np.testing.assert_allclose(top[(xc > 14.0) & (xc < 16.0)], -6.0)  # the slot's bottom
+    np.testing.assert_allclose(fl, top)
+
+
 def test_running_median_skips_gaps_and_edges():
     y = np.array([np.nan, 1.0, 5.0, 1.0, np.nan, np.nan, np.nan, 2.0])
     m = analysis.running_median(y, 1)

@@ -16,6 +16,20 @@ def _cell_tops(x: np.ndarray, spacing, d: float):
     return np.stack([x[0][rep] + sub * d, x[1][rep] + 0.5 * (k[rep] - 1) * d]), rep
 
 
+def _cell_points(x: np.ndarray, spacing, d: float):
+    """A graded target's node of cell size k d as k x k points d apart filling its cell:
+    (points (2, m), the node each point came from (m,)). The floor profile needs the whole
+    cell: with its top row only, a coarse region is a stack of shelves with open bands
+    between them, and air that enters one band through any gap reaches under every bin."""
+    k = np.maximum(np.rint(np.asarray(spacing) / d).astype(int), 1)
+    rep = np.repeat(np.arange(k.size), k * k)
+    j = np.arange(rep.size) - np.repeat(np.cumsum(k * k) - k * k, k * k)  # 0 .. k^2 - 1 in each cell
+    kr = k[rep]
+    off_x = (j % kr - 0.5 * (kr - 1)) * d
+    off_y = (j // kr - 0.5 * (kr - 1)) * d
+    return np.stack([x[0][rep] + off_x, x[1][rep] + off_y]), rep
+
+
 def crater_profile(x: np.ndarray, body: np.ndarray, d: float, x0: float, x1: float, spacing=None,
                    smooth: float = 0.0):
     """Surface profile y_s(x) of the connected body: top of the nodes + d/2, per bin of width d.
@@ -57,9 +71,11 @@ def floor_profile(x: np.ndarray, body: np.ndarray, d: float, x0: float, x1: floa
     (a closed void inside the material is not the crater). Per bin of width d the floor
     is the top (+ d/2) of the highest node below the lowest air pixel reached; where
     nothing overhangs this is crater_profile's top. smooth: the same running median.
+    spacing (n,): a graded target's cell sizes; a node of cell size k d then stands for
+    k x k points d apart filling its cell (the top profile of those is crater_profile's).
     """
     if spacing is not None:
-        pts, rep = _cell_tops(x, spacing, d)
+        pts, rep = _cell_points(x, spacing, d)
         return floor_profile(pts, body[rep], d, x0, x1, smooth=smooth, cover=cover, sub=sub)
     xc, top = crater_profile(x, body, d, x0, x1)
     xb, yb = x[0][body], x[1][body]
