@@ -160,6 +160,22 @@ def test_sigterm_stops_the_study_and_the_next_run_resumes(tmp_path):
     assert len(sweep.read_table(out / "sweep.csv")) == 4
 
 
+def test_a_stop_request_whose_interrupt_was_lost_still_stops_the_study(tmp_path):
+    """SIGTERM's KeyboardInterrupt can be lost (raised inside a weakref callback during garbage
+    collection, which the interpreter ignores: seen once in the test above, whose study then ran
+    to its end). The handler also records the request, and the study stops at the next case."""
+    cases = sweep.build_cases(tiny_base(), {"impact.orientation_deg": [0, 30]})
+    sweep._STOP["requested"] = True  # as if the handler ran and its exception was swallowed
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            sweep.run_study(cases, tmp_path, workers=1, quiet=True, figures=False)
+    finally:
+        sweep._STOP["requested"] = False
+    assert not list(tmp_path.glob("cases/*/summary.json"))
+    assert not (tmp_path / ".sweep.lock").exists()
+    assert len(sweep.run_study(cases, tmp_path, workers=1, quiet=True, figures=False)) == 2
+
+
 def test_a_second_sweep_in_the_same_folder_is_refused(tmp_path):
     (tmp_path / "cases").mkdir()
     (tmp_path / ".sweep.lock").write_text(str(os.getpid()))  # a live process holds it

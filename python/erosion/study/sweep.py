@@ -348,6 +348,7 @@ def _run_study(cases, out, workers, threads, scheduler, quiet, figures, stop_aft
             prog.failed += 1
         prog.update(sc.label, s.get("status", "?") if s.get("status") == "done" else s.get("error", "failed"))
         write_table(out, list(rows.values()) + list(extra_rows))
+        _check_stop()
 
     if todo:
         if workers > 1 or scheduler:
@@ -357,6 +358,7 @@ def _run_study(cases, out, workers, threads, scheduler, quiet, figures, stop_aft
             _run_dask(scheduler, todo, args, collect, workers, threads)
         elif workers == 1:
             for sc, a in zip(todo, args):
+                _check_stop()
                 collect(sc, run_one(*a))
         else:
             _run_pool(todo, args, collect, workers)
@@ -566,8 +568,20 @@ def _join_negative_values(argv: list) -> list:
     return out
 
 
+#: set by SIGTERM: the study stops at the next case boundary even when the handler's
+#: KeyboardInterrupt was lost (raised inside a callback the interpreter ignores exceptions
+#: from, such as a weakref's during garbage collection)
+_STOP = {"requested": False}
+
+
 def _sigterm(signum, frame):
+    _STOP["requested"] = True
     raise KeyboardInterrupt
+
+
+def _check_stop():
+    if _STOP["requested"]:
+        raise KeyboardInterrupt
 
 
 def main(argv=None) -> int:
@@ -576,6 +590,7 @@ def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     import threading
 
+    _STOP["requested"] = False
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGTERM, _sigterm)  # SIGTERM stops a study as Ctrl-C does
     args = build_parser().parse_args(_join_negative_values(argv))
