@@ -128,6 +128,33 @@ def test_the_floor_profile_sees_under_an_overhang_but_not_into_a_closed_void():
     assert m["crater_depth"] == pytest.approx(4.0)
 
 
+def test_the_floor_profile_s_probe_does_not_enter_a_crevice_one_node_high():
+    """A crater 8 bins wide and 3 deep whose right half is roofed by one row at the surface
+    with one row missing below it: the crevice under the roof is one node high (centres 2 d
+    apart across it), node-scale noise, and the probe (a disc of d/2 radius) does not enter
+    it: the floor there is the roof's top. With probe = 0 every connected pixel of air counts
+    and the floor is the crevice's bottom. Roofed by the same row over a void two nodes
+    high, the probe goes in."""
+    d = 1.0
+    x = lattice(ny=14, d=d)
+    dig = (x[0] > -4.0) & (x[0] < 4.0) & (x[1] > -3.0)
+    right = dig & (x[0] > 0.0)
+    for gap, seen in ((1, False), (2, True)):
+        roof = right & (x[1] > -1.0)
+        under = right & (x[1] < -1.0) & (x[1] > -1.0 - gap)
+        x1 = x[:, ~(dig & ~roof) | (right & ~under & ~roof)]
+        body = np.ones(x1.shape[1], bool)
+        xc, top = analysis.crater_profile(x1, body, d, -30.0, 30.0)
+        _, fl = analysis.floor_profile(x1, body, d, -30.0, 30.0)
+        _, fl0 = analysis.floor_profile(x1, body, d, -30.0, 30.0, probe=0.0)
+        r = (xc > 0.0) & (xc < 4.0)
+        np.testing.assert_allclose(top[r], 0.0)
+        np.testing.assert_allclose(fl0[r], -1.0 - gap)       # the crevice's bottom: the row below it
+        np.testing.assert_allclose(fl[r], -1.0 - gap if seen else 0.0)
+        np.testing.assert_allclose(fl[~r], top[~r])
+        assert np.all(fl <= top) and np.all(fl0 <= fl)
+
+
 def test_the_floor_profile_of_a_graded_block_does_not_leak_through_its_coarse_cells():
     """A block with a fine zone (d = 1, |x| < 10, 4 rows) in coarse cells of 2 d, a crater 2
     deep in the fine zone and a slot 2 wide and 6 deep in the coarse cells at x = 15 (deeper
@@ -173,9 +200,9 @@ def test_converge_runs_the_levels_writes_the_report_and_keeps_finished_levels(tm
     for lv in rep["levels"]:
         for k in ("spacing_mm", "n_particles", "n_steps", "wall_time_s", "crater_depth", "crater_length",
                   "crater_area", "rebound_speed", "rebound_angle_deg", "rebound_omega", "energy_loss",
-                  "removed_mass", "penetration", "crater_depth_floor"):
+                  "removed_mass", "penetration", "crater_depth_stylus"):
             assert lv[k] is not None, k
-        assert lv["crater_depth_floor"] >= lv["crater_depth"] - 1e-12  # the floor is never above the top
+        assert lv["crater_depth"] >= lv["crater_depth_stylus"] - 1e-12  # the floor is never above the top
         assert lv["footprints_outside_fine_zone"] is None  # a uniform target has no fine zone
         assert (tmp_path / "conv" / "cases").is_dir() and os.path.isfile(os.path.join(lv["folder"], "results.h5"))
         summ = json.loads(open(os.path.join(lv["folder"], "summary.json")).read())

@@ -50,7 +50,9 @@ def test_uniform_target_is_measured_over_its_whole_length():
     body = ~((np.abs(st.x[0] - 0.15e-3) < 12e-6) & (st.x[1] > -2 * d))  # two columns lose their top two nodes
     xc, ys, m, zone = analysis.target_crater(st.x, body, st.x, d, 0.4e-3, smooth=1.2 * d)
     assert zone is None
-    assert m == analysis.crater_measures(*analysis.crater_profile(st.x, body, d, -0.2e-3, 0.2e-3, smooth=1.2 * d), d)
+    ref = analysis.crater_measures(*analysis.crater_profile(st.x, body, d, -0.2e-3, 0.2e-3, smooth=1.2 * d), d)
+    # nothing overhangs: the floor's depth is the stylus's, and the rest is the stylus profile's
+    assert m == {**ref, "crater_depth_stylus": ref["crater_depth"]}
     assert m["crater_depth"] == pytest.approx(2 * d)
 
 

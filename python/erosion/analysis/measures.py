@@ -60,23 +60,42 @@ def crater_profile(x: np.ndarray, body: np.ndarray, d: float, x0: float, x1: flo
     return xc, ys
 
 
+def _cover(shape, ix, iy, xs, ys, r: float, x0: float, y0: float, p: float) -> np.ndarray:
+    """Raster pixels (size p, origin x0, y0) whose centres lie within r of a point (xs, ys); ix, iy:
+    the points' pixels."""
+    ny, nx = shape
+    occ = np.zeros(shape, dtype=bool)
+    m = int(np.ceil(r / p)) + 1
+    for dy in range(-m, m + 1):
+        for dx in range(-m, m + 1):
+            jx, jy = ix + dx, iy + dy
+            inside = ((jx >= 0) & (jx < nx) & (jy >= 0) & (jy < ny)
+                      & ((x0 + (jx + 0.5) * p - xs) ** 2 + (y0 + (jy + 0.5) * p - ys) ** 2 <= r * r))
+            occ[jy[inside], jx[inside]] = True
+    return occ
+
+
 def floor_profile(x: np.ndarray, body: np.ndarray, d: float, x0: float, x1: float, spacing=None,
-                  smooth: float = 0.0, cover: float = 0.75, sub: int = 4):
+                  smooth: float = 0.0, cover: float = 0.75, sub: int = 4, probe: float = 0.5):
     """Exposed floor y_f(x) of the connected body: like crater_profile, but it sees under an
     overhang (a lip that curls over the crater floor hides the floor from crater_profile).
 
     Each node covers a disc of radius cover x its spacing (0.75: more than the half
-    diagonal of its cell, so an undeformed lattice has no holes); the air is the rest
-    of a raster of d/sub pixels, and only the air connected to the raster's top counts
-    (a closed void inside the material is not the crater). Per bin of width d the floor
-    is the top (+ d/2) of the highest node below the lowest air pixel reached; where
-    nothing overhangs this is crater_profile's top. smooth: the same running median.
-    spacing (n,): a graded target's cell sizes; a node of cell size k d then stands for
-    k x k points d apart filling its cell (the top profile of those is crater_profile's).
+    diagonal of its cell, so an undeformed lattice has no holes). The air is reached by a
+    probe, a disc of radius probe x d, moved from above the profile through the rest of a
+    raster of d/sub pixels (4-connected): only air the probe can reach counts. A closed void
+    inside the material is not the crater, nor is a crevice narrower than the probe (a
+    node's width: a gap of one missing node under a node that stands over it, node-scale
+    noise that the top profile's median would drop; probe = 0 lets every connected pixel
+    of air in). Per bin of width d the floor is the top (+ d/2) of the highest node below
+    the lowest air reached; where nothing overhangs this is crater_profile's top.
+    smooth: the same running median. spacing (n,): a graded target's cell sizes; a node of
+    cell size k d then stands for k x k points d apart filling its cell (the top profile
+    of those is crater_profile's).
     """
     if spacing is not None:
         pts, rep = _cell_points(x, spacing, d)
-        return floor_profile(pts, body[rep], d, x0, x1, smooth=smooth, cover=cover, sub=sub)
+        return floor_profile(pts, body[rep], d, x0, x1, smooth=smooth, cover=cover, sub=sub, probe=probe)
     xc, top = crater_profile(x, body, d, x0, x1)
     xb, yb = x[0][body], x[1][body]
     ok = np.isfinite(top)
@@ -84,34 +103,35 @@ def floor_profile(x: np.ndarray, body: np.ndarray, d: float, x0: float, x1: floa
         return xc, top
     lo, hi = np.nanmin(top), np.nanmax(top)
     ybot = lo - (hi - lo) - 4 * d          # deep enough for any void under an overhang
-    r, p = cover * d, d / sub
-    keep = (xb >= x0 - r) & (xb < x1 + r) & (yb > ybot - r)
+    r, p, rp = cover * d, d / sub, probe * d
+    keep = (xb >= x0 - r - rp) & (xb < x1 + r + rp) & (yb > ybot - r - rp)
     xb, yb = xb[keep], yb[keep]
     nx, ny = xc.size * sub, int(np.ceil((hi + d - ybot) / p))
-    occ = np.zeros((ny, nx), dtype=bool)
     ix, iy = np.floor((xb - x0) / p).astype(int), np.floor((yb - ybot) / p).astype(int)
-    m = int(np.ceil(r / p)) + 1
-    for dy in range(-m, m + 1):
-        for dx in range(-m, m + 1):
-            jx, jy = ix + dx, iy + dy
-            inside = ((jx >= 0) & (jx < nx) & (jy >= 0) & (jy < ny)
-                      & ((x0 + (jx + 0.5) * p - xb) ** 2 + (ybot + (jy + 0.5) * p - yb) ** 2 <= r * r))
-            occ[jy[inside], jx[inside]] = True
-    air = ~occ
-    # the air above each bin's top is reached; grow it (4-connected) into what it touches
+    # where the probe's centre may go: clear of every node's disc by the probe's radius
+    free = ~_cover((ny, nx), ix, iy, xb, yb, r + rp, x0, ybot, p)
+    # the free pixels above each bin's top are reached; grow them (4-connected) into what they touch
     ypix = ybot + (np.arange(ny) + 0.5) * p
-    reach = air & (ypix[:, None] > np.repeat(np.nan_to_num(top, nan=-np.inf), sub)[None, :])
+    reach = free & (ypix[:, None] > np.repeat(np.nan_to_num(top, nan=-np.inf), sub)[None, :])
     while True:
         grow = reach.copy()
         grow[:-1] |= reach[1:]
         grow[1:] |= reach[:-1]
         grow[:, 1:] |= reach[:, :-1]
         grow[:, :-1] |= reach[:, 1:]
-        grow &= air
+        grow &= free
         if np.array_equal(grow, reach):
             break
         reach = grow
-    col_low = np.where(reach.any(axis=0), ybot + np.argmax(reach, axis=0) * p, np.inf)
+    # the air the probe sweeps: within its radius of a centre it reached
+    swept = reach.copy()
+    m = int(np.floor(rp / p + 1e-9))
+    for dy in range(-m, m + 1):
+        for dx in range(-m, m + 1):
+            if (dx, dy) != (0, 0) and (dx * dx + dy * dy) * p * p <= rp * rp * (1 + 1e-9):
+                swept[max(0, dy):ny + min(0, dy), max(0, dx):nx + min(0, dx)] |= \
+                    reach[max(0, -dy):ny - max(0, dy), max(0, -dx):nx - max(0, dx)]
+    col_low = np.where(swept.any(axis=0), ybot + np.argmax(swept, axis=0) * p, np.inf)
     bin_low = col_low.reshape(xc.size, sub).min(axis=1)     # lowest air reached in each bin
     kb = np.floor((xb - x0) / d).astype(int)
     inb = (kb >= 0) & (kb < xc.size)
@@ -156,14 +176,22 @@ def crater_zone(xc: np.ndarray, zone) -> np.ndarray:
 
 def target_crater(x: np.ndarray, body: np.ndarray, x_initial: np.ndarray, d: float, length: float, spacing=None,
                   smooth: float = 0.0):
-    """The impact summary's crater: (xc, ys, measures, zone). The profile (crater_profile) spans
-    the target; the measures (crater_measures) are read over zone = fine_zone_x (a graded
-    target's finest cells; the whole target for a uniform one): a touch or a gap among the
-    coarse cells outside it, 10 to 20 um wide at the study's 2.5 um, is not the crater."""
+    """The impact summary's crater: (xc, ys, measures, zone). The profile (crater_profile, the
+    stylus reading) spans the target; the measures (crater_measures) are read over zone =
+    fine_zone_x (a graded target's finest cells; the whole target for a uniform one): a touch
+    or a gap among the coarse cells outside it, 10 to 20 um wide at the study's 2.5 um, is not
+    the crater. The depth is the exposed floor's (floor_profile, with the same median: it
+    sees under a lip that overhangs the crater, and is the stylus depth where nothing does);
+    measures["crater_depth_stylus"] keeps the profile's own. Length, area and lips are the
+    profile's (docs/definitions.md)."""
     xc, ys = crater_profile(x, body, d, -length / 2, length / 2, spacing=spacing, smooth=smooth)
     zone = fine_zone_x(x_initial, spacing, d)
     inz = crater_zone(xc, zone)
-    return xc, ys, crater_measures(xc[inz], ys[inz], d), zone
+    m = crater_measures(xc[inz], ys[inz], d)
+    _, yf = floor_profile(x, body, d, -length / 2, length / 2, spacing=spacing, smooth=smooth)
+    m["crater_depth_stylus"] = m["crater_depth"]
+    m["crater_depth"] = crater_measures(xc[inz], yf[inz], d)["crater_depth"]
+    return xc, ys, m, zone
 
 
 def crater_measures(xc, ys, d: float, tol_frac: float = 0.25) -> dict:
@@ -321,7 +349,8 @@ def impact_summary(s, frames, hist) -> dict:
         "particle_energy_final_per_thickness": float(e_r),
         "target_energy_gain_per_thickness": float(hist["target_kinetic"][-1] + hist["target_internal"][-1]
                                                   - e_target0) if hist["time"].size else 0.0,
-        "crater_depth": m["crater_depth"], "crater_length": m["crater_length"], "crater_area": m["crater_area"],
+        "crater_depth": m["crater_depth"], "crater_depth_stylus": m["crater_depth_stylus"],
+        "crater_length": m["crater_length"], "crater_area": m["crater_area"],
         "crater_volume": m["crater_area"] * bt, "craters": m["craters"],
         "lip_front": m["lip_front"], "lip_back": m["lip_back"], "lip_height": m["lip_height"],
         "removed_mass": removed, "removed_nodes": int(np.sum(~body)),

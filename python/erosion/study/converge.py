@@ -311,14 +311,15 @@ def level_record(row: dict, folder) -> dict:
         rec[k] = row.get(k)
     rec["lip_height"] = max(row.get("lip_front", 0.0), row.get("lip_back", 0.0))
     rec["folder"] = str(folder)
-    try:  # the single-bin measure beside the robust one (docs/convergence.md)
+    try:  # the stylus's single-bin measure beside the robust one (docs/convergence.md)
         raw = remeasure(folder, 0)
         rec["crater_depth_single_bin"] = raw["crater_depth"]
         rec["lip_height_single_bin"] = raw["lip_height"]
-        # the floor under an overhanging lip, with the summary's median window (+-h: 1 bin each side)
-        rec["crater_depth_floor"] = remeasure(folder, 1, floor=True)["crater_depth"]
+        # the stylus reading with the summary's median window (+-h: 1 bin each side), which does
+        # not see under an overhanging lip (the summary's crater_depth is the floor's)
+        rec["crater_depth_stylus"] = remeasure(folder, 1)["crater_depth"]
     except (OSError, KeyError) as exc:
-        rec["crater_depth_single_bin"] = rec["lip_height_single_bin"] = rec["crater_depth_floor"] = None
+        rec["crater_depth_single_bin"] = rec["lip_height_single_bin"] = rec["crater_depth_stylus"] = None
         rec["remeasure_error"] = str(exc)
     try:  # a graded level whose contact reached cells coarser than its spacing (docs/study.md)
         summ = json.loads((Path(folder) / "summary.json").read_text())
@@ -424,10 +425,10 @@ def figure(path, rep: dict, title: str = "") -> None:
                 ax.plot([dd] * len(yp), np.array(yp, dtype=float) * scale, "x", color="C0", ms=5, mew=1)
         if k == "crater_depth" and all(lv.get("crater_depth_single_bin") is not None for lv in rep["levels"]):
             yb = np.array([lv["crater_depth_single_bin"] for lv in rep["levels"]]) * scale
-            ax.plot(d_um, yb, "s:", color="0.5", lw=1, ms=3, label="single-bin profile")
-            if all(lv.get("crater_depth_floor") is not None for lv in rep["levels"]):
-                yf = np.array([lv["crater_depth_floor"] for lv in rep["levels"]]) * scale
-                ax.plot(d_um, yf, "^--", color="C1", lw=1, ms=3, label="floor (under a lip)")
+            ax.plot(d_um, yb, "s:", color="0.5", lw=1, ms=3, label="stylus, single bin")
+            if all(lv.get("crater_depth_stylus") is not None for lv in rep["levels"]):
+                yf = np.array([lv["crater_depth_stylus"] for lv in rep["levels"]]) * scale
+                ax.plot(d_um, yf, "^--", color="C1", lw=1, ms=3, label="stylus (not under a lip)")
             ax.legend(fontsize=7)
         if q["tolerance"] is not None:
             ax.axhspan(y[-1] * (1 - q["tolerance"]), y[-1] * (1 + q["tolerance"]), color="C2", alpha=0.15, lw=0)
