@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from erosion import case
+from erosion.analysis import measures as analysis
 from erosion.study import sweep
 
 
@@ -86,6 +87,17 @@ def test_resume_skips_finished_cases(tmp_path):
     # a changed case is not taken for a finished one
     changed = sweep.build_cases(tiny_base(**{"impact.speed": 90.0}), {"impact.orientation_deg": [0]})
     assert sweep.finished(changed[0], tmp_path / "cases" / changed[0].label) is None
+    # nor is a case whose summary was made with other definitions (an older summary_version)
+    folder = tmp_path / "cases" / cases[0].label
+    assert sweep.finished(cases[0], folder) is not None
+    summ = json.loads((folder / "summary.json").read_text())
+    assert summ["summary_version"] == analysis.SUMMARY_VERSION
+    del summ["summary_version"]  # as written before the version was recorded
+    (folder / "summary.json").write_text(json.dumps(summ))
+    assert sweep.finished(cases[0], folder) is None
+    rows = sweep.run_study(cases, tmp_path, workers=1, quiet=True, figures=False)
+    assert json.loads((folder / "summary.json").read_text())["summary_version"] == analysis.SUMMARY_VERSION
+    assert os.stat(tmp_path / "cases" / cases[1].label / "summary.json").st_mtime_ns == stamps[cases[1].label]
 
 
 def test_parallel_pool_gives_the_serial_results(tmp_path):

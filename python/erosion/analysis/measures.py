@@ -6,6 +6,12 @@ import numpy as np
 
 from .components import connected_components, main_body  # noqa: F401  (erosion.analysis.main_body)
 
+#: The definition of a summary's quantities, written to summary.json as `summary_version`. A study
+#: or a convergence run keeps a finished case only when its summary has this version, so that
+#: a changed definition is never mixed with the old one (raise it when a definition changes).
+#: 2: crater_depth is the exposed floor's (floor_profile), crater_depth_stylus the profile's.
+SUMMARY_VERSION = 2
+
 
 def _cell_tops(x: np.ndarray, spacing, d: float):
     """A graded target's node of cell size k d as k points d apart across the top row of

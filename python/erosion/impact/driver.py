@@ -457,7 +457,8 @@ def write_results(run: ImpactRun) -> dict:
     except BaseException:
         w.abort()
         raise
-    summary = {"case": s.case["name"], "erosion_version": __version__, "model": "sph", "n_particles": int(s.state.n),
+    summary = {"case": s.case["name"], "erosion_version": __version__, "summary_version": analysis.SUMMARY_VERSION,
+               "model": "sph", "n_particles": int(s.state.n),
                "n_steps": int(s.state.step), "t_start": s.t_start, "t_end": s.state.time, "wall_time_s": run.wall,
                "threads": core.threads(), "stop_reason": run.stop_reason,
                "particle_steps_per_s": s.state.n * s.state.step / run.wall if run.wall > 0 else None}

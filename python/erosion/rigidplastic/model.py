@@ -599,7 +599,8 @@ def summary(s: Setup, r: Result) -> dict:
     plastic = s.P * m["crater_area"]  # the swept area
     bt = s.thickness
     out = {
-        "case": s.case["name"], "erosion_version": __version__, "model": "rigid-plastic",
+        "case": s.case["name"], "erosion_version": __version__, "summary_version": analysis.SUMMARY_VERSION,
+        "model": "rigid-plastic",
         "flow_pressure": s.P, "friction": s.mu,
         "n_steps": r.n_steps, "n_rejected_steps": r.n_rejected, "t_end": float(h["time"][-1]),
         "wall_time_s": r.wall, "stop_reason": r.stop_reason, "grid_spacing": surf.dx,

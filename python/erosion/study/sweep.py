@@ -185,7 +185,10 @@ def run_one(case: dict, folder: str, threads: int, digest: str, model: str = "sp
 
 
 def finished(sc: StudyCase, folder: Path, digest: str | None = None) -> dict | None:
-    """The summary of a case already done for the same resolved case, else None."""
+    """The summary of a case already done for the same resolved case, with the summary
+    definitions of this version (analysis.SUMMARY_VERSION), else None."""
+    from ..analysis.measures import SUMMARY_VERSION
+
     try:
         meta = json.loads((folder / "case.json").read_text())
         if meta.get("digest") != (digest or sc.digest):
@@ -193,6 +196,8 @@ def finished(sc: StudyCase, folder: Path, digest: str | None = None) -> dict | N
         s = json.loads((folder / "summary.json").read_text())
     except (OSError, ValueError):
         return None
+    if s.get("summary_version", 1) != SUMMARY_VERSION:
+        return None  # measured with other definitions: run again
     s["status"] = "done"
     return s
 
