@@ -131,6 +131,15 @@ class Results:
             raise ValueError(f"{self.path}: no crater profile (not an impact run)")
         return c["x"], c["y"]
 
+    def crater_floor(self):
+        """(x, y) of the final exposed floor [m]: the profile, except under a lip that overhangs
+        the crater, where it is the floor beneath the lip (the summary's crater_depth is read
+        from it; docs/model.md). Runs made before it was written have none."""
+        c = self._group("crater")
+        if "y_floor" not in c:
+            raise ValueError(f"{self.path}: no crater floor (an impact run made before it was written)")
+        return c["x"], c["y_floor"]
+
     def body_outline(self, k: int = -1) -> np.ndarray:
         """World coordinates (nv, 2) [m] of the particle's outline at frame k."""
         h = self._group("body")

@@ -33,7 +33,7 @@ def _deformed():
 
 def test_crater_is_read_over_the_fine_zone_only():
     x, body, x0, sp, length, cell = _deformed()
-    xc, ys, m, zone = analysis.target_crater(x, body, x0, D, length, spacing=sp, smooth=1.2 * D)
+    xc, ys, yf, m, zone = analysis.target_crater(x, body, x0, D, length, spacing=sp, smooth=1.2 * D)
     assert zone[0] == pytest.approx(-0.2e-3, abs=1e-12) and zone[1] == pytest.approx(0.05e-3, abs=1e-12)
     assert m["crater_depth"] == pytest.approx(5e-6, rel=1e-9)  # the dent, not the gap among the coarse cells
     assert m["craters"] == 1
@@ -48,7 +48,7 @@ def test_uniform_target_is_measured_over_its_whole_length():
     d = 10e-6
     st = lattice.target_block(CFG, 0.4e-3, 0.1e-3, d)
     body = ~((np.abs(st.x[0] - 0.15e-3) < 12e-6) & (st.x[1] > -2 * d))  # two columns lose their top two nodes
-    xc, ys, m, zone = analysis.target_crater(st.x, body, st.x, d, 0.4e-3, smooth=1.2 * d)
+    xc, ys, yf, m, zone = analysis.target_crater(st.x, body, st.x, d, 0.4e-3, smooth=1.2 * d)
     assert zone is None
     ref = analysis.crater_measures(*analysis.crater_profile(st.x, body, d, -0.2e-3, 0.2e-3, smooth=1.2 * d), d)
     # nothing overhangs: the floor's depth is the stylus's, and the rest is the stylus profile's

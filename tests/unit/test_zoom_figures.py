@@ -32,6 +32,24 @@ def test_crater_window_holds_the_crater_with_margins():
     assert a <= xc[0] and b >= xc[-1]
 
 
+def test_crater_figure_shows_the_floor_under_an_overhanging_lip(tmp_path, monkeypatch):
+    """With a floor below the profile under a lip, the zoom draws it and its y range holds it;
+    with no overhang (yf = ys) the figure is the profile's alone."""
+    d = 5e-6
+    xc = np.arange(-0.2e-3, 0.2e-3, d) + d / 2
+    ys = np.where(np.abs(xc) < 20e-6, -10e-6, 0.0)
+    yf = np.where((xc > 5e-6) & (xc < 40e-6), -25e-6, ys)  # the floor under a lip, deeper than ys
+    summary = {"crater_depth": 25e-6, "crater_length": 40e-6, "crater_area": 1e-10, "lip_height": 0.0}
+    seen = []
+    monkeypatch.setattr(plots, "_save", lambda fig, path: seen.append(fig))
+    for floor, drawn in ((yf, True), (ys.copy(), False)):
+        plots.crater_figure(tmp_path / "c.png", xc, ys, d, np.zeros((2, 0)), summary, yf=floor)
+        ax = seen[-1].axes[1]
+        labels = [ln.get_label() for ln in ax.get_lines()]
+        assert any("floor" in lb for lb in labels) == drawn
+        assert ax.get_ylim()[0] < (-25e-6 if drawn else -10e-6) * 1e6
+
+
 def test_contact_frames_cover_the_contact_evenly_and_stay_bounded(tmp_path):
     cf = animation.ContactFrames(tmp_path / "anim", target=10)
     x, ep = np.zeros((2, 5)), np.zeros(5)

@@ -182,11 +182,11 @@ def crater_zone(xc: np.ndarray, zone) -> np.ndarray:
 
 def target_crater(x: np.ndarray, body: np.ndarray, x_initial: np.ndarray, d: float, length: float, spacing=None,
                   smooth: float = 0.0):
-    """The impact summary's crater: (xc, ys, measures, zone). The profile (crater_profile, the
+    """The impact summary's crater: (xc, ys, yf, measures, zone). The profile (crater_profile, the
     stylus reading) spans the target; the measures (crater_measures) are read over zone =
     fine_zone_x (a graded target's finest cells; the whole target for a uniform one): a touch
     or a gap among the coarse cells outside it, 10 to 20 um wide at the study's 2.5 um, is not
-    the crater. The depth is the exposed floor's (floor_profile, with the same median: it
+    the crater. The depth is the exposed floor's (yf: floor_profile, with the same median: it
     sees under a lip that overhangs the crater, and is the stylus depth where nothing does);
     measures["crater_depth_stylus"] keeps the profile's own. Length, area and lips are the
     profile's (docs/definitions.md)."""
@@ -197,7 +197,7 @@ def target_crater(x: np.ndarray, body: np.ndarray, x_initial: np.ndarray, d: flo
     _, yf = floor_profile(x, body, d, -length / 2, length / 2, spacing=spacing, smooth=smooth)
     m["crater_depth_stylus"] = m["crater_depth"]
     m["crater_depth"] = crater_measures(xc[inz], yf[inz], d)["crater_depth"]
-    return xc, ys, m, zone
+    return xc, ys, yf, m, zone
 
 
 def crater_measures(xc, ys, d: float, tol_frac: float = 0.25) -> dict:
@@ -329,7 +329,8 @@ def impact_summary(s, frames, hist) -> dict:
     body = removal.target_body(x, f["v"], itype, f.get("damage"), s.node_spacing,
                                removal.V_AWAY * s.case["impact"]["speed"])
     length = s.case["target"]["length_mm"] * 1e-3
-    xc, ys, m, zone = target_crater(x, body, frames[0].fields["x"], s.d, length, spacing=s.spacing, smooth=s.h)
+    xc, ys, yf, m, zone = target_crater(x, body, frames[0].fields["x"], s.d, length, spacing=s.spacing,
+                                        smooth=s.h)
     bt = s.thickness
     removed = float(np.sum(f["mass"][~body]) * bt)
     from ..model.solid import BODY as B
@@ -370,7 +371,7 @@ def impact_summary(s, frames, hist) -> dict:
         "offset_angle_deg": float(desc.offset_deg), "impacting_vertex": int(desc.vertex),
         "particle_mass": float(s.mass * bt), "particle_inertia": float(s.inertia * bt), "thickness": bt,
         "max_plastic_strain": float(f["eps_p"].max()), "max_temperature": float(f["temperature"].max()),
-        "_profile": (xc, ys),
+        "_profile": (xc, ys, yf),
     }
     if zone is not None:  # graded: where the measures are read, and the touches outside it (coarse cells)
         summary["fine_zone_x"] = list(zone)

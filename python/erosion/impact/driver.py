@@ -448,7 +448,7 @@ def write_results(run: ImpactRun) -> dict:
                            "thickness": s.thickness,
                            "columns_frame_body_state": " ".join(solid.BODY_NAMES)})
         prof = res.pop("_profile")
-        w.add_group("crater", {"x": prof[0], "y": prof[1]})
+        w.add_group("crater", {"x": prof[0], "y": prof[1], "y_floor": prof[2]})
         w.add_group("contact", {"t_first": s.state.tcon[0], "t_last": s.state.tcon[1],
                                 "penetration": s.state.tcon[2]},
                     attrs={"about": "per target node: first and last time in contact (-1: never), "

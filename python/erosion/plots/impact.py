@@ -53,9 +53,10 @@ def _length_unit(span_m: float):
     return (1e6, "um") if span_m < 2e-3 else (1e3, "mm")
 
 
-def crater_figure(path, xc, ys, d: float, x_nodes, summary: dict):
+def crater_figure(path, xc, ys, d: float, x_nodes, summary: dict, yf=None):
     """The final crater: the whole profile at true scale above, and below a zoom on the
-    crater with a stated vertical exaggeration (nodes as dots, the profile y_s as the line)."""
+    crater with a stated vertical exaggeration (nodes as dots, the profile y_s as the line,
+    and the exposed floor yf, dashed, where a lip overhangs it)."""
     fig, (ax0, ax1) = plt.subplots(2, 1, figsize=(9, 6.2), gridspec_kw={"height_ratios": [1, 2.6]})
     ax0.plot(xc * 1e3, ys * 1e3, "k-", lw=1.0)
     ax0.axhline(0.0, color="0.6", ls="--", lw=0.8)
@@ -67,7 +68,9 @@ def crater_figure(path, xc, ys, d: float, x_nodes, summary: dict):
     ax0.axvspan(x0 * 1e3, x1 * 1e3, color="C0", alpha=0.15, lw=0)
     ax0.set_title("whole surface, true scale (shaded: the zoom below)", fontsize=8)
     w = (xc >= x0) & (xc <= x1) & np.isfinite(ys)
-    lo = min(float(np.min(ys[w])) if np.any(w) else 0.0, 0.0)
+    overhang = yf is not None and bool(np.any(w & (yf < ys - 1e-3 * d)))  # a lip overhangs the floor
+    low = np.fmin(ys, yf) if overhang else ys
+    lo = min(float(np.min(low[w])) if np.any(w) else 0.0, 0.0)
     hi = max(float(np.max(ys[w])) if np.any(w) else 0.0, 0.0)
     pad = max(0.15 * (hi - lo), 1.5 * d)
     lo, hi = lo - pad, hi + pad
@@ -77,6 +80,8 @@ def crater_figure(path, xc, ys, d: float, x_nodes, summary: dict):
     inside = (xn[0] >= x0) & (xn[0] <= x1) & (xn[1] >= lo) & (xn[1] <= hi)
     ax1.plot(xn[0][inside] * sc, xn[1][inside] * sc, ".", color="0.55", ms=2.5, label="nodes")
     ax1.plot(xc[w] * sc, ys[w] * sc, "k-", lw=1.3, label="final surface y$_s$")
+    if overhang:
+        ax1.plot(xc[w] * sc, yf[w] * sc, "--", color="C3", lw=1.1, label="floor under the lip y$_f$")
     ax1.axhline(0.0, color="0.6", ls="--", lw=0.8, label="initial surface")
     ax1.set_xlim(x0 * sc, x1 * sc)
     ax1.set_ylim(lo * sc, hi * sc)
@@ -100,8 +105,8 @@ def impact_figures(out, s, frames, hist, prof, summary, gif=True, anim=None):
     from ..model.solid import BODY, body_pose
 
     out = Path(out)
-    xc, ys = prof
-    crater_figure(out / "crater_profile.png", xc, ys, s.d, frames[-1].fields["x"], summary)
+    xc, ys, yf = prof
+    crater_figure(out / "crater_profile.png", xc, ys, s.d, frames[-1].fields["x"], summary, yf=yf)
     # trajectory (paper Fig. 13)
     fig, ax = plt.subplots(figsize=(9, 5))
     ax.plot(xc * 1e3, ys * 1e3, "k-", lw=1.2)
