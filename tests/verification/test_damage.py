@@ -157,6 +157,33 @@ def test_section_strain_at_failure_is_eps_f_at_the_measured_triaxiality(bar):
 
 
 @pytest.fixture(scope="module")
+def notched_bar():
+    from erosion import core
+    from erosion.verify.solid import tensile
+
+    n0 = core.threads()
+    core.set_threads(1)
+    try:  # two semicircular notches of 0.25 mm radius leave a ligament of 0.5 mm; no warm seed
+        return tensile.run_bar(d=0.05e-3, notch_radius=0.25e-3, warm_k=0.0)  # about 4,500 steps (5 s of CPU)
+    finally:
+        core.set_threads(n0)
+
+
+@pytest.mark.slow
+def test_a_notched_bar_fails_in_its_notch_at_eps_f_of_the_measured_triaxiality(notched_bar):
+    """The notch fixes where the bar necks, at every spacing the same (docs/damage.md: 0.1, 0.05 and
+    0.025 mm give ratios 1.14, 1.00 and 0.91, the section strain at failure 0.91, 0.87, 0.86)."""
+    b = notched_bar
+    print({k: b[k] for k in ("failed_row", "mid_row", "section_strain", "failed_eps_p", "triaxiality", "eps_f", "ratio")})
+    assert b["failed"] and not b["torn"]
+    assert abs(b["failed_row"] - b["mid_row"]) <= 1  # in the notch's section
+    assert b["section_width0"] == pytest.approx(0.5e-3, rel=1e-9)  # the ligament
+    assert b["section_width"] < 0.6 * b["section_width0"]  # it necked
+    assert b["triaxiality"] > 0.577  # above plane-strain tension's: the notch raises it
+    assert b["ratio"] == pytest.approx(1.0, abs=0.10)
+
+
+@pytest.fixture(scope="module")
 def nonlocal_bar():
     from erosion import core
     from erosion.verify.solid import tensile

@@ -1,8 +1,10 @@
 """A plane-strain tensile bar of copper pulled to failure (Johnson-Cook damage).
 
 The bar (width W, gauge length L, spacing d) may have a shallow notch at mid
-length (one node column taken off each side over notch_rows rows); by default
-the neck is seeded by a band of warm_width at mid length warm_k warmer. The
+length (one node column taken off each side over notch_rows rows), or two
+semicircular notches of radius notch_radius at mid length, the same at every
+spacing (the notched bar of docs/damage.md); by default the neck is seeded by
+a band of warm_width at mid length warm_k warmer. The
 bottom grip (grip_rows rows) is held fixed; the top grip is pulled at a
 constant speed V: by default its nodes are driven (itype -1: they keep the
 velocity (0, V) and move with it, the core's grip), else (driven=False, the
@@ -37,7 +39,7 @@ from ...model import solid, stepping
 
 def bar_state(cfg: solid.SolidConfig, width: float, length: float, d: float, grip_rows: int, notch_rows: int,
               speed: float, warm_rows: int = 0, warm_k: float = 0.0, h_factor: float = 1.2,
-              driven: bool = False):
+              driven: bool = False, notch_radius: float = 0.0):
     nx = int(round(width / d))
     ny = int(round(length / d)) + 2 * grip_rows
     x = solid.lattice(-nx * d / 2, nx * d / 2, 0.0, ny * d, d)
@@ -45,6 +47,9 @@ def bar_state(cfg: solid.SolidConfig, width: float, length: float, d: float, gri
     row = np.rint(x[1] / d - 0.5).astype(int)
     mid = (ny - 1) / 2
     notch = (np.abs(row - mid) < notch_rows / 2) & ((col == 0) | (col == nx - 1))
+    if notch_radius > 0:  # two semicircular notches of that radius, at mid length, the same at every d
+        ym = (mid + 0.5) * d
+        notch |= np.minimum(np.hypot(x[0] - nx * d / 2, x[1] - ym), np.hypot(x[0] + nx * d / 2, x[1] - ym)) < notch_radius
     x, col, row = x[:, ~notch], col[~notch], row[~notch]
     n = x.shape[1]
     top = row >= ny - grip_rows
@@ -69,7 +74,8 @@ def run_bar(d: float = 0.05e-3, width: float = 1.0e-3, length: float = 3.0e-3, s
             grip_rows: int = 3, notch_rows: int = 0, warm_width: float = 0.2e-3, warm_k: float = 30.0,
             chunk: int = 10, art_stress: bool = True, max_time: float = 3.0e-4, material: str = "ofhc-copper",
             h_factor: float = 1.5, driven: bool = True, warm_rows: int | None = None, as_eps: float = 1.0,
-            delta: float = 0.1, probe_times: tuple = (), torn_load: float = 0.1, **numerics) -> dict:
+            delta: float = 0.1, probe_times: tuple = (), torn_load: float = 0.1, notch_radius: float = 0.0,
+            **numerics) -> dict:
     """The bar to its first failure (or max_time). probe_times: at each (s), before the failure, the
     largest section strain of the gauge and the largest plastic strain within 0.5 mm of mid length
     (res["probes"]). The run also stops when the bar has come apart with no node failed: the force
@@ -80,7 +86,7 @@ def run_bar(d: float = 0.05e-3, width: float = 1.0e-3, length: float = 3.0e-3, s
     if warm_rows is None:
         warm_rows = max(1, int(round(warm_width / d)))
     st, top, row, col, g, ny = bar_state(cfg, width, length, d, grip_rows, notch_rows, speed, warm_rows, warm_k,
-                                          h_factor, driven)
+                                          h_factor, driven, notch_radius)
     gauge = (row >= g) & (row < ny - g)
     n = st.n
     w_eta = np.zeros(n)
