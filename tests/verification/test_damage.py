@@ -173,8 +173,8 @@ def notched_bar():
 def test_a_notched_bar_necks_and_fails_in_its_notch(notched_bar):
     """The notch fixes where the bar necks, the same at every spacing. Its ratio of the section strain
     at failure to eps_f is not asserted: 1.14, 1.00, 0.91 and 0.67 at 0.1, 0.05, 0.025 and 0.0125 mm
-    (docs/damage.md), within 10 % at 0.05 and 0.025 mm only, and falling with the spacing; the check
-    of that ratio is the xfail above."""
+    (docs/damage.md), within 10 % at 0.05 and 0.025 mm only, and falling with the spacing; the ratio's
+    check stays the plain bar's, the xfail above."""
     b = notched_bar
     print({k: b[k] for k in ("failed_row", "mid_row", "section_strain", "failed_eps_p", "triaxiality", "eps_f", "ratio")})
     assert b["failed"] and not b["torn"]
