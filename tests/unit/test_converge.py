@@ -203,6 +203,9 @@ def test_converge_runs_the_levels_writes_the_report_and_keeps_finished_levels(tm
                   "removed_mass", "penetration", "crater_depth_stylus"):
             assert lv[k] is not None, k
         assert lv["crater_depth"] >= lv["crater_depth_stylus"] - 1e-12  # the floor is never above the top
+        # the summary's stylus depth is the one read again from the run's last frame
+        assert lv["crater_depth_stylus"] == pytest.approx(converge.remeasure(lv["folder"], 1)["crater_depth"],
+                                                          rel=1e-12, abs=1e-15)
         assert lv["footprints_outside_fine_zone"] is None  # a uniform target has no fine zone
         assert (tmp_path / "conv" / "cases").is_dir() and os.path.isfile(os.path.join(lv["folder"], "results.h5"))
         summ = json.loads(open(os.path.join(lv["folder"], "summary.json")).read())

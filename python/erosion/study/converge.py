@@ -316,8 +316,11 @@ def level_record(row: dict, folder) -> dict:
         rec["crater_depth_single_bin"] = raw["crater_depth"]
         rec["lip_height_single_bin"] = raw["lip_height"]
         # the stylus reading with the summary's median window (+-h: 1 bin each side), which does
-        # not see under an overhanging lip (the summary's crater_depth is the floor's)
-        rec["crater_depth_stylus"] = remeasure(folder, 1)["crater_depth"]
+        # not see under an overhanging lip (the summary's crater_depth is the floor's); summaries
+        # since summary_version 2 carry it, older folders are read again
+        sty = row.get("crater_depth_stylus")
+        rec["crater_depth_stylus"] = (float(sty) if isinstance(sty, (int, float)) and np.isfinite(sty)
+                                      else remeasure(folder, 1)["crater_depth"])
     except (OSError, KeyError) as exc:
         rec["crater_depth_single_bin"] = rec["lip_height_single_bin"] = rec["crater_depth_stylus"] = None
         rec["remeasure_error"] = str(exc)
