@@ -79,10 +79,35 @@ def test_a_missing_column_sets_the_single_bin_depth_but_not_the_robust_one():
     x = x[:, keep]
     body = np.ones(x.shape[1], bool)
     xc, ys = analysis.crater_profile(x, body, d, -30.0, 30.0)
-    assert analysis.crater_measures(xc, ys, d)["crater_depth"] == pytest.approx(3.0)
+    assert analysis.crater_measures(xc, ys, d, pair=False)["crater_depth"] == pytest.approx(3.0)
+    assert analysis.crater_measures(xc, ys, d)["crater_depth"] == 0.0  # the pair rule alone drops it too
     xc, ys = analysis.crater_profile(x, body, d, -30.0, 30.0, smooth=1.2 * d)
+    for pair in (False, True):
+        m = analysis.crater_measures(xc, ys, d, pair=pair)
+        assert m["crater_depth"] == 0.0 and m["craters"] == 0
+
+
+def test_two_pits_one_bin_apart_do_not_set_the_depth_and_a_tip_loses_at_most_its_slope_times_d():
+    """A crater floor 3 deep and 10 bins wide with two one-bin pits, one node deeper, one bin
+    apart (two of the median's three bins): the median keeps them, the pair rule does not.
+    A V-shaped crater of slope 1/2 with its tip one bin wide reads at most d/2 shallower."""
+    d = 1.0
+    x = lattice(ny=10, d=d)
+    dig = (x[0] > -5.0) & (x[0] < 5.0) & (x[1] > -3.0)
+    pits = ((np.abs(x[0] - 0.5) < 1e-9) | (np.abs(x[0] - 2.5) < 1e-9)) & (x[1] > -4.0)
+    x = x[:, ~(dig | pits)]
+    body = np.ones(x.shape[1], bool)
+    xc, ys = analysis.crater_profile(x, body, d, -30.0, 30.0, smooth=1.2 * d)
+    assert analysis.crater_measures(xc, ys, d, pair=False)["crater_depth"] == pytest.approx(4.0)
     m = analysis.crater_measures(xc, ys, d)
-    assert m["crater_depth"] == 0.0 and m["craters"] == 0
+    assert m["crater_depth"] == pytest.approx(3.0)
+    assert m["crater_length"] == pytest.approx(10.0)  # length and area are the profile's
+    xc = np.arange(-10.0, 10.0) + 0.5
+    v = -np.maximum(0.0, 4.0 - 0.5 * np.abs(xc))  # tip at 3.75 deep in the two middle bins
+    assert analysis.crater_measures(xc, v, d)["crater_depth"] == pytest.approx(3.75)
+    v[10] = -4.25  # a tip one bin wide
+    deep = analysis.crater_measures(xc, v, d)["crater_depth"]
+    assert deep == pytest.approx(3.75) and 4.25 - deep <= 0.5 * d
 
 
 def test_the_robust_profile_keeps_a_crater_wider_than_its_window():
@@ -204,7 +229,7 @@ def test_converge_runs_the_levels_writes_the_report_and_keeps_finished_levels(tm
             assert lv[k] is not None, k
         assert lv["crater_depth"] >= lv["crater_depth_stylus"] - 1e-12  # the floor is never above the top
         # the summary's stylus depth is the one read again from the run's last frame
-        assert lv["crater_depth_stylus"] == pytest.approx(converge.remeasure(lv["folder"], 1)["crater_depth"],
+        assert lv["crater_depth_stylus"] == pytest.approx(converge.crater_of_folder(lv["folder"], 1)["crater_depth"],
                                                           rel=1e-12, abs=1e-15)
         assert lv["footprints_outside_fine_zone"] is None  # a uniform target has no fine zone
         assert (tmp_path / "conv" / "cases").is_dir() and os.path.isfile(os.path.join(lv["folder"], "results.h5"))

@@ -10,7 +10,8 @@ from .components import connected_components, main_body  # noqa: F401  (erosion.
 #: or a convergence run keeps a finished case only when its summary has this version, so that
 #: a changed definition is never mixed with the old one (raise it when a definition changes).
 #: 2: crater_depth is the exposed floor's (floor_profile), crater_depth_stylus the profile's.
-SUMMARY_VERSION = 2
+#: 3: both depths are the deepest level that two adjacent bins reach (crater_measures).
+SUMMARY_VERSION = 3
 
 
 def _cell_tops(x: np.ndarray, spacing, d: float):
@@ -200,12 +201,21 @@ def target_crater(x: np.ndarray, body: np.ndarray, x_initial: np.ndarray, d: flo
     return xc, ys, yf, m, zone
 
 
-def crater_measures(xc, ys, d: float, tol_frac: float = 0.25) -> dict:
-    """Depth, length, area (per unit thickness), lips of a surface profile."""
+def crater_measures(xc, ys, d: float, tol_frac: float = 0.25, pair: bool = True) -> dict:
+    """Depth, length, area (per unit thickness), lips of a surface profile (bins of width d).
+
+    pair: the depth is the deepest level that two adjacent bins both reach, so that a pit one
+    bin wide does not set it. The profile's median (crater_profile's smooth) drops one such
+    pit but keeps two of them one bin apart (two of any three bins), and on a ragged crater
+    floor at the node scale one node missing here and there reads up to a node deeper from run
+    to run (docs/definitions.md). A tip one bin wide reads at its shallower neighbour: at most
+    the wall's slope times d shallower, which vanishes with d. pair = False: the deepest bin.
+    """
     tol = tol_frac * d
     y = np.nan_to_num(ys, nan=0.0)
     below = y < -tol
-    depth = float(max(0.0, -y.min()))
+    low = np.maximum(y[:-1], y[1:]) if pair and y.size > 1 else y
+    depth = float(max(0.0, -low.min())) if low.size else 0.0
     if np.any(below):
         i0, i1 = np.flatnonzero(below)[[0, -1]]
         length = float(xc[i1] - xc[i0] + d)

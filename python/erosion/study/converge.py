@@ -261,9 +261,10 @@ def pin_fine_zone(cases: list, base: dict, setup) -> dict | None:
     return zone
 
 
-def remeasure(folder, smooth_bins: int, floor: bool = False) -> dict:
+def crater_of_folder(folder, smooth_bins: int, floor: bool = False, pair: bool = True) -> dict:
     """The crater measures of a finished run folder from its last frame, with a profile
-    median over 2 smooth_bins + 1 bins (0: the single-bin profile of the nodes' tops).
+    median over 2 smooth_bins + 1 bins (0: the single-bin profile of the nodes' tops); pair:
+    crater_measures' depth rule (False: the deepest bin).
     floor: read the exposed floor (analysis.floor_profile: it sees under an overhanging
     lip) instead of the tops. A graded target's per-node spacing comes from the case's
     set-up (the same lattice)."""
@@ -287,7 +288,7 @@ def remeasure(folder, smooth_bins: int, floor: bool = False) -> dict:
     profile = analysis.floor_profile if floor else analysis.crater_profile
     xc, ys = profile(x, body, d, -length / 2, length / 2, spacing=s.spacing, smooth=smooth_bins * d)
     inz = analysis.crater_zone(xc, analysis.fine_zone_x(x_initial, s.spacing, d))  # as the summary's
-    return analysis.crater_measures(xc[inz], ys[inz], d)
+    return analysis.crater_measures(xc[inz], ys[inz], d, pair=pair)
 
 
 def penetration(folder) -> float:
@@ -312,7 +313,7 @@ def level_record(row: dict, folder) -> dict:
     rec["lip_height"] = max(row.get("lip_front", 0.0), row.get("lip_back", 0.0))
     rec["folder"] = str(folder)
     try:  # the stylus's single-bin measure beside the robust one (docs/convergence.md)
-        raw = remeasure(folder, 0)
+        raw = crater_of_folder(folder, 0, pair=False)
         rec["crater_depth_single_bin"] = raw["crater_depth"]
         rec["lip_height_single_bin"] = raw["lip_height"]
         # the stylus reading with the summary's median window (+-h: 1 bin each side), which does
@@ -320,7 +321,7 @@ def level_record(row: dict, folder) -> dict:
         # since summary_version 2 carry it, older folders are read again
         sty = row.get("crater_depth_stylus")
         rec["crater_depth_stylus"] = (float(sty) if isinstance(sty, (int, float)) and np.isfinite(sty)
-                                      else remeasure(folder, 1)["crater_depth"])
+                                      else crater_of_folder(folder, 1)["crater_depth"])
     except (OSError, KeyError) as exc:
         rec["crater_depth_single_bin"] = rec["lip_height_single_bin"] = rec["crater_depth_stylus"] = None
         rec["remeasure_error"] = str(exc)
