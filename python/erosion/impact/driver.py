@@ -624,3 +624,93 @@ def case_from_json(path) -> dict:
         return resolve(data)
     except CaseError as exc:
         raise CaseError(f"case record {str(path)!r}: {exc}") from None
+
+
+#: summary.json keys that belong to the run itself, not to the measures: remeasure keeps them
+RUN_KEYS = ("case", "erosion_version", "model", "n_particles", "n_steps", "t_start", "t_end", "wall_time_s",
+            "threads", "stop_reason", "particle_steps_per_s")
+
+
+def remeasure(folder, figures: bool = True) -> dict:
+    """Measure a finished impact run again with this version's definitions (analysis.SUMMARY_VERSION),
+    from its results.h5: its first and last frames, the body history and the contact record,
+    which is all the summary reads. summary.json is rewritten with the run's own keys (RUN_KEYS)
+    kept, summary_version raised and `remeasured` = {erosion_version, from_summary_version};
+    results.h5's /crater profile is rewritten if it differs, and crater_profile.png drawn again
+    where there is one (figures). Nothing is simulated, and the run's answers do not change:
+    only the definitions of the measures do (tests/unit/test_remeasure.py: a remeasured run's
+    summary is the fresh run's). Returns the new summary. Only json and numeric arrays are read
+    from the folder."""
+    import os
+    import shutil
+
+    import h5py
+
+    from ..case import resolve
+
+    d = Path(folder)
+    res_path, sum_path = d / "results.h5", d / "summary.json"
+    for p in (res_path, sum_path):
+        if not p.is_file():
+            raise CaseError(f"remeasure {str(d)!r}: no {p.name}: not a finished impact run")
+    from ..io.readers import read_json
+
+    old = read_json(sum_path, "summary")
+    if old.get("model", "sph") != "sph":
+        raise CaseError(f"remeasure {str(d)!r}: a {old.get('model')!r} run; only SPH impact runs are remeasured "
+                        "(a rigid-plastic run takes seconds: run it again)")
+    with h5py.File(res_path, "r") as f:
+        if "case_json" not in f.attrs or "frames" not in f or "body" not in f or "contact" not in f:
+            raise CaseError(f"remeasure {str(res_path)!r}: not the results of an impact run (needs the case, "
+                            "/frames, /body and /contact)")
+        c = json.loads(f.attrs["case_json"])
+        names = sorted(f["frames"])
+        bstates = np.asarray(f["body/frame_body_state"][...], dtype=float)
+        frames = []
+        for k in (0, len(names) - 1):
+            g = f["frames"][names[k]]
+            fields = {}
+            for name, ds in g.items():
+                a = ds[...]
+                if name in ("x", "v") and a.ndim == 2:
+                    a = np.ascontiguousarray(a[:, :2].T)
+                fields[name] = a
+            frames.append(io.FrameRecord(int(g.attrs["step"]), float(g.attrs["time"]), fields, bstates[k]))
+        hist = {name: np.asarray(f["body"][name][...]) for name in solid.HIST_NAMES}
+        tcon = np.stack([np.asarray(f["contact"][k][...], dtype=float) for k in ("t_first", "t_last", "penetration")])
+        crater_old = {k: np.asarray(f["crater"][k][...]) for k in f["crater"]} if "crater" in f else {}
+    c["output"]["gif"] = bool(c["output"].get("gif"))  # a sweep's run stores None (no figures)
+    s = setup(resolve(c))
+    if frames[-1].fields["x"].shape[1] != s.state.n or tcon.shape[1] != s.state.n:
+        raise CaseError(f"remeasure {str(res_path)!r}: its frames have {frames[-1].fields['x'].shape[1]} nodes, "
+                        f"its case sets up {s.state.n}: the file is not of this case or this version")
+    s.state.tcon[...] = tcon
+    s.body.state[...] = frames[-1].body
+    res = analysis.impact_summary(s, frames, hist)
+    prof = res.pop("_profile")
+    summary = {k: old[k] for k in RUN_KEYS if k in old}
+    summary["summary_version"] = analysis.SUMMARY_VERSION
+    summary["remeasured"] = {"erosion_version": __version__, "from_summary_version": old.get("summary_version", 1)}
+    summary.update(res)
+    crater = {"x": prof[0], "y": prof[1], "y_floor": prof[2]}
+    if set(crater_old) != set(crater) or any(not np.array_equal(crater_old[k], v, equal_nan=True)
+                                             for k, v in crater.items()):
+        tmp = res_path.with_name(res_path.name + ".remeasure.tmp")
+        shutil.copyfile(res_path, tmp)
+        try:
+            with h5py.File(tmp, "r+") as f:
+                if "crater" in f:
+                    del f["crater"]
+                g = f.create_group("crater")
+                for k, v in crater.items():
+                    g.create_dataset(k, data=np.asarray(v))
+            os.replace(tmp, res_path)
+        finally:
+            if tmp.exists():
+                tmp.unlink()
+    io.write_json(sum_path, summary)
+    if figures and (d / "crater_profile.png").is_file():
+        from ..plots.impact import crater_figure
+
+        crater_figure(d / "crater_profile.png", prof[0], prof[1], s.d, frames[-1].fields["x"], summary, yf=prof[2])
+    return summary
