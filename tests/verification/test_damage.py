@@ -164,24 +164,32 @@ def notched_bar():
     n0 = core.threads()
     core.set_threads(1)
     try:  # two semicircular notches of 0.25 mm radius leave a ligament of 0.5 mm; no warm seed
-        return tensile.run_bar(d=0.05e-3, notch_radius=0.25e-3, warm_k=0.0)  # about 4,500 steps (5 s of CPU)
+        # on to the bar's fracture: about 4,800 steps (5 s of CPU)
+        return tensile.run_bar(d=0.05e-3, notch_radius=0.25e-3, warm_k=0.0, until="fracture")
     finally:
         core.set_threads(n0)
 
 
 @pytest.mark.slow
 def test_a_notched_bar_necks_and_fails_in_its_notch(notched_bar):
-    """The notch fixes where the bar necks, the same at every spacing. Its ratio of the section strain
-    at failure to eps_f is not asserted: 1.14, 1.00, 0.91 and 0.67 at 0.1, 0.05, 0.025 and 0.0125 mm
-    (docs/damage.md), within 10 % at 0.05 and 0.025 mm only, and falling with the spacing; the ratio's
-    check stays the plain bar's, the xfail above."""
+    """The notch fixes where the bar necks, the same at every spacing, and the crack that starts at its
+    first failed node runs through that section (the bar's fracture: the force across it falls below
+    half its peak). Its ratio of the section strain to eps_f is not asserted: at the first failure
+    1.14, 1.00, 0.91 and 0.67 at 0.1, 0.05, 0.025 and 0.0125 mm, at the fracture 1.14, 1.12, 1.00 and
+    0.83 (docs/damage.md), falling with the spacing either way; the ratio's check stays the plain
+    bar's, the xfail above."""
     b = notched_bar
     print({k: b[k] for k in ("failed_row", "mid_row", "section_strain", "failed_eps_p", "triaxiality", "eps_f", "ratio")})
+    print({k: b["fracture"][k] for k in ("section_strain", "section_failed_nodes", "force_fraction", "ratio")})
     assert b["failed"] and not b["torn"]
     assert abs(b["failed_row"] - b["mid_row"]) <= 1  # in the notch's section
     assert b["section_width0"] == pytest.approx(0.5e-3, rel=1e-9)  # the ligament
     assert b["section_width"] < 0.6 * b["section_width0"]  # it necked
     assert b["triaxiality"] > 0.577  # above plane-strain tension's: the notch raises it
+    f = b["fracture"]  # the same section, later, with more of its nodes failed and its load gone
+    assert f["failed_row"] == b["failed_row"] and f["force_fraction"] < 0.5
+    assert f["time"] >= b["time_first_failure"] and f["section_strain"] >= b["section_strain"]
+    assert f["section_failed_nodes"] >= 1 and f["failed_nodes"] >= b["failed_nodes"]
 
 
 @pytest.fixture(scope="module")

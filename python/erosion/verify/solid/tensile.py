@@ -17,9 +17,10 @@ the Gray-Monaghan-Swift artificial stress with epsilon 1.0 and the delta-SPH
 density diffusion (delta = 0.1); the first version's are h_factor=1.2,
 as_eps=0.3, delta=0.0, driven=False, warm_rows=4.
 
-At the first failure (a node of the gauge reaching D = 1) the run stops and
-reports, for the material section through that node (the nodes that started
-in its row):
+At the first failure (a node of the gauge reaching D = 1) the run stops (or, with
+until = "fracture", goes on to the bar's fracture, when that section's force has
+fallen below half its peak, and reports the same again then) and reports, for the
+material section through that node (the nodes that started in its row):
 * the section strain from the geometry: plane strain keeps the thickness,
   so the section's width W gives eps_1 = ln(W0 / W) and the equivalent
   strain 2 / sqrt(3) ln(W0 / W) (W from the span of the section's nodes
@@ -75,12 +76,19 @@ def run_bar(d: float = 0.05e-3, width: float = 1.0e-3, length: float = 3.0e-3, s
             chunk: int = 10, art_stress: bool = True, max_time: float = 3.0e-4, material: str = "ofhc-copper",
             h_factor: float = 1.5, driven: bool = True, warm_rows: int | None = None, as_eps: float = 1.0,
             delta: float = 0.1, probe_times: tuple = (), torn_load: float = 0.1, notch_radius: float = 0.0,
-            **numerics) -> dict:
+            until: str = "first", fracture_load: float = 0.5, **numerics) -> dict:
     """The bar to its first failure (or max_time). probe_times: at each (s), before the failure, the
     largest section strain of the gauge and the largest plastic strain within 0.5 mm of mid length
     (res["probes"]). The run also stops when the bar has come apart with no node failed: the force
     across the section a quarter of the gauge above the bottom grip fallen below torn_load times its peak (res["torn"]; then "tear_time", the peak
-    section strain and the largest damage then)."""
+    section strain and the largest damage then).
+
+    until = "fracture": the run goes on past the first failure to the bar's fracture, when the force
+    across the first failed node's section has fallen below fracture_load times its peak (the load
+    drop of a tensile test: the crack has run through the section); res["fracture"] then gives that
+    section's strain, averages and eps_f at that time, as res gives them at the first failure
+    (which stays in res). That is the strain the Johnson-Cook constants were fitted to: the strain
+    of the specimen's reduced section at fracture."""
     cfg = solid.SolidConfig.from_material(material, damage=1, art_stress=art_stress, as_dp=d, as_eps=as_eps,
                                           delta=delta, **numerics)
     if warm_rows is None:
@@ -99,6 +107,11 @@ def run_bar(d: float = 0.05e-3, width: float = 1.0e-3, length: float = 3.0e-3, s
     hit = np.zeros(n, dtype=bool)
     load = [0.0]  # the peak force across the quarter section
     quarter = row == g + (ny - 2 * g) // 4
+    if until not in ("first", "fracture"):
+        raise ValueError(f"until {until!r}: 'first' or 'fracture'")
+    nrow = int(row.max()) + 1
+    row_peak = np.zeros(nrow)  # the peak force across each material row (until = fracture)
+    crack = {"row": None}
 
     def advance(k: int) -> np.ndarray:
         if not driven:
@@ -109,6 +122,45 @@ def run_bar(d: float = 0.05e-3, width: float = 1.0e-3, length: float = 3.0e-3, s
         return float(max(2.0 / np.sqrt(3.0) * np.log(int((row == r).sum()) * d / section_width(st.x, row == r))
                          for r in range(g, ny - g)))
 
+    def row_forces() -> np.ndarray:
+        """The force (per thickness) across each material row: its nodes' sigma_yy times the row's
+        current width over its node count."""
+        syy = st.tau[1] - st.p
+        tot = np.bincount(row, weights=syy, minlength=nrow)
+        cnt = np.bincount(row, minlength=nrow)
+        lo = np.full(nrow, np.inf)
+        hi = np.full(nrow, -np.inf)
+        np.minimum.at(lo, row, st.x[0])
+        np.maximum.at(hi, row, st.x[0])
+        width = np.where(cnt > 1, (hi - lo) * cnt / np.maximum(cnt - 1, 1), d)
+        return tot * width / np.maximum(cnt, 1)
+
+    def section_report(failed, r=None) -> dict:
+        """The section through the most strained failed node (or material row r): its strain from the
+        geometry, its nodes' history averages and eps_f there, and their ratio."""
+        i = int(np.flatnonzero(failed)[np.argmax(st.eps_p[failed])]) if np.any(failed) else None
+        r = int(row[i]) if r is None else r
+        sec = row == r
+        ns = int(sec.sum())
+        w_now = section_width(st.x, sec)
+        w0 = ns * d
+        wsum = st.eps_p[sec].sum()
+        eta_bar = float(w_eta[sec].sum() / wsum)
+        rate_bar = float(w_rate[sec].sum() / wsum)
+        temp_bar = float(w_temp[sec].sum() / wsum)
+        t_star = min(max((temp_bar - cfg.t_ref) / (cfg.t_melt - cfg.t_ref), 0.0), 1.0)
+        eps_f = ((cfg.jc_d1 + cfg.jc_d2 * np.exp(cfg.jc_d3 * eta_bar))
+                 * (1.0 + cfg.jc_d4 * np.log(max(rate_bar / cfg.eps_rate_0, 1.0))) * (1.0 + cfg.jc_d5 * t_star))
+        out = dict(failed_node=i, failed_row=r, mid_row=(ny - 1) / 2, section_nodes=ns, section_width=w_now,
+                   section_width0=w0, section_strain=float(2.0 / np.sqrt(3.0) * np.log(w0 / w_now)),
+                   section_eps_p_mean=float(st.eps_p[sec].mean()),
+                   failed_eps_p=float(st.eps_p[i]) if i is not None else None,
+                   section_failed_nodes=int((sec & (st.damage >= 1)).sum()),
+                   triaxiality=eta_bar, plastic_rate=rate_bar, temperature=temp_bar, eps_f=float(eps_f),
+                   failed_nodes=int((st.damage >= 1).sum()))
+        out["ratio"] = out["section_strain"] / out["eps_f"]
+        return out
+
     def after(_rows) -> bool:  # the plastic history of each node, the first failure, the probes
         nonlocal eps_prev, hit
         de = st.eps_p - eps_prev
@@ -118,8 +170,21 @@ def run_bar(d: float = 0.05e-3, width: float = 1.0e-3, length: float = 3.0e-3, s
         w_eta[:] += eta * de
         w_rate[:] += st.eps_rate * de
         w_temp[:] += st.temp * de
-        hit = gauge & (st.damage >= 1.0)
-        if np.any(hit):
+        failed_now = gauge & (st.damage >= 1.0)
+        if until == "fracture":
+            f_row = row_forces()
+            np.maximum(row_peak, f_row, out=row_peak)
+            if crack["row"] is None and np.any(failed_now):
+                hit = failed_now
+                res["failed"] = True
+                res.update(section_report(hit), time_first_failure=st.time, steps_first_failure=st.step)
+                crack["row"] = res["failed_row"]
+            if crack["row"] is not None and f_row[crack["row"]] < fracture_load * row_peak[crack["row"]]:
+                res["fracture"] = dict(section_report(failed_now, crack["row"]), time=st.time, steps=st.step,
+                                       force_fraction=float(f_row[crack["row"]] / row_peak[crack["row"]]))
+                return True
+        elif np.any(failed_now):
+            hit = failed_now
             res["failed"] = True
             return True
         force = float(np.sum(st.tau[1][quarter] - st.p[quarter]))  # sigma_yy over the section, / d
@@ -137,29 +202,9 @@ def run_bar(d: float = 0.05e-3, width: float = 1.0e-3, length: float = 3.0e-3, s
     stepping.advance_in_chunks(st, advance, max_time, chunk=chunk, after=after)
     res.update(time=st.time, steps=st.step, n_nodes=n, elongation=st.x[1][top].mean() - (ny - g + (g - 1) / 2) * d
                - 0.5 * d)
-    if not res["failed"]:
+    if not res["failed"] or until == "fracture":
         return res
-    i = int(np.flatnonzero(hit)[np.argmax(st.eps_p[hit])])
-    sec = row == row[i]
-    ns = int(sec.sum())
-    w_now = section_width(st.x, sec)
-    w0 = ns * d
-    wsum = st.eps_p[sec].sum()
-    eta_bar = float(w_eta[sec].sum() / wsum)
-    rate_bar = float(w_rate[sec].sum() / wsum)
-    temp_bar = float(w_temp[sec].sum() / wsum)
-    t_star = min(max((temp_bar - cfg.t_ref) / (cfg.t_melt - cfg.t_ref), 0.0), 1.0)
-    eps_f = ((cfg.jc_d1 + cfg.jc_d2 * np.exp(cfg.jc_d3 * eta_bar))
-             * (1.0 + cfg.jc_d4 * np.log(max(rate_bar / cfg.eps_rate_0, 1.0))) * (1.0 + cfg.jc_d5 * t_star))
-    res.update(
-        failed_node=i, failed_row=int(row[i]),
-        mid_row=(ny - 1) / 2, section_nodes=ns, section_width=w_now, section_width0=w0,
-        section_strain=float(2.0 / np.sqrt(3.0) * np.log(w0 / w_now)),
-        section_eps_p_mean=float(st.eps_p[sec].mean()), failed_eps_p=float(st.eps_p[i]),
-        triaxiality=eta_bar, plastic_rate=rate_bar, temperature=temp_bar, eps_f=float(eps_f),
-        failed_nodes=int((st.damage >= 1).sum()),
-    )
-    res["ratio"] = res["section_strain"] / res["eps_f"]
+    res.update(section_report(hit), time_first_failure=st.time, steps_first_failure=st.step)
     return res
 
 
