@@ -155,6 +155,10 @@ def run_bar(d: float = 0.05e-3, width: float = 1.0e-3, length: float = 3.0e-3, s
                    section_width0=w0, section_strain=float(2.0 / np.sqrt(3.0) * np.log(w0 / w_now)),
                    section_eps_p_mean=float(st.eps_p[sec].mean()),
                    failed_eps_p=float(st.eps_p[i]) if i is not None else None,
+                   # where the failed node lies across its section: 0 at the centre, -1 and 1 at the edges
+                   failed_x_fraction=(float((st.x[0][i] - 0.5 * (st.x[0][sec].max() + st.x[0][sec].min()))
+                                            / (0.5 * (st.x[0][sec].max() - st.x[0][sec].min())))
+                                      if i is not None and sec[i] else None),
                    section_failed_nodes=int((sec & (st.damage >= 1)).sum()),
                    triaxiality=eta_bar, plastic_rate=rate_bar, temperature=temp_bar, eps_f=float(eps_f),
                    failed_nodes=int((st.damage >= 1).sum()))
