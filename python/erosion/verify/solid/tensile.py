@@ -87,8 +87,8 @@ def run_bar(d: float = 0.05e-3, width: float = 1.0e-3, length: float = 3.0e-3, s
     across the first failed node's section has fallen below fracture_load times its peak (the load
     drop of a tensile test: the crack has run through the section); res["fracture"] then gives that
     section's strain, averages and eps_f at that time, as res gives them at the first failure
-    (which stays in res). That is the strain the Johnson-Cook constants were fitted to: the strain
-    of the specimen's reduced section at fracture."""
+    (which stays in res). That is the strain a tensile test reports as its fracture strain: that of
+    the broken specimen's reduced section."""
     cfg = solid.SolidConfig.from_material(material, damage=1, art_stress=art_stress, as_dp=d, as_eps=as_eps,
                                           delta=delta, **numerics)
     if warm_rows is None:
