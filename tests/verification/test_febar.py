@@ -1,0 +1,88 @@
+"""The finite-element notched bar (erosion.verify.solid.febar), the second discretisation of the
+tensile check of docs/damage.md: its element passes the patch tests, its bar keeps the energy
+balance, and it necks and breaks in the notch."""
+
+import numpy as np
+import pytest
+
+from erosion.verify.solid import febar
+
+
+@pytest.fixture(scope="module")
+def mesh():
+    return febar.notched_mesh(1.0e-3, 3.0e-3, 2.5e-4, 8, 24)
+
+
+def test_the_mesh_has_no_inverted_triangle_and_covers_the_notched_bar(mesh):
+    x, tri, qrow = mesh
+    a2, _, _ = febar._geometry(x, tri)
+    assert np.all(a2 > 0)
+    area = 0.5 * a2.sum()
+    # the bar less two half discs; the mesh's straight chords make it a little larger
+    exact = 1.0e-3 * 3.0e-3 - np.pi * 2.5e-4**2
+    assert 0.0 < area - exact < 0.01 * exact
+    mid = 12 * 9 + np.arange(9)  # the middle node row spans the ligament
+    assert x[0][mid].max() - x[0][mid].min() == pytest.approx(0.5e-3, rel=1e-12)
+    with pytest.raises(ValueError, match="even ny"):
+        febar.notched_mesh(1.0e-3, 3.0e-3, 2.5e-4, 8, 25)
+
+
+def test_a_linear_velocity_field_gives_its_gradient_in_every_triangle(mesh):
+    x, tri, _ = mesh
+    grad = np.array([[3.0, -1.5], [0.7, 2.0]]) * 1e3
+    v = grad @ x + np.array([[4.0], [-2.0]])
+    got = febar.velocity_gradient(x, v, tri)
+    for k, want in enumerate(grad.ravel()):
+        assert np.allclose(got[k], want, rtol=0, atol=1e-9 * np.abs(grad).max())
+
+
+def test_a_uniform_stress_leaves_no_force_on_the_inner_nodes(mesh):
+    x, tri, _ = mesh
+    n = x.shape[1]
+    _, bx, by = febar._geometry(x, tri)
+    nt = tri.shape[0]
+    sxx, syy, sxy = np.full(nt, 2.0e8), np.full(nt, -1.0e8), np.full(nt, 5.0e7)
+    f = febar.nodal_forces(tri, bx, by, sxx, syy, sxy, n)
+    # boundary nodes: those on an edge that only one triangle has
+    edges = np.sort(np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]]), axis=1)
+    uniq, count = np.unique(edges, axis=0, return_counts=True)
+    boundary = np.unique(uniq[count == 1])
+    inner = np.setdiff1d(np.arange(n), boundary)
+    scale = 2.0e8 * 1e-3
+    assert np.abs(f[:, inner]).max() < 1e-9 * scale
+    assert np.abs(f[:, boundary]).max() > 1e-3 * scale  # the traction sigma n on the edges
+    assert np.abs(f.sum(axis=1)).max() < 1e-9 * scale  # and they balance
+
+
+def test_the_notched_bar_necks_and_breaks_in_its_notch_and_keeps_its_energy():
+    res = febar.run_fe_bar(8, probe_times=(1.0e-5,))
+    e = res["energy"]
+    balance = (e["kinetic"] + e["internal"]) - (e["kinetic0"] + e["work"])
+    assert abs(balance) < 0.01 * e["work"]
+    assert res["failed"] and "fracture" in res
+    # the first failure near the notch's section (within two element rows of it)
+    assert abs(res["failed_y0"]) < 2 * 0.5e-3 / 8 + 1e-12
+    frac = res["fracture"]
+    assert frac["section_failed"] > 0 and frac["force_fraction"] < 0.5
+    assert frac["section_strain"] >= res["section_strain"] > res["probes"][0]["section_strain"] > 0.1
+    # the notch raises the triaxiality of its section above plane-strain tension's 1/sqrt(3)
+    assert frac["triaxiality"] > 0.7
+    assert 0.0 < frac["ratio"] < 2.0
+
+
+def test_a_plain_bar_stretches_in_plane_strain_tension_on_the_flow_stress():
+    # rate_law "total": every yielding triangle is on its Johnson-Cook flow stress at this step's
+    # strain rate; the section is in plane-strain tension, sigma_xx ~ 0 and sigma_zz ~ sigma_yy / 2
+    res = febar.run_fe_bar(4, notch_radius=0.0, damage=False, max_time=8.0e-6, until="first", probe_times=(),
+                           fields=True, rate_law="total")
+    f = res["fields"]
+    sec = f["section"]
+    tau, p = f["tau"], f["p"]
+    vm = np.sqrt(1.5 * (tau[0] ** 2 + tau[1] ** 2 + tau[3] ** 2) + 3.0 * tau[2] ** 2)
+    assert f["eps_p"][sec].min() > 0.03
+    assert np.median(f["rate"][sec]) > 1.0e3  # yielding at this step, not every other one
+    syy, sxx, szz = (tau[1] - p)[sec].mean(), (tau[0] - p)[sec].mean(), (tau[3] - p)[sec].mean()
+    assert abs(sxx) < 0.01 * syy
+    assert szz == pytest.approx(0.5 * syy, rel=0.02)
+    assert syy == pytest.approx(2.0 / np.sqrt(3.0) * vm[sec].mean(), rel=0.02)
+    assert res["section_strain"] > 0.05
