@@ -344,3 +344,20 @@ def test_the_damage_spacing_key():
     s = impact.setup(c)
     assert s.cfg.damage_href == pytest.approx(0.1e-3 * 1.2, rel=1e-12)
     assert impact.setup(case.load("default")).cfg.damage_href == 0.0
+
+
+@pytest.mark.xfail(strict=True, reason="physics check that fails: the flow stress takes its rate factor from the "
+                   "previous step's plastic rate, so a node that yields at one step is elastic at the next (its "
+                   "flow stress raised by the rate factor) and the plastic rate alternates with 0; measured at "
+                   "0.1 mm: 61 % of the plain bar's gauge nodes have rate 0 at any step from 4 to 23 us; the "
+                   "finite-element bar with the same law carries a von Mises stress of 242 MPa against 291 MPa "
+                   "with the step's total strain rate (docs/damage.md, the bar in finite elements)")
+def test_the_plastic_rate_of_a_steadily_stretched_bar_does_not_alternate_with_zero():
+    from erosion.verify.solid import tensile
+
+    cfg = solid.SolidConfig.from_material("ofhc-copper", damage=1, art_stress=True, as_dp=1e-4, as_eps=1.0, delta=0.1)
+    st, top, row, col, g, ny = tensile.bar_state(cfg, 1e-3, 3e-3, 1e-4, 3, 0, 20.0, 2, 30.0, 1.5, True, 0.0)
+    gauge = (row >= g) & (row < ny - g)
+    solid.advance(cfg, st, 1200)
+    assert st.eps_p[gauge].min() > 0.01  # the whole gauge yields
+    assert np.mean(st.eps_rate[gauge] == 0.0) < 0.05
