@@ -11,6 +11,7 @@ module sph_strength
   implicit none
   private
   public :: johnson_cook_flow_stress, johnson_cook_floor, jaumann_rate, radial_return, von_mises
+  public :: radial_return_rate
   public :: plastic_heating, artificial_stress
 
 contains
@@ -146,6 +147,79 @@ contains
       deps_p = 0.0_rk
     end if
   end subroutine radial_return
+
+  !> Radial return to the Johnson-Cook surface at the rate of its own increment: the plastic
+  !> strain increment deps solves
+  !>   sqrt(3 J2_trial) - 3 G deps = sigma_y(eps_p + deps, deps / dt, T),
+  !> so the flow stress's rate factor is that of the step's own plastic strain, not the
+  !> previous step's (with the previous step's rate a yielding node is elastic at the next step,
+  !> its flow stress raised by that rate, and its plastic rate alternates with 0; docs/model.md).
+  !> The left side falls and the right side rises with deps, so the root is unique; it lies in
+  !> (0, (sqrt(3 J2_trial) - sigma_y(eps_p, 0, T)) / (3 G)] and is found by Newton steps kept in
+  !> that bracket (a bisection where a step leaves it), until a step moves it by less than 1e-13
+  !> of the bracket or the bracket is 1e-12 of its top (at most 100 steps). Elastic
+  !> (deps = 0) when sqrt(3 J2_trial) <= sigma_y(eps_p, 0, T). sy: the flow stress at the
+  !> solution (0 and the deviator sent to zero when molten).
+  pure subroutine radial_return_rate(tau_xx, tau_yy, tau_xy, tau_zz, eps_p, temperature, dt, a, b, n, c, m, &
+                                     t_ref, t_melt, eps_rate_0, g, deps_p, sy)
+    real(rk), intent(inout) :: tau_xx, tau_yy, tau_xy, tau_zz  !< trial deviator in, returned out (Pa)
+    real(rk), intent(in) :: eps_p, temperature, dt             !< plastic strain, T (K), the step (s)
+    real(rk), intent(in) :: a, b, n, c, m, t_ref, t_melt, eps_rate_0  !< Johnson-Cook constants
+    real(rk), intent(in) :: g                                   !< shear modulus (Pa)
+    real(rk), intent(out) :: deps_p, sy
+    real(rk) :: vm, y0, lo, hi, x, f, df, xn, t_star, thermal, hard, dhard, rate_f, drate_f, ep
+    integer :: it
+    deps_p = 0.0_rk
+    vm = von_mises(tau_xx, tau_yy, tau_xy, tau_zz)
+    y0 = johnson_cook_flow_stress(eps_p, 0.0_rk, temperature, a, b, n, c, m, t_ref, t_melt, eps_rate_0)
+    sy = y0
+    if (vm <= y0) return
+    if (y0 <= 0.0_rk) then  ! molten
+      tau_xx = 0.0_rk
+      tau_yy = 0.0_rk
+      tau_xy = 0.0_rk
+      tau_zz = 0.0_rk
+      deps_p = vm/(3.0_rk*g)
+      sy = 0.0_rk
+      return
+    end if
+    t_star = min(max((temperature - t_ref)/(t_melt - t_ref), 0.0_rk), 1.0_rk)
+    thermal = 1.0_rk
+    if (t_star > 0.0_rk) thermal = 1.0_rk - t_star**m
+    lo = 0.0_rk
+    hi = (vm - y0)/(3.0_rk*g)
+    x = hi
+    do it = 1, 100
+      ep = eps_p + x
+      hard = a + b*ep**n
+      dhard = b*n*ep**(n - 1.0_rk)
+      if (x/dt > eps_rate_0) then
+        rate_f = 1.0_rk + c*log(x/(dt*eps_rate_0))
+        drate_f = c/x
+      else
+        rate_f = 1.0_rk
+        drate_f = 0.0_rk
+      end if
+      f = vm - 3.0_rk*g*x - hard*rate_f*thermal
+      df = -3.0_rk*g - (dhard*rate_f + hard*drate_f)*thermal
+      lo = merge(x, lo, f > 0.0_rk)  ! the root lies above x where f > 0, below it else
+      hi = merge(hi, x, f > 0.0_rk)
+      if (hi - lo <= 1.0e-12_rk*hi) exit
+      xn = x - f/df
+      if (.not. (xn > lo .and. xn < hi)) xn = 0.5_rk*(lo + hi)
+      if (abs(xn - x) <= 1.0e-13_rk*hi) then
+        x = xn
+        exit
+      end if
+      x = xn
+    end do
+    deps_p = x
+    sy = vm - 3.0_rk*g*x
+    tau_xx = tau_xx*sy/vm
+    tau_yy = tau_yy*sy/vm
+    tau_xy = tau_xy*sy/vm
+    tau_zz = tau_zz*sy/vm
+  end subroutine radial_return_rate
 
   !> Temperature rise from plastic work (Taylor-Quinney; paper section 2):
   !>   dT = beta_tq sigma_y deps_p / (rho c_v),  beta_tq ~ 0.9 for metals.

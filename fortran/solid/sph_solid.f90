@@ -43,7 +43,8 @@ module sph_solid
   private
   public :: solid_config_t, solid_work_t, solid_check, solid_rates, solid_energy_rate, solid_yield_stress, &
             EOS_KIND_MG, EOS_KIND_LINEAR, STRENGTH_ELASTIC, STRENGTH_JOHNSON_COOK, STRENGTH_PERFECT, &
-            DAMAGE_NONE, DAMAGE_JOHNSON_COOK, VISC_SWITCH_NONE, VISC_SWITCH_BALSARA, window_sum
+            DAMAGE_NONE, DAMAGE_JOHNSON_COOK, VISC_SWITCH_NONE, VISC_SWITCH_BALSARA, FLOW_RATE_PREVIOUS, &
+            FLOW_RATE_IMPLICIT, window_sum
 
   integer, parameter :: EOS_KIND_MG = 1 !< Hugoniot polynomial form (docs/model.md)
   integer, parameter :: EOS_KIND_LINEAR = 2        !< p = rho0 c0^2 (rho/rho0 - 1) (GMS 2001 rings)
@@ -54,6 +55,8 @@ module sph_solid
   integer, parameter :: DAMAGE_JOHNSON_COOK = 1 !< Johnson-Cook 1985 failure strain (sph_damage)
   integer, parameter :: VISC_SWITCH_NONE = 0
   integer, parameter :: VISC_SWITCH_BALSARA = 1 !< Balsara (1995) shear switch of the viscosity
+  integer, parameter :: FLOW_RATE_PREVIOUS = 0 !< the flow stress at the previous step's plastic rate
+  integer, parameter :: FLOW_RATE_IMPLICIT = 1 !< at the rate of the step's own increment (radial_return_rate)
 
   !> Material and numerics of a solid run.
   type :: solid_config_t
@@ -64,6 +67,10 @@ module sph_solid
     !> VISC_SWITCH_BALSARA: each pair's viscosity times (f_i + f_j)/2, f = |div v|/(|div v| + |curl v| + 1e-4 c/h)
     !> (Balsara 1995), so that it acts in compression and not in shear; VISC_SWITCH_NONE: f = 1
     integer :: visc_switch = VISC_SWITCH_NONE
+    !> the strain rate of the Johnson-Cook flow stress in the plastic correction: FLOW_RATE_PREVIOUS,
+    !> the node's plastic rate of the previous step; FLOW_RATE_IMPLICIT, the rate of this step's
+    !> own increment, solved with it (docs/model.md)
+    integer :: flow_rate = FLOW_RATE_PREVIOUS
     logical :: art_stress = .false.
     real(rk) :: as_eps = 0.3_rk, as_n = 4.0_rk, as_dp = 0.0_rk !< GMS epsilon, exponent, spacing
     logical :: grad_corr = .false.   !< velocity gradient by the corrected kernel gradient L B^-1 (Bonet & Lok 1999)

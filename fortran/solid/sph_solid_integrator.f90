@@ -19,8 +19,8 @@ module sph_solid_integrator
   use sph_kinds, only: rk
   use sph_status, only: status_t, status_set, status_ok, SPH_ERR_INPUT, SPH_ERR_NONFINITE, SPH_ERR_RUNAWAY
   use sph_solid, only: solid_config_t, solid_work_t, solid_check, solid_rates, solid_energy_rate, solid_yield_stress, &
-                       STRENGTH_ELASTIC, STRENGTH_JOHNSON_COOK, DAMAGE_NONE
-  use sph_strength, only: radial_return, plastic_heating, von_mises, johnson_cook_floor
+                       STRENGTH_ELASTIC, STRENGTH_JOHNSON_COOK, DAMAGE_NONE, FLOW_RATE_IMPLICIT
+  use sph_strength, only: radial_return, radial_return_rate, plastic_heating, von_mises, johnson_cook_floor
   use sph_damage, only: jc_damage_increment
   use sph_nonlocal, only: nonlocal_damage
   use sph_contact, only: body_t, contact_forces, body_check, BODY_NONE, BODY_FREE, BODY_PRESCRIBED
@@ -377,8 +377,13 @@ contains
         return
       end if
     end if
-    sy = solid_yield_stress(cfg, eps_p, eps_rate, temp)
-    call radial_return(tau(1), tau(2), tau(3), tau(4), sy, cfg%shear_modulus, deps)
+    if (cfg%flow_rate == FLOW_RATE_IMPLICIT .and. cfg%strength == STRENGTH_JOHNSON_COOK) then
+      call radial_return_rate(tau(1), tau(2), tau(3), tau(4), eps_p, temp, dtbar, cfg%jc_a, cfg%jc_b, cfg%jc_n, &
+                              cfg%jc_c, cfg%jc_m, cfg%t_ref, cfg%t_melt, cfg%eps_rate_0, cfg%shear_modulus, deps, sy)
+    else
+      sy = solid_yield_stress(cfg, eps_p, eps_rate, temp)
+      call radial_return(tau(1), tau(2), tau(3), tau(4), sy, cfg%shear_modulus, deps)
+    end if
     eps_p = eps_p + deps
     eps_rate = deps/dtbar
     if (present(dmg)) then

@@ -15,7 +15,8 @@
 module sph_solid_params
   use sph_kinds, only: rk
   use sph_status, only: status_t
-  use sph_solid, only: solid_config_t, EOS_KIND_MG, STRENGTH_ELASTIC, DAMAGE_NONE, VISC_SWITCH_NONE
+  use sph_solid, only: solid_config_t, EOS_KIND_MG, STRENGTH_ELASTIC, DAMAGE_NONE, VISC_SWITCH_NONE, &
+                       FLOW_RATE_PREVIOUS
   use sph_params, only: param_t, preal, pint, pbool, pswitch, BIG
   implicit none
   private
@@ -83,6 +84,7 @@ contains
     case (38); call preal(p, st, 'damage_href', c%damage_href, 0.0_rk, BIG, '[]')  ! eps_f regularised by h
     case (39); call preal(p, st, 'damage_length', c%damage_length, 0.0_rk, BIG, '[]')  ! nonlocal damage (sph_nonlocal)
     case (40); call pswitch(p, st, 'visc_switch', c%visc_switch, VISC_SWITCH_NONE, 'none balsara')  ! Balsara 1995
+    case (41); call pswitch(p, st, 'flow_rate', c%flow_rate, FLOW_RATE_PREVIOUS, 'previous implicit')  ! JC rate
     case default
       found = .false.
     end select

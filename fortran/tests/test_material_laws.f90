@@ -10,7 +10,7 @@ program test_material_laws
   use sph_eos, only: eos_ideal_gas, eos_ideal_gas_book, eos_art_water_book, &
                      eos_weakly_compressible, eos_mie_gruneisen, mg_c2_floor_fraction
   use sph_strength, only: johnson_cook_flow_stress, johnson_cook_floor, jaumann_rate, radial_return, von_mises, &
-                          plastic_heating, artificial_stress
+                          plastic_heating, artificial_stress, radial_return_rate
   use sph_damage, only: jc_failure_strain, jc_damage_increment
   implicit none
 
@@ -39,6 +39,7 @@ program test_material_laws
   call test_simple_shear()
   call test_rigid_spin()
   call test_radial_return_melt()
+  call test_return_at_own_rate()
   call test_artificial_stress()
   call test_damage_points()
 
@@ -429,6 +430,63 @@ contains
   end subroutine test_rigid_spin
 
   !> Return at melt (sigma_y = 0) and a hand-computed return.
+  !> The return at the rate of its own increment (radial_return_rate), a material point in
+  !> steady plane-strain extension d_xx = -d_yy = 1e4 /s: once yielding, it yields at every step
+  !> (the plastic rate never 0, and it tends to the applied equivalent rate 2/sqrt(3) 1e4 /s), on
+  !> the Johnson-Cook surface at its own rate (the consistency equation to round-off); an elastic
+  !> trial state is left alone. With the previous step's rate (radial_return at
+  !> johnson_cook_flow_stress(eps_p, rate_prev, T)) the same point has rate 0 at every other step.
+  subroutine test_return_at_own_rate()
+    real(rk), parameter :: d = 1.0e4_rk, dt = 1.0e-9_rk
+    integer, parameter :: n_steps = 20000
+    real(rk) :: tau(4), tau_b(4), dvdx(2, 2), dj(4), eps_p, eps_b, rate_b, deps, sy, temp, worst, y, last_rate
+    integer :: step, zeros_own, zeros_prev, yielding
+    dvdx = reshape([d, 0.0_rk, 0.0_rk, -d], [2, 2])
+    tau = 0.0_rk
+    tau_b = 0.0_rk
+    eps_p = 0.0_rk
+    eps_b = 0.0_rk
+    rate_b = 0.0_rk
+    temp = t_ref
+    zeros_own = 0
+    zeros_prev = 0
+    yielding = 0
+    worst = 0.0_rk
+    do step = 1, n_steps
+      call jaumann_rate(tau(1), tau(2), tau(3), dvdx, shear_g, dj(1), dj(2), dj(3), dj(4))
+      tau = tau + dt*dj
+      call radial_return_rate(tau(1), tau(2), tau(3), tau(4), eps_p, temp, dt, jc_a, jc_b, jc_n, jc_c, jc_m, &
+                              t_ref, t_melt, rate0, shear_g, deps, sy)
+      eps_p = eps_p + deps
+      last_rate = deps/dt
+      if (eps_p > 0.0_rk) then
+        yielding = yielding + 1
+        if (deps == 0.0_rk) zeros_own = zeros_own + 1
+        y = johnson_cook_flow_stress(eps_p, deps/dt, temp, jc_a, jc_b, jc_n, jc_c, jc_m, t_ref, t_melt, rate0)
+        worst = max(worst, abs(von_mises(tau(1), tau(2), tau(3), tau(4)) - y)/y)
+      end if
+      ! the same point with the previous step's rate
+      call jaumann_rate(tau_b(1), tau_b(2), tau_b(3), dvdx, shear_g, dj(1), dj(2), dj(3), dj(4))
+      tau_b = tau_b + dt*dj
+      y = johnson_cook_flow_stress(eps_b, rate_b, temp, jc_a, jc_b, jc_n, jc_c, jc_m, t_ref, t_melt, rate0)
+      call radial_return(tau_b(1), tau_b(2), tau_b(3), tau_b(4), y, shear_g, deps)
+      eps_b = eps_b + deps
+      rate_b = deps/dt
+      if (eps_b > 0.0_rk .and. deps == 0.0_rk) zeros_prev = zeros_prev + 1
+    end do
+    call check('own_rate_yields_every_step', real(zeros_own, rk), 0.0_rk, 0.0_rk, 0.0_rk)
+    call check('own_rate_on_the_surface', worst, 0.0_rk, 0.0_rk, 1.0e-12_rk)
+    call check('own_rate_tends_to_the_applied_rate', last_rate, 2.0_rk/sqrt(3.0_rk)*d, 0.02_rk, 0.0_rk)
+    call check_le('previous_rate_alternates_(steps_at_rate_0_over_yielding/3)', real(yielding, rk)/3.0_rk, &
+                  real(zeros_prev, rk))
+    ! an elastic trial state: nothing changes
+    tau = [1.0e7_rk, -1.0e7_rk, 0.0_rk, 0.0_rk]
+    call radial_return_rate(tau(1), tau(2), tau(3), tau(4), 0.1_rk, t_ref, dt, jc_a, jc_b, jc_n, jc_c, jc_m, &
+                            t_ref, t_melt, rate0, shear_g, deps, sy)
+    call check('own_rate_elastic_deps', deps, 0.0_rk, 0.0_rk, 0.0_rk)
+    call check('own_rate_elastic_tau', tau(1), 1.0e7_rk, 0.0_rk, 0.0_rk)
+  end subroutine test_return_at_own_rate
+
   subroutine test_radial_return_melt()
     real(rk), parameter :: vm_trial = 2.0e6_rk*sqrt(5100.0_rk)  ! 142.8 MPa > Y
     real(rk) :: t_xx, t_yy, t_xy, t_zz, deps_p, vm

@@ -91,6 +91,10 @@ SCHEMA = {
         "viscosity_switch": (str, "none", None, "none | balsara (the viscosity of a pair times the mean of "
                              "|div v|/(|div v| + |curl v| + 1e-4 c/h) of its nodes: on in compression, off in "
                              "shear; Balsara 1995, docs/model.md)"),
+        "flow_stress_rate": (str, "previous", None, "the strain rate of the Johnson-Cook flow stress: previous "
+                             "(the node's plastic rate of the previous step; the rate factor then alternates "
+                             "between steps, docs/model.md) | implicit (the rate of the step's own plastic "
+                             "increment, solved with it)"),
         "art_stress": (bool, False, None, "Gray-Monaghan-Swift artificial stress"),
         "art_stress_eps": (float, 0.3, _NONNEG, "artificial stress epsilon"),
         "xsph": (bool, False, None, "XSPH: nodes move with the smoothed velocity"),
@@ -217,6 +221,7 @@ def _check_choices(c: dict) -> None:
     for key, allowed in (("target.strength", tuple(solid.STRENGTH)), ("target.damage", tuple(solid.DAMAGE)),
                          ("numerics.kernel", tuple(solid.KERNEL)),
                          ("numerics.viscosity_switch", tuple(solid.VISC_SWITCH)),
+                         ("numerics.flow_stress_rate", tuple(solid.FLOW_RATE)),
                          ("contact.model", tuple(solid.CONTACT)), ("contact.range", ("h", "spacing"))):
         t, k = key.split(".")
         if c[t][k] not in allowed:
@@ -256,6 +261,7 @@ USED_WHEN = {
     "target.damage_spacing_mm": ("target.damage", ("johnson-cook",)),
     "target.damage_length_mm": ("target.damage", ("johnson-cook",)),
     "numerics.xsph_eps": ("numerics.xsph", (True,)),
+    "numerics.flow_stress_rate": ("target.strength", ("johnson-cook",)),
 }
 
 

@@ -361,3 +361,28 @@ def test_the_plastic_rate_of_a_steadily_stretched_bar_does_not_alternate_with_ze
     solid.advance(cfg, st, 1200)
     assert st.eps_p[gauge].min() > 0.01  # the whole gauge yields
     assert np.mean(st.eps_rate[gauge] == 0.0) < 0.05
+
+
+def test_with_the_implicit_flow_stress_rate_a_stretched_bar_yields_at_every_step_on_its_surface():
+    # numerics.flow_stress_rate = "implicit": the return solved with the rate of its own increment
+    from erosion.verify.solid import tensile
+
+    cfg = solid.SolidConfig.from_material("ofhc-copper", damage=1, art_stress=True, as_dp=1e-4, as_eps=1.0, delta=0.1,
+                                          flow_rate=solid.FLOW_RATE["implicit"])
+    st, top, row, col, g, ny = tensile.bar_state(cfg, 1e-3, 3e-3, 1e-4, 3, 0, 20.0, 2, 30.0, 1.5, True, 0.0)
+    gauge = (row >= g) & (row < ny - g)
+    solid.advance(cfg, st, 1200)
+    assert st.eps_p[gauge].min() > 0.01
+    assert np.mean(st.eps_rate[gauge] == 0.0) < 0.05
+    on = gauge & (st.eps_rate > 0) & (st.damage < 1)
+    t_star = (st.temp[on] - cfg.t_ref) / (cfg.t_melt - cfg.t_ref)
+    y = ((cfg.jc_a + cfg.jc_b * st.eps_p[on] ** cfg.jc_n)
+         * (1 + cfg.jc_c * np.log(np.maximum(st.eps_rate[on] / cfg.eps_rate_0, 1.0))) * (1 - t_star ** cfg.jc_m))
+    # the flow stress at the node's own rate (the temperature is the step's end's: its heating moves
+    # the thermal factor by about 1e-5)
+    assert np.allclose(st.von_mises()[on], y, rtol=1e-4)
+    # the rate hardening the previous step's rate loses: the same bar carries more
+    cfg0 = solid.SolidConfig.from_material("ofhc-copper", damage=1, art_stress=True, as_dp=1e-4, as_eps=1.0, delta=0.1)
+    st0, *_ = tensile.bar_state(cfg0, 1e-3, 3e-3, 1e-4, 3, 0, 20.0, 2, 30.0, 1.5, True, 0.0)
+    solid.advance(cfg0, st0, 1200)
+    assert np.median(st.von_mises()[gauge]) > 1.1 * np.median(st0.von_mises()[gauge])

@@ -44,5 +44,6 @@ def test_material_laws_program(program):
                   "uniaxial_sigma_xx_first_yield", "pure_shear_tau_xy_first_yield", "uniaxial_max_vm",
                   "uniaxial_heating", "damage_tension_eps_f_third", "damage_shear_eps_f_d1_d2",
                   "damage_shear_rate_factor", "damage_shear_temperature_factor", "damage_elastic_zero",
-                  "damage_compression_zero"):
+                  "damage_compression_zero", "own_rate_yields_every_step", "own_rate_on_the_surface",
+                  "own_rate_tends_to_the_applied_rate"):
         assert check in names, f"check {check} missing from the program's output"

@@ -83,6 +83,7 @@ def setup(case: dict) -> ImpactSetup:
                                               skf=solid.KERNEL[nu["kernel"]],
                                               form=nu["form"], alpha=nu["alpha"], beta=nu["beta"], etq=nu["etq"],
                                               visc_switch=solid.VISC_SWITCH[nu["viscosity_switch"]],
+                                              flow_rate=solid.FLOW_RATE[nu["flow_stress_rate"]],
                                               art_stress=nu["art_stress"], as_eps=nu["art_stress_eps"], as_dp=d,
                                               xsph=nu["xsph"], xsph_eps=nu["xsph_eps"],
                                               cfl=nu["cfl"], strength=strength, damage=damage,

@@ -50,6 +50,7 @@ EOS = _SWITCH["eos"].codes()             # mie-gruneisen, linear
 STRENGTH = _SWITCH["strength"].codes()   # elastic, johnson-cook, perfectly-plastic
 DAMAGE = _SWITCH["damage"].codes()       # none, johnson-cook
 VISC_SWITCH = _SWITCH["visc_switch"].codes()  # none, balsara
+FLOW_RATE = _SWITCH["flow_rate"].codes()  # previous, implicit
 CONTACT = {name: k + 1 for k, name in enumerate(core.names("contact"))}  # radial, paper
 
 
