@@ -125,6 +125,40 @@ def _pressure(m: dict, rho, e):
     return p, c2
 
 
+def _return_at_own_rate(m: dict, vm, eps_p, temp, dt, g):
+    """deps solving vm - 3 G deps = sigma_y(eps_p + deps, deps / dt, T) where vm exceeds the static
+    flow stress (else 0), by Newton steps kept in the bracket (0, (vm - sigma_y(eps_p, 0, T)) / 3G]:
+    the core's radial_return_rate (fortran/material/sph_strength.f90), for all triangles at once.
+    Returns deps and where the triangle yields (molten ones too: deps = vm / 3G, the deviator to 0)."""
+    y0 = _flow_stress(m, eps_p, np.zeros_like(vm), temp)
+    yielding = (vm > y0) & (y0 > 0)
+    lo = np.zeros_like(vm)
+    hi = np.where(yielding, (vm - y0) / (3.0 * g), 0.0)
+    x = hi.copy()
+    t_star = np.clip((temp - m["t_ref"]) / (m["t_melt"] - m["t_ref"]), 0.0, 1.0)
+    thermal = 1.0 - t_star ** m["jc_m"]
+    for _ in range(100):
+        ep = eps_p + x
+        hard = m["jc_a"] + m["jc_b"] * np.where(ep > 0, ep, 1.0) ** m["jc_n"] * (ep > 0)
+        dhard = m["jc_b"] * m["jc_n"] * np.where(ep > 0, ep, 1.0) ** (m["jc_n"] - 1.0) * (ep > 0)
+        fast = x / dt > m["eps_rate_0"]
+        rate_f = np.where(fast, 1.0 + m["jc_c"] * np.log(np.where(fast, x / (dt * m["eps_rate_0"]), 1.0)), 1.0)
+        drate_f = np.where(fast, m["jc_c"] / np.where(fast, x, 1.0), 0.0)
+        f = vm - 3.0 * g * x - hard * rate_f * thermal
+        df = -3.0 * g - (dhard * rate_f + hard * drate_f) * thermal
+        lo = np.where(yielding & (f > 0), x, lo)
+        hi = np.where(yielding & (f <= 0), x, hi)
+        xn = x - f / np.where(df != 0, df, -1.0)
+        xn = np.where((xn > lo) & (xn < hi), xn, 0.5 * (lo + hi))
+        done = np.abs(xn - x) <= 1e-13 * hi
+        x = np.where(yielding, xn, 0.0)
+        if np.all(done | ~yielding):
+            break
+    molten = (y0 <= 0) & (vm > 0)  # the deviator goes to zero, as in the core
+    x = np.where(molten, vm / (3.0 * g), x)
+    return x, yielding | molten
+
+
 def run_fe_bar(nx: int = 16, ny: int | None = None, width: float = 1.0e-3, length: float = 3.0e-3,
                notch_radius: float = 2.5e-4, speed: float = 20.0, material: str = "ofhc-copper",
                max_time: float = 6.0e-5, cfl: float = 0.5, until: str = "fracture", fracture_load: float = 0.5,
@@ -138,11 +172,13 @@ def run_fe_bar(nx: int = 16, ny: int | None = None, width: float = 1.0e-3, lengt
     plastic strain within 0.5 mm of mid length; record_every > 0: "history" of (time, grip force,
     elongation, middle section strain) every that many steps; fields: "fields", the final nodes,
     triangles and the triangles' eps_p, plastic rate, temperature, damage, deviator and pressure.
-    rate_law: the strain rate of the flow stress's rate factor: "plastic", the core's (the
-    previous step's plastic strain rate), or "total" (this step's equivalent deviatoric strain
-    rate sqrt(2/3 D':D'), the rate LS-DYNA's Johnson-Cook uses by default)."""
-    if rate_law not in ("plastic", "total"):
-        raise ValueError(f"rate_law {rate_law!r}: 'plastic' or 'total'")
+    rate_law: the strain rate of the flow stress's rate factor: "plastic", the core's default (the
+    previous step's plastic strain rate), "implicit" (the rate of the step's own plastic increment,
+    solved with it: the core's numerics.flow_stress_rate = "implicit"), or "total" (this step's
+    equivalent deviatoric strain rate sqrt(2/3 D':D'), the rate LS-DYNA's Johnson-Cook uses by
+    default)."""
+    if rate_law not in ("plastic", "implicit", "total"):
+        raise ValueError(f"rate_law {rate_law!r}: 'plastic', 'implicit' or 'total'")
     if until not in ("first", "fracture"):
         raise ValueError(f"until {until!r}: 'first' or 'fracture'")
     m = {k: float(v) for k, v in materials.target(material).items() if isinstance(v, (int, float))}
@@ -241,12 +277,16 @@ def run_fe_bar(nx: int = 16, ny: int | None = None, width: float = 1.0e-3, lengt
             flow_rate = np.sqrt(2.0 / 3.0 * ((l11 - tr3) ** 2 + (l22 - tr3) ** 2 + tr3**2 + 2.0 * d12**2))
         else:
             flow_rate = rate
-        sy = np.maximum(_flow_stress(m, eps_p, flow_rate, temp), 0.0)
         vm = np.sqrt(1.5 * (tau[0] ** 2 + tau[1] ** 2 + tau[3] ** 2) + 3.0 * tau[2] ** 2)
-        yielding = vm > sy
+        if rate_law == "implicit":
+            deps, yielding = _return_at_own_rate(m, vm, eps_p, temp, dt, m["shear_modulus"])
+            sy = np.where(yielding, vm - 3.0 * m["shear_modulus"] * deps, vm)
+        else:
+            sy = np.maximum(_flow_stress(m, eps_p, flow_rate, temp), 0.0)
+            yielding = vm > sy
+            deps = np.where(yielding, (vm - sy) / (3.0 * m["shear_modulus"]), 0.0)
         factor = np.where(yielding, sy / np.where(yielding, vm, 1.0), 1.0)
         tau *= factor
-        deps = np.where(yielding, (vm - sy) / (3.0 * m["shear_modulus"]), 0.0)
         deps[failed] = 0.0
         tau[:, failed] = 0.0
         eps_p += deps
