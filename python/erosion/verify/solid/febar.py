@@ -349,5 +349,7 @@ if __name__ == "__main__":  # python -m erosion.verify.solid.febar [NX [JSON of 
     nx = int(sys.argv[1]) if len(sys.argv) > 1 else 16
     kw = json.loads(sys.argv[2]) if len(sys.argv) > 2 else {}
     out = run_fe_bar(nx, **kw)
-    out.pop("history", None) if not kw.get("record_every") else None
+    if not out["history"]:
+        del out["history"]
+    out.pop("fields", None)  # arrays: for the Python API only
     print(json.dumps(out, indent=1))
