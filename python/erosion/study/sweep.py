@@ -110,8 +110,12 @@ class StudyCase:
 
     def __post_init__(self):
         # the SPH's digest leaves out what only the rigid-plastic model reads (a study made before
-        # that table existed resumes; --set rigid_plastic.* does not redo the SPH cases)
+        # that table existed resumes; --set rigid_plastic.* does not redo the SPH cases), and
+        # numerics.flow_stress_rate at its default, what every version before the key ran (so a
+        # study made before it resumes)
         sph = {k: v for k, v in self.case.items() if k != "rigid_plastic"}
+        if sph.get("numerics", {}).get("flow_stress_rate") == "previous":
+            sph["numerics"] = {k: v for k, v in sph["numerics"].items() if k != "flow_stress_rate"}
         self.digest = hashlib.sha256(json.dumps(sph, sort_keys=True).encode()).hexdigest()[:16]
         self.digest_rp = hashlib.sha256(json.dumps(self.case, sort_keys=True).encode()).hexdigest()[:16] + "-rp"
 
