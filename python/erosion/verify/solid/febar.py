@@ -240,10 +240,10 @@ def run_fe_bar(nx: int = 16, ny: int | None = None, width: float = 1.0e-3, lengt
         return out
 
     a2, bx, by = _geometry(x, tri)
+    rho = mass_e / (0.5 * a2)
+    _, c2 = _pressure(m, rho, e)
     while t < max_time:
-        rho = mass_e / (0.5 * a2)
-        _, c2 = _pressure(m, rho, e)
-        cl = np.sqrt(c2 + 4.0 * m["shear_modulus"] / (3.0 * rho))
+        cl = np.sqrt(c2 + 4.0 * m["shear_modulus"] / (3.0 * rho))  # c2, rho: the last step's end
         xt = x[0][tri], x[1][tri]
         edge = np.sqrt(np.max([(xt[0][:, k] - xt[0][:, (k + 1) % 3]) ** 2 + (xt[1][:, k] - xt[1][:, (k + 1) % 3]) ** 2
                                for k in range(3)], axis=0))
@@ -295,9 +295,9 @@ def run_fe_bar(nx: int = 16, ny: int | None = None, width: float = 1.0e-3, lengt
         if np.any(a2[~failed] <= 0):
             res["inverted"] = True
             break
-        rho_new = mass_e / (0.5 * np.abs(a2))
-        e += dt / rho_new * (tau[0] * l11 + tau[1] * l22 + 2.0 * tau[2] * d12 - (p + q) * tr)
-        p, c2 = _pressure(m, rho_new, e)
+        rho = mass_e / (0.5 * np.abs(a2))  # a failed triangle may turn over
+        e += dt / rho * (tau[0] * l11 + tau[1] * l22 + 2.0 * tau[2] * d12 - (p + q) * tr)
+        p, c2 = _pressure(m, rho, e)
         vm_r = np.sqrt(1.5 * (tau[0] ** 2 + tau[1] ** 2 + tau[3] ** 2) + 3.0 * tau[2] ** 2)
         eta = np.where(vm_r > 0, -p / np.where(vm_r > 0, vm_r, 1.0), 0.0)
         if damage:
@@ -309,9 +309,9 @@ def run_fe_bar(nx: int = 16, ny: int | None = None, width: float = 1.0e-3, lengt
                 tau[:, new] = 0.0
                 failed |= new
         p = np.where(failed, np.maximum(p, 0.0), p)
-        temp += m["taylor_quinney"] * sy * deps / (rho_new * m["cv"])
+        temp += m["taylor_quinney"] * sy * deps / (rho * m["cv"])
         lchar = np.sqrt(0.5 * np.abs(a2))
-        q = np.where(tr < 0, rho_new * lchar * (Q1 * lchar * tr**2 - Q2 * np.sqrt(c2) * tr), 0.0)
+        q = np.where(tr < 0, rho * lchar * (Q1 * lchar * tr**2 - Q2 * np.sqrt(c2) * tr), 0.0)
         w_eta += eta * deps
         w_rate += rate * deps
         w_temp += temp * deps
