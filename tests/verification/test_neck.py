@@ -43,3 +43,13 @@ def test_the_artificial_stress_holds_the_sph_neck_back_and_a_smaller_epsilon_hal
 def test_the_sph_notch_surface_strains_as_the_continuums_does(runs):
     fe, sph = runs
     assert sph[0.5]["surface"] == pytest.approx(fe["surface"], rel=0.2)
+
+
+@pytest.mark.parametrize("args, fragment", [(["--spacings", "0.05,x"], "--spacings"),
+                                            (["--fe", "1"], "--fe >= 2"),
+                                            (["--time", "2e-5"], "--time")])
+def test_the_command_line_names_a_bad_option(args, fragment, capsys):
+    with pytest.raises(SystemExit) as e:
+        neck.main(args)
+    assert e.value.code == 2
+    assert fragment in capsys.readouterr().err
