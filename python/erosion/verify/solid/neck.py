@@ -162,7 +162,8 @@ def main(argv=None) -> int:
     jobs = [("fe", m, None) for m in meshes] + [("sph", d, e) for e in epss for d in spacings]
     for kind, size, eps in jobs:
         t0 = _time.time()
-        r = fe_neck(size, a.time, fields=True) if kind == "fe" else sph_neck(size * 1e-3, a.time, eps, fields=True)
+        keep = bool(a.out)  # the fields only for the figure
+        r = fe_neck(size, a.time, fields=keep) if kind == "fe" else sph_neck(size * 1e-3, a.time, eps, fields=keep)
         r["wall_s"] = _time.time() - t0
         runs.append(r)
         label = f"fe NX {size}" if kind == "fe" else f"sph {size:g} mm eps {eps:g}"
