@@ -68,6 +68,20 @@ def test_the_notched_bar_necks_and_breaks_in_its_notch_and_keeps_its_energy():
     # the notch raises the triaxiality of its section above plane-strain tension's 1/sqrt(3)
     assert frac["triaxiality"] > 0.7
     assert 0.0 < frac["ratio"] < 2.0
+    # the section through the failed triangle: the node row next to it, its own ratio
+    fs = res["failed_section"]
+    assert abs(fs["y0"] - res["failed_y0"]) <= 0.5 * 3.0e-3 / res["ny"] + 1e-12
+    assert fs["ratio"] == pytest.approx(fs["section_strain"] / fs["eps_f"])
+    assert fs["section_strain"] > 0.1 and 0.0 < fs["triaxiality"] < 2.0
+
+
+def test_a_warm_band_seeds_the_neck_of_a_plain_bar():
+    runs = [febar.run_fe_bar(4, notch_radius=0.0, damage=False, max_time=4.0e-5, until="first", probe_times=(),
+                             warm_k=k, warm_width=0.5e-3) for k in (0.0, 30.0)]
+    cold, warm = (r["section_strain"] for r in runs)
+    assert warm > 1.05 * cold > 0.3
+    with pytest.raises(ValueError, match="warm_k"):
+        febar.run_fe_bar(4, notch_radius=0.0, warm_k=-1.0, max_time=1e-7)
 
 
 def test_a_plain_bar_stretches_in_plane_strain_tension_on_the_flow_stress():

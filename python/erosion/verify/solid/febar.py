@@ -254,22 +254,28 @@ def run_fe_bar(nx: int = 16, ny: int | None = None, width: float = 1.0e-3, lengt
                notch_radius: float = 2.5e-4, speed: float = 20.0, material: str = "ofhc-copper",
                max_time: float = 6.0e-5, cfl: float = 0.5, until: str = "fracture", fracture_load: float = 0.5,
                probe_times: tuple = (1.0e-5, 1.3e-5), damage: bool = True, record_every: int = 0,
-               fields: bool = False, rate_law: str = "plastic") -> dict:
+               fields: bool = False, rate_law: str = "plastic", warm_k: float = 0.0,
+               warm_width: float = 0.2e-3) -> dict:
     """The notched bar to its first failed triangle (until = "first") or to its fracture (the grip's
     force below fracture_load times its peak after the first failure), or max_time. ny: element rows
     (default: the rows that make the ligament's elements square, rounded to even). Returns the
     report of the module's docstring; "energy": the grip's work against the kinetic and internal
     energy at the end; "probes": at each of probe_times the middle section's strain and the largest
-    plastic strain within 0.5 mm of mid length; record_every > 0: "history" of (time, grip force,
+    plastic strain within 0.5 mm of mid length; at the first failure, "failed_section": the same
+    report for the node row nearest the failed triangle (where a bar without notches fails off mid
+    length); record_every > 0: "history" of (time, grip force,
     elongation, middle section strain) every that many steps; fields: "fields", the final nodes,
     triangles and the triangles' eps_p, plastic rate, temperature, damage, deviator and pressure.
     rate_law: the strain rate of the flow stress's rate factor: "plastic", the core's default (the
     previous step's plastic strain rate), "implicit" (the rate of the step's own plastic increment,
     solved with it: the core's numerics.flow_stress_rate = "implicit"), or "total" (this step's
     equivalent deviatoric strain rate sqrt(2/3 D':D'), the rate LS-DYNA's Johnson-Cook uses by
-    default)."""
+    default). warm_k: the triangles whose centres lie in a band warm_width wide at mid length start
+    that many kelvin warmer (the SPH bar's seed of a neck, for the bar without notches)."""
     if rate_law not in ("plastic", "implicit", "total"):
         raise ValueError(f"rate_law {rate_law!r}: 'plastic', 'implicit' or 'total'")
+    if warm_k < 0 or warm_width < 0:
+        raise ValueError(f"warm_k {warm_k} and warm_width {warm_width} must be >= 0")
     if until not in ("first", "fracture"):
         raise ValueError(f"until {until!r}: 'first' or 'fracture'")
     m = {k: float(v) for k, v in materials.target(material).items() if isinstance(v, (int, float))}
@@ -295,6 +301,7 @@ def run_fe_bar(nx: int = 16, ny: int | None = None, width: float = 1.0e-3, lengt
     sec = (qrow == mid - 1) | (qrow == mid)  # the two element rows beside the notch's section
     yc0 = x[1][tri].mean(axis=1)
     mid_zone = np.abs(yc0 - 0.5 * length) < 0.5e-3
+    mp.temp[np.abs(yc0 - 0.5 * length) < 0.5 * warm_width] += warm_k
     t, step, work, peak = 0.0, 0, 0.0, 0.0
     kinetic0 = 0.5 * float((mass * (v**2).sum(axis=0)).sum())
     res = {"nx": nx, "ny": ny, "n_nodes": n, "n_triangles": nt, "failed": False, "probes": [], "history": []}
@@ -302,6 +309,23 @@ def run_fe_bar(nx: int = 16, ny: int | None = None, width: float = 1.0e-3, lengt
 
     def section_strain(xx):
         return float(2.0 / np.sqrt(3.0) * np.log(w0 / (xx[0][row_nodes[-1]] - xx[0][row_nodes[0]])))
+
+    x_ref = x.copy()
+
+    def node_row_report(xx, k: int) -> dict:
+        """The section through node row k (a material line): its strain from its end nodes, and the
+        history averages of the two element rows beside it, eps_f there and the ratio."""
+        ends = k * (nx + 1), k * (nx + 1) + nx
+        wk0 = x_ref[0][ends[1]] - x_ref[0][ends[0]]
+        strain = float(2.0 / np.sqrt(3.0) * np.log(wk0 / (xx[0][ends[1]] - xx[0][ends[0]])))
+        beside = (qrow == k - 1) | (qrow == k)
+        wsum = mp.eps_p[beside].sum()
+        eta_k, rate_k, temp_k = (float(w[beside].sum() / wsum) if wsum > 0 else 0.0
+                                 for w in (mp.w_eta, mp.w_rate, mp.w_temp))
+        eps_f = float(_failure_strain(m, eta_k, rate_k, temp_k))
+        return dict(y0=float(x_ref[1][ends[0]] - 0.5 * length), section_strain=strain,
+                    section_eps_p_mean=float(mp.eps_p[beside].mean()), triaxiality=eta_k,
+                    plastic_rate=rate_k, temperature=temp_k, eps_f=eps_f, ratio=strain / eps_f)
 
     def report(xx, first=None) -> dict:
         wsum = mp.eps_p[sec].sum()
@@ -319,6 +343,8 @@ def run_fe_bar(nx: int = 16, ny: int | None = None, width: float = 1.0e-3, lengt
             out.update(failed_eps_p=float(mp.eps_p[first]), failed_in_section=bool(sec[first]),
                        failed_y0=float(yc0[first] - 0.5 * length),
                        failed_x_fraction=float((xc - 0.5 * (lo + hi)) / (0.5 * (hi - lo))))
+            k = int(np.clip(np.rint(yc0[first] / (length / ny)), 1, ny - 1))  # the nearest node row
+            out["failed_section"] = node_row_report(xx, k)
         return out
 
     a2, bx, by = _geometry(x, tri)
