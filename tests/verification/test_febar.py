@@ -77,11 +77,13 @@ def test_the_notched_bar_necks_and_breaks_in_its_notch_and_keeps_its_energy():
 
 def test_a_warm_band_seeds_the_neck_of_a_plain_bar():
     runs = [febar.run_fe_bar(4, notch_radius=0.0, damage=False, max_time=4.0e-5, until="first", probe_times=(),
-                             warm_k=k, warm_width=0.5e-3) for k in (0.0, 30.0)]
+                             **kw) for kw in ({}, {"warm_k": 30.0, "warm_width": 0.5e-3})]
     cold, warm = (r["section_strain"] for r in runs)
     assert warm > 1.05 * cold > 0.3
     with pytest.raises(ValueError, match="warm_k"):
         febar.run_fe_bar(4, notch_radius=0.0, warm_k=-1.0, max_time=1e-7)
+    with pytest.raises(ValueError, match="warm_width without warm_k"):
+        febar.run_fe_bar(4, notch_radius=0.0, warm_width=0.5e-3, max_time=1e-7)
 
 
 def test_a_plain_bar_stretches_in_plane_strain_tension_on_the_flow_stress():

@@ -148,9 +148,11 @@ def test_the_mapped_bar_fills_the_notched_bar_with_smooth_notches():
 
 
 def test_a_warm_band_seeds_the_neck_of_a_plain_bar():
-    runs = [tlsph.run_tl_bar(1.0e-4, max_time=1.0e-5, notch_radius=0.0, until="time", warm_k=k, warm_width=0.5e-3)
-            for k in (0.0, 30.0)]
+    runs = [tlsph.run_tl_bar(1.0e-4, max_time=1.0e-5, notch_radius=0.0, until="time", **kw)
+            for kw in ({}, {"warm_k": 30.0, "warm_width": 0.5e-3})]
     cold, warm = (r["neck"]["section_strain"] for r in runs)
     assert warm > 1.05 * cold > 0.03
     with pytest.raises(ValueError, match="warm_k"):
         tlsph.run_tl_bar(1.0e-4, max_time=1.0e-7, warm_k=-1.0)
+    with pytest.raises(ValueError, match="warm_width without warm_k"):
+        tlsph.run_tl_bar(1.0e-4, max_time=1.0e-7, warm_width=0.5e-3)

@@ -255,7 +255,7 @@ def run_fe_bar(nx: int = 16, ny: int | None = None, width: float = 1.0e-3, lengt
                max_time: float = 6.0e-5, cfl: float = 0.5, until: str = "fracture", fracture_load: float = 0.5,
                probe_times: tuple = (1.0e-5, 1.3e-5), damage: bool = True, record_every: int = 0,
                fields: bool = False, rate_law: str = "plastic", warm_k: float = 0.0,
-               warm_width: float = 0.2e-3) -> dict:
+               warm_width: float | None = None) -> dict:
     """The notched bar to its first failed triangle (until = "first") or to its fracture (the grip's
     force below fracture_load times its peak after the first failure), or max_time. ny: element rows
     (default: the rows that make the ligament's elements square, rounded to even). Returns the
@@ -270,10 +270,14 @@ def run_fe_bar(nx: int = 16, ny: int | None = None, width: float = 1.0e-3, lengt
     previous step's plastic strain rate), "implicit" (the rate of the step's own plastic increment,
     solved with it: the core's numerics.flow_stress_rate = "implicit"), or "total" (this step's
     equivalent deviatoric strain rate sqrt(2/3 D':D'), the rate LS-DYNA's Johnson-Cook uses by
-    default). warm_k: the triangles whose centres lie in a band warm_width wide at mid length start
-    that many kelvin warmer (the SPH bar's seed of a neck, for the bar without notches)."""
+    default). warm_k: the triangles whose centres lie in a band warm_width (default 0.2 mm) wide at
+    mid length start that many kelvin warmer (the SPH bar's seed of a neck, for the bar without
+    notches); warm_width without warm_k is an error."""
     if rate_law not in ("plastic", "implicit", "total"):
         raise ValueError(f"rate_law {rate_law!r}: 'plastic', 'implicit' or 'total'")
+    if warm_width is not None and warm_k == 0:
+        raise ValueError("warm_width without warm_k: the band would not be warmed (give warm_k > 0)")
+    warm_width = 0.2e-3 if warm_width is None else warm_width
     if warm_k < 0 or warm_width < 0:
         raise ValueError(f"warm_k {warm_k} and warm_width {warm_width} must be >= 0")
     if until not in ("first", "fracture"):

@@ -242,7 +242,7 @@ def run_tl_bar(d: float = 5.0e-5, max_time: float = 1.0e-5, h_factor: float = 1.
                grip_rows: int = 3, material: str = "ofhc-copper", damage: bool = True, rate_law: str = "plastic",
                until: str = "first", probe_times: tuple = (), bins: int = 10, fields: bool = False,
                backend: str = "fortran", notch: str = "lattice", warm_k: float = 0.0,
-               warm_width: float = 0.2e-3) -> dict:
+               warm_width: float | None = None) -> dict:
     """The notched bar by total-Lagrangian SPH, on the SPH bar's particles (notch = "lattice":
     tensile.bar_state, the notches cut out of the lattice in steps) or on the lattice mapped onto
     the bar as the finite elements' mesh is ("mapped": mapped_bar, smooth notches), to max_time, or
@@ -253,13 +253,17 @@ def run_tl_bar(d: float = 5.0e-5, max_time: float = 1.0e-5, h_factor: float = 1.
     particle's material row, its strain from the width, the history averages of the triaxiality,
     rate and temperature there, eps_f and the ratio), "energy" (the grips' work against the
     kinetic and internal energy and the hourglass penalty's work) and, with fields, the end
-    state. warm_k: the particles in a band warm_width wide at mid length start that many kelvin
-    warmer (the SPH bar's seed of a neck, for the bar without notches, notch_radius = 0)."""
+    state. warm_k: the particles in a band warm_width (default 0.2 mm) wide at mid length start that
+    many kelvin warmer (the SPH bar's seed of a neck, for the bar without notches, notch_radius =
+    0); warm_width without warm_k is an error."""
     if until not in ("first", "time"):
         raise ValueError(f"until {until!r}: 'first' or 'time'")
     if alpha < 0 or beta < 0 or h_factor <= 0.5 or cfl <= 0:
         raise ValueError(f"alpha {alpha} >= 0, beta {beta} >= 0, h_factor {h_factor} > 0.5 and cfl {cfl} > 0 "
                          "are needed")
+    if warm_width is not None and warm_k == 0:
+        raise ValueError("warm_width without warm_k: the band would not be warmed (give warm_k > 0)")
+    warm_width = 0.2e-3 if warm_width is None else warm_width
     if warm_k < 0 or warm_width < 0:
         raise ValueError(f"warm_k {warm_k} and warm_width {warm_width} must be >= 0")
     m = {k: float(v) for k, v in materials.target(material).items() if isinstance(v, (int, float))}
