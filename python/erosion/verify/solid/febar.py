@@ -318,13 +318,14 @@ def run_fe_bar(nx: int = 16, ny: int | None = None, width: float = 1.0e-3, lengt
 
     def node_row_report(xx, k: int) -> dict:
         """The section through node row k (a material line): its strain from its end nodes, and the
-        history averages of the two element rows beside it, eps_f there and the ratio."""
+        history averages of the two element rows beside it (nan before any plastic strain there), eps_f
+        there and the ratio."""
         ends = k * (nx + 1), k * (nx + 1) + nx
         wk0 = x_ref[0][ends[1]] - x_ref[0][ends[0]]
         strain = float(2.0 / np.sqrt(3.0) * np.log(wk0 / (xx[0][ends[1]] - xx[0][ends[0]])))
         beside = (qrow == k - 1) | (qrow == k)
         wsum = mp.eps_p[beside].sum()
-        eta_k, rate_k, temp_k = (float(w[beside].sum() / wsum) if wsum > 0 else 0.0
+        eta_k, rate_k, temp_k = (float(w[beside].sum() / wsum) if wsum > 0 else float("nan")
                                  for w in (mp.w_eta, mp.w_rate, mp.w_temp))
         eps_f = float(_failure_strain(m, eta_k, rate_k, temp_k))
         return dict(y0=float(x_ref[1][ends[0]] - 0.5 * length), section_strain=strain,
@@ -332,15 +333,10 @@ def run_fe_bar(nx: int = 16, ny: int | None = None, width: float = 1.0e-3, lengt
                     plastic_rate=rate_k, temperature=temp_k, eps_f=eps_f, ratio=strain / eps_f)
 
     def report(xx, first=None) -> dict:
-        wsum = mp.eps_p[sec].sum()
-        eta_bar, rate_bar, temp_bar = (float(w[sec].sum() / wsum) for w in (mp.w_eta, mp.w_rate, mp.w_temp))
-        eps_f = float(_failure_strain(m, eta_bar, rate_bar, temp_bar))
-        out = dict(time=t, steps=step, section_strain=section_strain(xx),
-                   section_eps_p_mean=float(mp.eps_p[sec].mean()),
-                   triaxiality=eta_bar, plastic_rate=rate_bar, temperature=temp_bar, eps_f=eps_f,
-                   failed_triangles=int(mp.failed.sum()), section_failed=int(mp.failed[sec].sum()),
+        out = dict(time=t, steps=step, **node_row_report(xx, mid))  # the notch's section
+        del out["y0"]
+        out.update(failed_triangles=int(mp.failed.sum()), section_failed=int(mp.failed[sec].sum()),
                    section_triangles=int(sec.sum()))
-        out["ratio"] = out["section_strain"] / eps_f
         if first is not None:
             xc = xx[0][tri[first]].mean()
             lo, hi = xx[0][row_nodes[0]], xx[0][row_nodes[-1]]
