@@ -55,7 +55,7 @@ def test_a_uniform_stress_leaves_no_force_on_the_inner_nodes(mesh):
 
 
 def test_the_notched_bar_necks_and_breaks_in_its_notch_and_keeps_its_energy():
-    res = febar.run_fe_bar(8, probe_times=(1.0e-5,))
+    res = febar.run_fe_bar(8, probe_times=(1.0e-5,), until="separation", fields=True)
     e = res["energy"]
     balance = (e["kinetic"] + e["internal"]) - (e["kinetic0"] + e["work"])
     assert abs(balance) < 0.01 * e["work"]
@@ -73,6 +73,16 @@ def test_the_notched_bar_necks_and_breaks_in_its_notch_and_keeps_its_energy():
     assert abs(fs["y0"] - res["failed_y0"]) <= 0.5 * 3.0e-3 / res["ny"] + 1e-12
     assert fs["ratio"] == pytest.approx(fs["section_strain"] / fs["eps_f"])
     assert fs["section_strain"] > 0.1 and 0.0 < fs["triaxiality"] < 2.0
+    # the separation: after the fracture, with more of the section failed, and no chain of intact
+    # triangles left from grip to grip (the bottom's nodes at y = 0, the top's at the bar's length)
+    sep = res["separation"]
+    assert sep["time"] > frac["time"] and sep["section_failed"] > frac["section_failed"]
+    assert sep["section_strain"] > frac["section_strain"]
+    f = res["fields"]
+    ok = f["tri"][f["damage"] < 1.0]
+    y0 = f["x"][1] - f["x"][1].min()
+    assert febar.separated(f["x"].shape[1], ok[:, [0, 1, 2]].ravel(), ok[:, [1, 2, 0]].ravel(),
+                           np.flatnonzero(np.abs(y0) < 1e-9), np.flatnonzero(f["x"][1] > f["x"][1].max() - 1e-9))
 
 
 def test_a_warm_band_seeds_the_neck_of_a_plain_bar():

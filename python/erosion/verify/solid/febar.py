@@ -33,8 +33,10 @@ bar's, for the section through the notch (the mesh's middle node row, a
 material line): its strain 2/sqrt(3) ln(W0/W) from its end nodes, the
 triaxiality, plastic rate and temperature of the two element rows beside it,
 averaged over their plastic history (weights: the plastic strain increments),
-eps_f there, and the ratio; at the first failed triangle and at the fracture
-(the grip's force below half its peak after the first failure).
+eps_f there, and the ratio; at the first failed triangle, at the fracture
+(the grip's force below half its peak after the first failure) and at the
+separation (no chain of intact triangles, joined at their nodes, left from
+grip to grip).
 
 ``python -m erosion.verify.solid.febar NX [JSON of run_fe_bar's keywords]``: NX
 elements across the bar (and so across the ligament).
@@ -95,6 +97,32 @@ def nodal_forces(tri: np.ndarray, bx: np.ndarray, by: np.ndarray, sxx, syy, sxy,
     fy = -(sxy * bx + syy * by)
     return np.stack([np.bincount(tri.T.ravel(), weights=fx.ravel(), minlength=n),
                      np.bincount(tri.T.ravel(), weights=fy.ravel(), minlength=n)])
+
+
+def components(n: int, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+    """The connected components of the graph of n items and the links (i, j): each item's label, the
+    smallest item of its component (hooking of labels to the smaller, then pointer jumping)."""
+    lab = np.arange(n)
+    while True:
+        li, lj = lab[i], lab[j]
+        low = np.minimum(li, lj)
+        new = lab.copy()
+        np.minimum.at(new, li, low)
+        np.minimum.at(new, lj, low)
+        while True:
+            jump = new[new]
+            if np.array_equal(jump, new):
+                break
+            new = jump
+        if np.array_equal(new, lab):
+            return lab
+        lab = new
+
+
+def separated(n: int, i: np.ndarray, j: np.ndarray, a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether no chain of the links (i, j) joins an item of a to an item of b."""
+    lab = components(n, i, j)
+    return not np.intersect1d(lab[a], lab[b]).size
 
 
 def _failure_strain(m: dict, eta, rate, temp):
@@ -256,8 +284,10 @@ def run_fe_bar(nx: int = 16, ny: int | None = None, width: float = 1.0e-3, lengt
                probe_times: tuple = (1.0e-5, 1.3e-5), damage: bool = True, record_every: int = 0,
                fields: bool = False, rate_law: str = "plastic", warm_k: float = 0.0,
                warm_width: float | None = None) -> dict:
-    """The notched bar to its first failed triangle (until = "first") or to its fracture (the grip's
-    force below fracture_load times its peak after the first failure), or max_time. ny: element rows
+    """The notched bar to its first failed triangle (until = "first"), to its fracture (the grip's
+    force below fracture_load times its peak after the first failure), to its separation (no chain
+    of intact triangles, joined at their nodes, from grip to grip: "separation"; "fracture" also
+    reports it if it comes first), or max_time. ny: element rows
     (default: the rows that make the ligament's elements square, rounded to even). Returns the
     report of the module's docstring; "energy": the grip's work against the kinetic and internal
     energy at the end; "probes": at each of probe_times the middle section's strain and the largest
@@ -280,8 +310,8 @@ def run_fe_bar(nx: int = 16, ny: int | None = None, width: float = 1.0e-3, lengt
     warm_width = 0.2e-3 if warm_width is None else warm_width
     if warm_k < 0 or warm_width < 0:
         raise ValueError(f"warm_k {warm_k} and warm_width {warm_width} must be >= 0")
-    if until not in ("first", "fracture"):
-        raise ValueError(f"until {until!r}: 'first' or 'fracture'")
+    if until not in ("first", "fracture", "separation"):
+        raise ValueError(f"until {until!r}: 'first', 'fracture' or 'separation'")
     m = {k: float(v) for k, v in materials.target(material).items() if isinstance(v, (int, float))}
     lig = width - 2.0 * notch_radius
     if ny is None:
@@ -306,7 +336,7 @@ def run_fe_bar(nx: int = 16, ny: int | None = None, width: float = 1.0e-3, lengt
     yc0 = x[1][tri].mean(axis=1)
     mid_zone = np.abs(yc0 - 0.5 * length) < 0.5e-3
     mp.temp[np.abs(yc0 - 0.5 * length) < 0.5 * warm_width] += warm_k
-    t, step, work, peak = 0.0, 0, 0.0, 0.0
+    t, step, work, peak, n_failed = 0.0, 0, 0.0, 0.0, 0
     kinetic0 = 0.5 * float((mass * (v**2).sum(axis=0)).sum())
     res = {"nx": nx, "ny": ny, "n_nodes": n, "n_triangles": nt, "failed": False, "probes": [], "history": []}
     probes = sorted(probe_times)
@@ -389,9 +419,18 @@ def run_fe_bar(nx: int = 16, ny: int | None = None, width: float = 1.0e-3, lengt
             res.update(report(x, first), failed=True, time_first_failure=t, steps_first_failure=step)
             if until == "first":
                 break
-        if res["failed"] and until == "fracture" and grip < fracture_load * peak:
+        if res["failed"] and "fracture" not in res and grip < fracture_load * peak:
             res["fracture"] = dict(report(x), force_fraction=grip / peak)
-            break
+            if until == "fracture":
+                break
+        nfail = int(mp.failed.sum())
+        if nfail > n_failed:
+            n_failed = nfail
+            ok = tri[~mp.failed]
+            if "separation" not in res and separated(n, ok[:, [0, 1, 2]].ravel(), ok[:, [1, 2, 0]].ravel(), bottom, top):
+                res["separation"] = dict(report(x), force_fraction=grip / peak)
+                if until in ("fracture", "separation"):
+                    break
     kinetic = 0.5 * float((mass * (v**2).sum(axis=0)).sum())
     internal = float((mass_e * mp.e).sum())
     res.update(end_time=t, end_steps=step, peak_force=peak,
