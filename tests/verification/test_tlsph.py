@@ -1,13 +1,15 @@
 """The total-Lagrangian SPH of the notched bar (erosion.verify.solid.tlsph, docs/damage.md): its
 pairs, its deformation gradient exact for affine motions, its forces the gradient of a stored
 energy, its hourglass control zero on affine motions and restoring on a particle mode, the core's
-pair sums equal to the numpy ones, and the bar's energy balance."""
+pair sums equal to the numpy ones, the bar's energy balance, and its crack: the pairs cut across
+failed particles, and the bar that breaks in its notch when they are cut and not when they are
+kept."""
 
 import numpy as np
 import pytest
 
 from erosion import core
-from erosion.verify.solid import tlsph
+from erosion.verify.solid import febar, tlsph
 
 
 def _body(nx=9, ny=7, d=1.0e-3, h_factor=1.5, jitter=0.0, backend="fortran", seed=1):
@@ -129,7 +131,7 @@ def test_the_bar_keeps_its_energy_and_yields_in_its_notch():
     with pytest.raises(ValueError, match="alpha"):
         tlsph.run_tl_bar(5.0e-5, alpha=-1.0)
     with pytest.raises(ValueError, match="until"):
-        tlsph.run_tl_bar(5.0e-5, until="fracture")
+        tlsph.run_tl_bar(5.0e-5, until="break")
 
 
 def test_the_mapped_bar_fills_the_notched_bar_with_smooth_notches():
@@ -156,3 +158,77 @@ def test_a_warm_band_seeds_the_neck_of_a_plain_bar():
         tlsph.run_tl_bar(1.0e-4, max_time=1.0e-7, warm_k=-1.0)
     with pytest.raises(ValueError, match="warm_width without warm_k"):
         tlsph.run_tl_bar(1.0e-4, max_time=1.0e-7, warm_width=0.5e-3)
+
+
+def _cut_by(failed, body):
+    """The pairs of body cut by failing the particles `failed`, by the module's rule."""
+    half = np.stack([0.5 * body.vol / 1.0e-3, np.full(body.n, 0.5e-3)])
+    cut = np.zeros(body.i.size, dtype=bool)
+    for k in failed:
+        cut |= tlsph.crossing_pairs(body.X, half, body.i, body.j, int(k))
+    return cut
+
+
+def test_a_failed_row_cuts_every_pair_across_it_and_a_failed_particle_only_those_through_it():
+    body, col, row = _body(nx=12, ny=12)
+    i, j = body.i, body.j
+    below, above = (np.flatnonzero(row == r) for r in (0, 11))
+    # a failed row: every pair from below it to above it, and every pair of its own, is cut; no other
+    cut = _cut_by(np.flatnonzero(row == 6), body)
+    across = (np.minimum(row[i], row[j]) <= 6) & (np.maximum(row[i], row[j]) >= 6)
+    assert np.array_equal(cut, across)
+    assert febar.separated(body.n, i[~cut], j[~cut], below, above)
+    assert not febar.separated(body.n, i, j, below, above)
+    # one failed particle inside: its own pairs and those that pass through its cell, and the body
+    # stays whole
+    k = int(np.flatnonzero((col == 6) & (row == 6))[0])
+    cut = _cut_by([k], body)
+    pair = {(min(a, b), max(a, b)) for a, b in zip(i[cut], j[cut])}
+    at = {(int(c), int(r)): n for n, (c, r) in enumerate(zip(col, row))}
+    assert (at[5, 6], at[7, 6]) in pair and (at[6, 5], at[6, 7]) in pair  # over it, along and across
+    assert (at[5, 5], at[7, 7]) in pair  # through it diagonally
+    assert (at[5, 7], at[7, 7]) not in pair and (at[5, 5], at[6, 4]) not in pair  # beside it
+    assert np.all(cut[(i == k) | (j == k)])
+    assert not febar.separated(body.n, i[~cut], j[~cut], below, above)
+    # a crack of failed cells that touch only at their corners (a diagonal) closes the body too
+    diag = np.flatnonzero(col == row)
+    left, right = np.flatnonzero((col == 0) & (row > 0)), np.flatnonzero((col == 11) & (row < 11))
+    cut = _cut_by(diag, body)
+    assert febar.separated(body.n, i[~cut], j[~cut], left, right)
+
+
+def test_the_components_are_those_of_the_links():
+    lab = febar.components(7, np.array([0, 1, 5, 3]), np.array([1, 2, 6, 2]))
+    assert list(lab) == [0, 0, 0, 0, 4, 5, 5]
+    assert febar.separated(7, np.array([0, 1]), np.array([1, 2]), np.array([0]), np.array([3]))
+    assert not febar.separated(7, np.array([0, 1, 2]), np.array([1, 2, 3]), np.array([0]), np.array([3]))
+
+
+def test_the_notched_bar_breaks_in_its_notch_when_its_pairs_are_cut_and_not_when_they_are_kept():
+    runs = {crack: tlsph.run_tl_bar(1.0e-4, max_time=2.47e-5, until="time", notch="mapped", crack=crack,
+                                    record_every=1) for crack in ("cut", "keep")}
+    cut, keep = runs["cut"], runs["keep"]
+    assert cut["first_failure"] == keep["first_failure"]  # the same bar up to the first failure
+    frac = cut["fracture"]
+    assert "fracture" not in keep and keep["cut_pairs"] == 0
+    assert cut["first_failure"]["time"] < frac["time"] < 2.37e-5
+    # the crack: in the notch's section (its two middle rows), all of whose particles are failed or
+    # cut loose, and the rows further off stay attached
+    near = {r["row"]: r for r in frac["rows_near"]}
+    mid = frac["crack_section"]["row"]
+    assert mid in (17, 18) and near[mid]["loose"] == near[mid]["particles"] and near[mid]["failed"] > 0
+    assert all(near[r]["loose"] == 0 for r in near if abs(r - 17.5) > 2)
+    assert 0.3 < frac["ratio"] < 1.5 and frac["section_strain"] >= cut["first_failure"]["section_strain"]
+    # a microsecond after the fracture the broken bar carries little of its peak force, the kept one most
+    for r, lo, hi in ((cut, -0.2, 0.2), (keep, 0.5, 1.0)):
+        h = np.array(r["history"])
+        late = h[h[:, 0] > frac["time"] + 1.0e-6, 1].mean() / r["peak_force"]
+        assert lo < late < hi
+    for r in runs.values():
+        e = r["energy"]
+        balance = e["kinetic"] + e["internal"] - e["kinetic0"] - e["work"] - e["hourglass_work"]
+        assert abs(balance) < 0.002 * e["work"]
+    with pytest.raises(ValueError, match="crack"):
+        tlsph.run_tl_bar(1.0e-4, crack="open")
+    with pytest.raises(ValueError, match="needs crack 'cut'"):
+        tlsph.run_tl_bar(1.0e-4, until="fracture", crack="keep")

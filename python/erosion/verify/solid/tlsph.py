@@ -51,9 +51,38 @@ Mie-Grueneisen pressure and Johnson-Cook damage):
   XSPH.
 
 A failed particle (D = 1) keeps no deviatoric stress and no tension, as in the
-core and the finite elements; its pairs are kept, so a crack does not open
-across the kernel's width: the module reports the neck and the first failure,
-not the fracture.
+core and the finite elements. But its intact neighbours on the two sides of it
+are paired with each other directly (up to 2 h apart), and through it, so a
+crack would not open if the pairs were kept (crack = "keep"). By default
+(crack = "cut") a crack opens by a visibility rule on the reference
+configuration, the rule of meshless methods for cracks (Belytschko, Lu & Gu,
+IJNME 37 (1994) 229-256; here the crack is the failed particles' cells, not a
+line):
+
+* each particle owns its reference cell, the rectangle of its row's spacing
+  across and d along the bar centred on it (the cells tile the bar);
+* when a particle fails, every pair whose reference segment meets its closed
+  cell is cut: its own pairs, and the pairs of others that pass through it,
+  so that a row of failed cells, even one whose cells touch only at their
+  corners, leaves no pair across it;
+* the failed particle is then cut loose: a free mass with no pairs, keeping
+  its mass, momentum and internal energy (so it also carries no compression:
+  this module pulls bars, it does not close cracks);
+* each particle that lost a pair re-forms its correction L_i from the pairs
+  left, so that a crack's faces are free surfaces as the bar's edges are, and
+  its velocity gradient is again exact for affine motions. Its F and its
+  stress are kept and go on from there: F re-formed from the pairs left, on
+  one side of a neck strained 1.3, jumped the particle's volume by up to 13 %
+  (measured, 0.1 mm), and the Mie-Grueneisen pressure with it, which put 180
+  J/m of kinetic energy into the bar from nowhere;
+* a particle left with the smaller singular value of L_i below DETACH (0.2),
+  and below every particle's of the uncut bar, is too poorly supported for
+  its correction and is cut loose too, with its pairs. (At h = 1.5 d a corner
+  of the bar has 0.236, a particle on an edge 0.507 and one inside 1.007. The
+  forces scale with L_i^-1, so the time step that holds the bar does not hold
+  a particle much less well supported than its corners: a particle left at
+  0.096 by a crack, det L_i = 0.053, doubled its velocity's swing each step
+  until it failed at 600 m/s, measured at 0.05 mm.)
 
 ``python -m erosion.verify.solid.tlsph D_MM [JSON of run_tl_bar's keywords]``.
 """
@@ -69,6 +98,8 @@ from . import febar, tensile
 NOTCH_RADIUS = 2.5e-4
 WIDTH, LENGTH = 1.0e-3, 3.0e-3
 ALPHA = 0.01  # the hourglass stiffness, a fraction of the Young's modulus (docs/damage.md, measured)
+DETACH = 0.2  # L's smaller singular value below this: the particle is cut loose (docs/damage.md: a bar's
+# corner has 0.236, an edge particle 0.507, one inside 1.007; a particle left at 0.096 by a crack went unstable)
 
 
 def cubic_spline(r: np.ndarray, h: float):
@@ -107,6 +138,27 @@ def lattice_pairs(col: np.ndarray, row: np.ndarray, reach: float, X: np.ndarray 
     return np.concatenate(pi), np.concatenate(pj)
 
 
+def crossing_pairs(X: np.ndarray, half: np.ndarray, pi: np.ndarray, pj: np.ndarray, k: int) -> np.ndarray:
+    """The pairs (i, j) whose reference segment X_i X_j meets particle k's reference cell, the closed
+    rectangle X_k +- half[:, k] (its corners included, so that a crack of failed cells that touch
+    only at their corners is closed too; a pair with k at one end meets it). A boolean mask."""
+    lo, hi = X[:, k] - half[:, k] * (1.0 + 1e-9), X[:, k] + half[:, k] * (1.0 + 1e-9)
+    reach = float(np.sqrt(((X[:, pj] - X[:, pi]) ** 2).sum(axis=0)).max()) + float(np.abs(half[:, k]).sum())
+    near = np.flatnonzero(((X[:, pi] - X[:, [k]]) ** 2).sum(axis=0) <= reach * reach)
+    p0, dv = X[:, pi[near]], X[:, pj[near]] - X[:, pi[near]]
+    tmin, tmax = np.zeros(near.size), np.ones(near.size)
+    for a in range(2):  # the segment p0 + t dv, 0 <= t <= 1, clipped to the slab lo_a <= x_a <= hi_a
+        flat = dv[a] == 0.0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t1, t2 = (lo[a] - p0[a]) / dv[a], (hi[a] - p0[a]) / dv[a]
+        inside = (p0[a] >= lo[a]) & (p0[a] <= hi[a])
+        tmin = np.maximum(tmin, np.where(flat, np.where(inside, 0.0, 2.0), np.minimum(t1, t2)))
+        tmax = np.minimum(tmax, np.where(flat, np.where(inside, 1.0, -1.0), np.maximum(t1, t2)))
+    out = np.zeros(pi.size, dtype=bool)
+    out[near] = tmin <= tmax
+    return out
+
+
 def mapped_bar(d: float, grip_rows: int, speed: float, notch_radius: float = NOTCH_RADIUS):
     """The notched bar's particles mapped as the finite elements' nodes are (febar.notched_mesh):
     the lattice of the plain bar (W / d columns, L / d + 2 grip_rows rows), each row's particles
@@ -140,7 +192,7 @@ class TLBody:
     pairs (i, j), kernel smoothing length h."""
 
     def __init__(self, X: np.ndarray, vol: np.ndarray, i: np.ndarray, j: np.ndarray, h: float,
-                 backend: str = "fortran"):
+                 backend: str = "fortran", detach: float | None = None):
         if backend not in ("fortran", "numpy"):
             raise ValueError(f"backend {backend!r}: 'fortran' (the core's pair sums) or 'numpy'")
         self.X, self.vol, self.i, self.j, self.n, self.backend = X, vol, i, j, X.shape[1], backend
@@ -161,9 +213,18 @@ class TLBody:
                    "vol": np.asfortranarray(vol, dtype=np.float64), "x": np.zeros((2, n), order="F"),
                    "b": np.zeros((2, 2, n), order="F"), "coef": np.zeros(i.size)}
         lmat = self.gradient_sum(X)
-        self.linv, det = _inv(lmat)
-        if np.any(det <= 0):
+        det = lmat[:, 0, 0] * lmat[:, 1, 1] - lmat[:, 0, 1] * lmat[:, 1, 0]
+        norm2 = (lmat**2).sum(axis=(1, 2))
+        smin = np.sqrt(np.maximum(0.5 * (norm2 - np.sqrt(np.maximum(norm2**2 - 4.0 * det**2, 0.0))), 0.0))
+        self.smin = smin  # L's smaller singular value: how well the particle's pairs support it
+        if detach is None and np.any(det <= 0):
             raise ValueError("a particle has too few neighbours for the kernel correction")
+        # with detach: a particle with smin below it is weak (too few neighbours, or all to one side):
+        # its L^-1 is 0, so it has no F and takes no part in the sums
+        self.weak = smin < detach if detach is not None else np.zeros(n, dtype=bool)
+        lmat[self.weak] = np.eye(2)
+        self.linv, _ = _inv(lmat)
+        self.linv[self.weak] = 0.0
         self.linv_t = np.ascontiguousarray(np.transpose(self.linv, (0, 2, 1)))
 
     def gradient_sum(self, q: np.ndarray) -> np.ndarray:
@@ -242,11 +303,19 @@ def run_tl_bar(d: float = 5.0e-5, max_time: float = 1.0e-5, h_factor: float = 1.
                grip_rows: int = 3, material: str = "ofhc-copper", damage: bool = True, rate_law: str = "plastic",
                until: str = "first", probe_times: tuple = (), bins: int = 10, fields: bool = False,
                backend: str = "fortran", notch: str = "lattice", warm_k: float = 0.0,
-               warm_width: float | None = None) -> dict:
+               warm_width: float | None = None, crack: str = "cut", record_every: int = 0) -> dict:
     """The notched bar by total-Lagrangian SPH, on the SPH bar's particles (notch = "lattice":
     tensile.bar_state, the notches cut out of the lattice in steps) or on the lattice mapped onto
     the bar as the finite elements' mesh is ("mapped": mapped_bar, smooth notches), to max_time, or
-    to its first failed particle (until = "first"; "time": go on to max_time).
+    to its first failed particle (until = "first"), to its fracture (until = "fracture": no chain of
+    pairs joins the two grips any more), or on to max_time ("time").
+    crack = "cut": a failed particle is cut loose, and with it every pair whose reference segment
+    meets its reference cell (crossing_pairs), so that a crack opens across the failed material; the
+    particles that lose pairs re-form their kernel correction and their F from the pairs left, and
+    one left less well supported than DETACH and than every particle of the uncut bar (L's smaller
+    singular value) is cut loose too. "keep": the pairs are kept (no crack opens).
+    record_every > 0: "history", every that many steps, of (time, grip force, failed particles,
+    particles cut loose, the middle section's strain).
     Returns "neck", the plastic strain across the notch's section at the end (the readings of
     erosion.verify.solid.neck), "probes", the same at each of probe_times (s) that the run reaches
     (the steps end on them), "first_failure" (if any: its time, the section through the failed
@@ -256,8 +325,12 @@ def run_tl_bar(d: float = 5.0e-5, max_time: float = 1.0e-5, h_factor: float = 1.
     state. warm_k: the particles in a band warm_width (default 0.2 mm) wide at mid length start that
     many kelvin warmer (the SPH bar's seed of a neck, for the bar without notches, notch_radius =
     0); warm_width without warm_k is an error."""
-    if until not in ("first", "time"):
-        raise ValueError(f"until {until!r}: 'first' or 'time'")
+    if until not in ("first", "time", "fracture"):
+        raise ValueError(f"until {until!r}: 'first', 'fracture' or 'time'")
+    if crack not in ("cut", "keep"):
+        raise ValueError(f"crack {crack!r}: 'cut' (pairs cut across failed particles) or 'keep'")
+    if until == "fracture" and crack != "cut":
+        raise ValueError("until 'fracture' needs crack 'cut': with the pairs kept the bar cannot break")
     if alpha < 0 or beta < 0 or h_factor <= 0.5 or cfl <= 0:
         raise ValueError(f"alpha {alpha} >= 0, beta {beta} >= 0, h_factor {h_factor} > 0.5 and cfl {cfl} > 0 "
                          "are needed")
@@ -284,6 +357,10 @@ def run_tl_bar(d: float = 5.0e-5, max_time: float = 1.0e-5, h_factor: float = 1.
     n = X.shape[1]
     mass = m["rho0"] * vol
     body = TLBody(X, vol, pi, pj, h_factor * d, backend)
+    half = np.stack([0.5 * vol / d, np.full(n, 0.5 * d)])  # the reference cells' half widths
+    detach = min(DETACH, float(body.smin.min()) * (1.0 - 1e-9))  # never below the uncut bar's worst
+    alive, loose = np.ones(pi.size, dtype=bool), np.zeros(n, dtype=bool)
+    peak = 0.0
     fixed, driven = itype == 0, itype == -1
     gauge = (row >= g) & (row < ny - g)
     x = X.copy()
@@ -304,7 +381,7 @@ def run_tl_bar(d: float = 5.0e-5, max_time: float = 1.0e-5, h_factor: float = 1.
     mid = (ny - 1) / 2
     rows = sorted({int(np.floor(mid)), int(np.ceil(mid))})
     probes = sorted(p for p in probe_times if 0 < p < max_time)
-    res["probes"] = []
+    res["probes"], res["history"] = [], []
     while t < max_time * (1.0 - 1e-12):
         cl = np.sqrt(c2 + 4.0 * m["shear_modulus"] / (3.0 * rho))
         dt = min(cfl * d / (float(cl.max()) * np.sqrt(1.0 + alpha)), (probes[0] if probes else max_time) - t)
@@ -312,6 +389,7 @@ def run_tl_bar(d: float = 5.0e-5, max_time: float = 1.0e-5, h_factor: float = 1.
         fhg, hg_energy = body.hourglass(x, F, stiff, v, fdot, damp) if alpha > 0 or beta > 0 else (0.0, 0.0)
         f = fint + fhg
         grip = -float(f[1][driven].sum())
+        peak = max(peak, grip)
         v_old = v.copy()
         v = v + dt * f / mass
         v[:, fixed] = 0.0
@@ -335,6 +413,9 @@ def run_tl_bar(d: float = 5.0e-5, max_time: float = 1.0e-5, h_factor: float = 1.
             break
         rho = m["rho0"] / np.abs(jac)
         c2 = mp.state_step(grad, rho, dt, d * np.sqrt(np.abs(jac)), deps, sy)
+        if record_every and step % record_every == 0:
+            res["history"].append((t, grip, int(mp.failed.sum()), int(loose.sum()),
+                                   _rows_report(mp, m, x, X, row, rows)["section_strain"]))
         if probes and t >= probes[0] * (1.0 - 1e-12):
             probes.pop(0)
             res["probes"].append(_neck(x, X, mp, row, rows, bins, t, step))
@@ -344,14 +425,33 @@ def run_tl_bar(d: float = 5.0e-5, max_time: float = 1.0e-5, h_factor: float = 1.
             res["first_failure"] = _failure_report(mp, m, x, X, row, failed_now, t, step)
             if until == "first":
                 break
+        if res["failed"] and "half_force" not in res and grip < 0.5 * peak:  # febar's fracture
+            res["half_force"] = dict(_rows_report(mp, m, x, X, row, rows), time=t, steps=step,
+                                     failed_nodes=int(mp.failed.sum()), loose=int(loose.sum()))
+        if crack == "cut" and np.any(mp.failed & ~loose):
+            body = _cut(X, vol, pi, pj, alive, loose, mp.failed & ~loose, half, h_factor * d, backend, detach)
+            fdot = body.gradient_sum(v) @ body.linv
+            if "fracture" not in res and febar.separated(n, pi[alive], pj[alive], np.flatnonzero(fixed),
+                                                         np.flatnonzero(driven)):
+                res["fracture"] = dict(_rows_report(mp, m, x, X, row, rows), time=t, steps=step,
+                                       force_fraction=grip / peak, failed_nodes=int(mp.failed.sum()),
+                                       loose=int(loose.sum()))
+                crack_row = int(np.argmax(np.bincount(row[gauge & mp.failed], minlength=ny)))
+                res["fracture"]["crack_section"] = dict(row=crack_row,
+                                                        **_rows_report(mp, m, x, X, row, [crack_row]))
+                res["fracture"]["rows_near"] = [_row_width_strains(x, X, row, r, loose, mp.failed)
+                                                for r in range(max(crack_row - 3, g), min(crack_row + 4, ny - g))]
+                if until == "fracture":
+                    break
     res["neck"] = _neck(x, X, mp, row, rows, bins, t, step)
     kinetic = 0.5 * float((mass * (v**2).sum(axis=0)).sum())
-    res.update(time=t, steps=step, energy={"work": work, "kinetic": kinetic, "kinetic0": kinetic0,
+    res.update(time=t, steps=step, peak_force=peak, cut_pairs=int((~alive).sum()), loose=int(loose.sum()),
+               loose_intact=int((loose & ~mp.failed).sum()), energy={"work": work, "kinetic": kinetic, "kinetic0": kinetic0,
                                           "internal": float((mass * mp.e).sum()), "hourglass_work": hg_work,
                                           "hourglass_energy": hg_energy})
     if fields:
         res["fields"] = {"x": x, "X": X, "eps_p": mp.eps_p, "damage": mp.dmg, "F": F, "tau": mp.tau, "p": mp.p,
-                         "row": row}
+                         "row": row, "loose": loose, "failed": mp.failed}
     return res
 
 
@@ -371,24 +471,61 @@ def _poisson(m: dict) -> float:
     return (3.0 * k - 2.0 * gm) / (2.0 * (3.0 * k + gm))
 
 
+def _cut(X, vol, pi, pj, alive, loose, new, half, h, backend, detach) -> TLBody:
+    """Cut the newly failed particles `new` loose, with the pairs that meet their cells (alive and
+    loose updated in place), then every particle left with L's smaller singular value below detach;
+    the body of the pairs
+    left."""
+    for k in np.flatnonzero(new):
+        alive &= ~crossing_pairs(X, half, pi, pj, int(k))
+    loose |= new
+    while True:
+        body = TLBody(X, vol, pi[alive], pj[alive], h, backend, detach)
+        weak = body.weak & ~loose
+        if not np.any(weak):
+            return body
+        loose |= weak
+        alive &= ~(loose[pi] | loose[pj])
+
+
+def _row_width_strains(x, X, row, r, loose, failed) -> dict:
+    """Material row r: its failed and loose particles, and its strain 2/sqrt(3) ln(W0/W) from the span
+    of all its particles and of those not cut loose (nan with fewer than two)."""
+    sec, keep = row == r, (row == r) & ~loose
+
+    def strain(k):
+        return (float(2.0 / np.sqrt(3.0) * np.log(tensile.section_width(X, k) / tensile.section_width(x, k)))
+                if k.sum() > 1 else float("nan"))
+
+    return dict(row=int(r), particles=int(sec.sum()), failed=int((sec & failed).sum()), loose=int((sec & loose).sum()),
+                strain=strain(sec), strain_attached=strain(keep))
+
+
+def _rows_report(mp, m, x, X, row, rows) -> dict:
+    """The section through material rows `rows`: its strain (the rows' mean of 2/sqrt(3) ln(W0/W)),
+    its particles' mean eps_p, the history averages of the triaxiality, rate and temperature over
+    them (nan before any plastic strain), eps_f there and the ratio."""
+    sec = np.isin(row, rows)
+    strain = float(np.mean([2.0 / np.sqrt(3.0) * np.log(tensile.section_width(X, row == r)
+                                                         / tensile.section_width(x, row == r)) for r in rows]))
+    wsum = mp.eps_p[sec].sum()
+    eta, rate, temp = (float(w[sec].sum() / wsum) if wsum > 0 else float("nan")
+                       for w in (mp.w_eta, mp.w_rate, mp.w_temp))
+    eps_f = float(febar._failure_strain(m, eta, rate, temp))
+    return dict(section_nodes=int(sec.sum()), section_strain=strain, section_eps_p_mean=float(mp.eps_p[sec].mean()),
+                section_failed=int(mp.failed[sec].sum()), triaxiality=eta, plastic_rate=rate, temperature=temp,
+                eps_f=eps_f, ratio=strain / eps_f)
+
+
 def _failure_report(mp, m, x, X, row, failed, t, step) -> dict:
     """The section through the most strained failed particle's material row at the first failure,
     as tensile.run_bar reports it."""
     i = int(np.flatnonzero(failed)[np.argmax(mp.eps_p[failed])])
     sec = row == row[i]
-    ns = int(sec.sum())
-    w_now = tensile.section_width(x, sec)
-    wsum = mp.eps_p[sec].sum()
-    eta, rate, temp = (float(w[sec].sum() / wsum) for w in (mp.w_eta, mp.w_rate, mp.w_temp))
-    eps_f = float(febar._failure_strain(m, eta, rate, temp))
     lo, hi = x[0][sec].min(), x[0][sec].max()
-    out = dict(time=t, steps=step, failed_node=i, failed_row=int(row[i]), section_nodes=ns,
-               section_strain=float(2.0 / np.sqrt(3.0) * np.log(tensile.section_width(X, sec) / w_now)),
-               section_eps_p_mean=float(mp.eps_p[sec].mean()), failed_eps_p=float(mp.eps_p[i]),
-               failed_x_fraction=float((x[0][i] - 0.5 * (lo + hi)) / (0.5 * (hi - lo))),
-               triaxiality=eta, plastic_rate=rate, temperature=temp, eps_f=eps_f,
+    out = dict(time=t, steps=step, failed_node=i, failed_row=int(row[i]), **_rows_report(mp, m, x, X, row, [row[i]]),
+               failed_eps_p=float(mp.eps_p[i]), failed_x_fraction=float((x[0][i] - 0.5 * (lo + hi)) / (0.5 * (hi - lo))),
                failed_nodes=int(mp.failed.sum()))
-    out["ratio"] = out["section_strain"] / eps_f
     return out
 
 
@@ -399,5 +536,7 @@ if __name__ == "__main__":  # python -m erosion.verify.solid.tlsph [D_MM [JSON o
     d_mm = float(sys.argv[1]) if len(sys.argv) > 1 else 0.05
     kw = json.loads(sys.argv[2]) if len(sys.argv) > 2 else {}
     out = run_tl_bar(d_mm * 1e-3, **kw)
-    out.pop("fields", None)
+    out.pop("fields", None)  # arrays: for the Python API only
+    if not out["history"]:
+        del out["history"]
     print(json.dumps(out, indent=1))
