@@ -218,6 +218,9 @@ def test_the_notched_bar_breaks_in_its_notch_when_its_pairs_are_cut_and_not_when
     mid = frac["crack_section"]["row"]
     assert mid in (17, 18) and near[mid]["loose"] == near[mid]["particles"] and near[mid]["failed"] > 0
     assert all(near[r]["loose"] == 0 for r in near if abs(r - 17.5) > 2)
+    # read where its particles were cut loose, the crack's row is the most strained
+    assert near[mid]["strain"] == pytest.approx(frac["crack_section"]["section_strain"])
+    assert all(near[mid]["strain"] > near[r]["strain"] for r in near if abs(r - 17.5) > 1)
     assert 0.3 < frac["ratio"] < 1.5 and frac["section_strain"] >= cut["first_failure"]["section_strain"]
     # a microsecond after the fracture the broken bar carries little of its peak force, the kept one most
     for r, lo, hi in ((cut, -0.2, 0.2), (keep, 0.5, 1.0)):

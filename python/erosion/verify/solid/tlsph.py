@@ -84,7 +84,8 @@ line):
   0.096 by a crack, det L_i = 0.053, doubled its velocity's swing each step
   until it failed at 600 m/s, measured at 0.05 mm.)
 
-``python -m erosion.verify.solid.tlsph D_MM [JSON of run_tl_bar's keywords]``.
+``python -m erosion.verify.solid.tlsph D_MM [JSON of run_tl_bar's keywords [PNG]]``: the report as
+JSON, and with PNG the end state drawn there (figure).
 """
 
 from __future__ import annotations
@@ -315,7 +316,10 @@ def run_tl_bar(d: float = 5.0e-5, max_time: float = 1.0e-5, h_factor: float = 1.
     one left less well supported than DETACH and than every particle of the uncut bar (L's smaller
     singular value) is cut loose too. "keep": the pairs are kept (no crack opens).
     record_every > 0: "history", every that many steps, of (time, grip force, failed particles,
-    particles cut loose, the middle section's strain).
+    particles cut loose, the middle section's strain). Every section's width is read from its
+    attached particles where they are and its loose ones where they were cut loose: after that a
+    loose particle is debris, and its drift is not the section's (at 0.05 mm it would add 0.24 to
+    the plain bar's section strain at the separation).
     Returns "neck", the plastic strain across the notch's section at the end (the readings of
     erosion.verify.solid.neck), "probes", the same at each of probe_times (s) that the run reaches
     (the steps end on them), "first_failure" (if any: its time, the section through the failed
@@ -360,6 +364,12 @@ def run_tl_bar(d: float = 5.0e-5, max_time: float = 1.0e-5, h_factor: float = 1.
     half = np.stack([0.5 * vol / d, np.full(n, 0.5 * d)])  # the reference cells' half widths
     detach = min(DETACH, float(body.smin.min()) * (1.0 - 1e-9))  # never below the uncut bar's worst
     alive, loose = np.ones(pi.size, dtype=bool), np.zeros(n, dtype=bool)
+    x_cut = np.zeros((2, n))  # where each particle was when it was cut loose
+
+    def seen():
+        """The positions the sections are read from: a loose particle's where it was cut loose (after
+        that it is debris, and its drift is not the section's)."""
+        return np.where(loose, x_cut, x)
     peak = 0.0
     fixed, driven = itype == 0, itype == -1
     gauge = (row >= g) & (row < ny - g)
@@ -415,10 +425,10 @@ def run_tl_bar(d: float = 5.0e-5, max_time: float = 1.0e-5, h_factor: float = 1.
         c2 = mp.state_step(grad, rho, dt, d * np.sqrt(np.abs(jac)), deps, sy)
         if record_every and step % record_every == 0:
             res["history"].append((t, grip, int(mp.failed.sum()), int(loose.sum()),
-                                   _rows_report(mp, m, x, X, row, rows)["section_strain"]))
+                                   _rows_report(mp, m, seen(), X, row, rows)["section_strain"]))
         if probes and t >= probes[0] * (1.0 - 1e-12):
             probes.pop(0)
-            res["probes"].append(_neck(x, X, mp, row, rows, bins, t, step))
+            res["probes"].append(_neck(seen(), X, mp, row, rows, bins, t, step))
         failed_now = gauge & mp.failed
         if np.any(failed_now) and not res["failed"]:
             res["failed"] = True
@@ -426,24 +436,26 @@ def run_tl_bar(d: float = 5.0e-5, max_time: float = 1.0e-5, h_factor: float = 1.
             if until == "first":
                 break
         if res["failed"] and "half_force" not in res and grip < 0.5 * peak:  # febar's fracture
-            res["half_force"] = dict(_rows_report(mp, m, x, X, row, rows), time=t, steps=step,
+            res["half_force"] = dict(_rows_report(mp, m, seen(), X, row, rows), time=t, steps=step,
                                      failed_nodes=int(mp.failed.sum()), loose=int(loose.sum()))
         if crack == "cut" and np.any(mp.failed & ~loose):
+            was = loose.copy()
             body = _cut(X, vol, pi, pj, alive, loose, mp.failed & ~loose, half, h_factor * d, backend, detach)
+            x_cut[:, loose & ~was] = x[:, loose & ~was]
             fdot = body.gradient_sum(v) @ body.linv
             if "fracture" not in res and febar.separated(n, pi[alive], pj[alive], np.flatnonzero(fixed),
                                                          np.flatnonzero(driven)):
-                res["fracture"] = dict(_rows_report(mp, m, x, X, row, rows), time=t, steps=step,
+                res["fracture"] = dict(_rows_report(mp, m, seen(), X, row, rows), time=t, steps=step,
                                        force_fraction=grip / peak, failed_nodes=int(mp.failed.sum()),
                                        loose=int(loose.sum()))
                 crack_row = int(np.argmax(np.bincount(row[gauge & mp.failed], minlength=ny)))
                 res["fracture"]["crack_section"] = dict(row=crack_row,
-                                                        **_rows_report(mp, m, x, X, row, [crack_row]))
-                res["fracture"]["rows_near"] = [_row_width_strains(x, X, row, r, loose, mp.failed)
+                                                        **_rows_report(mp, m, seen(), X, row, [crack_row]))
+                res["fracture"]["rows_near"] = [_row_width_strains(seen(), X, row, r, loose, mp.failed)
                                                 for r in range(max(crack_row - 3, g), min(crack_row + 4, ny - g))]
                 if until == "fracture":
                     break
-    res["neck"] = _neck(x, X, mp, row, rows, bins, t, step)
+    res["neck"] = _neck(seen(), X, mp, row, rows, bins, t, step)
     kinetic = 0.5 * float((mass * (v**2).sum(axis=0)).sum())
     res.update(time=t, steps=step, peak_force=peak, cut_pairs=int((~alive).sum()), loose=int(loose.sum()),
                loose_intact=int((loose & ~mp.failed).sum()), energy={"work": work, "kinetic": kinetic, "kinetic0": kinetic0,
@@ -490,7 +502,8 @@ def _cut(X, vol, pi, pj, alive, loose, new, half, h, backend, detach) -> TLBody:
 
 def _row_width_strains(x, X, row, r, loose, failed) -> dict:
     """Material row r: its failed and loose particles, and its strain 2/sqrt(3) ln(W0/W) from the span
-    of all its particles and of those not cut loose (nan with fewer than two)."""
+    of all its particles (x: the loose ones where they were cut loose) and of those not cut loose (nan
+    with fewer than two)."""
     sec, keep = row == r, (row == r) & ~loose
 
     def strain(k):
@@ -529,13 +542,46 @@ def _failure_report(mp, m, x, X, row, failed, t, step) -> dict:
     return out
 
 
-if __name__ == "__main__":  # python -m erosion.verify.solid.tlsph [D_MM [JSON of run_tl_bar's keywords]]
+def figure(path, runs: list, zoom: float = 0.4, vmax: float = 1.5) -> None:
+    """Each run's end state (runs of run_tl_bar with fields) within zoom (mm) of its middle, side by
+    side: the attached particles coloured by eps_p, those cut loose (failed or poorly supported)
+    in grey."""
+    from ...plots.common import _save, plt
+
+    fig, axs = plt.subplots(1, len(runs), figsize=(3.6 * len(runs) + 1.0, 4.0), squeeze=False)
+    im = None
+    for ax, r in zip(axs[0], runs):
+        f = r["fields"]
+        x = f["x"] * 1e3
+        yc = 0.5 * float(x[1].min() + x[1].max())
+        near = np.abs(x[1] - yc) < zoom * 1.2
+        size = 6.0 * (r["spacing_mm"] / 0.0125) ** 2
+        on, off = near & ~f["loose"], near & f["loose"]
+        im = ax.scatter(x[0][on], x[1][on] - yc, c=f["eps_p"][on], s=size, vmin=0, vmax=vmax, cmap="viridis",
+                        linewidths=0)
+        ax.scatter(x[0][off], x[1][off] - yc, c="0.6", s=size, linewidths=0)
+        ax.set_xlim(-0.55, 0.55)
+        ax.set_ylim(-zoom, zoom)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x (mm)")
+        what = "separated" if "fracture" in r else "not separated"
+        ax.set_title(f"TL-SPH {r['spacing_mm'] * 1e3:g} um, {r['time'] * 1e6:.2f} us, {what}", fontsize=9)
+    axs[0][0].set_ylabel("y from the middle (mm)")
+    fig.colorbar(im, ax=list(axs[0]), label="plastic strain (grey: cut loose)", shrink=0.8)
+    _save(fig, path)
+
+
+if __name__ == "__main__":  # python -m erosion.verify.solid.tlsph [D_MM [JSON of run_tl_bar's keywords [PNG]]]
     import json
     import sys
 
     d_mm = float(sys.argv[1]) if len(sys.argv) > 1 else 0.05
     kw = json.loads(sys.argv[2]) if len(sys.argv) > 2 else {}
-    out = run_tl_bar(d_mm * 1e-3, **kw)
+    png = sys.argv[3] if len(sys.argv) > 3 else None
+    fields = bool(kw.pop("fields", False)) or png is not None
+    out = run_tl_bar(d_mm * 1e-3, fields=fields, **kw)
+    if png:
+        figure(png, [out])
     out.pop("fields", None)  # arrays: for the Python API only
     if not out["history"]:
         del out["history"]
