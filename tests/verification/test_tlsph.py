@@ -222,6 +222,11 @@ def test_the_notched_bar_breaks_in_its_notch_when_its_pairs_are_cut_and_not_when
     assert near[mid]["strain"] == pytest.approx(frac["crack_section"]["section_strain"])
     assert all(near[mid]["strain"] > near[r]["strain"] for r in near if abs(r - 17.5) > 1)
     assert 0.3 < frac["ratio"] < 1.5 and frac["section_strain"] >= cut["first_failure"]["section_strain"]
+    # the grip force's fall to half its peak (the finite elements' fracture), read as the rest are
+    half = cut["half_force"]
+    assert cut["first_failure"]["time"] < half["time"] <= frac["time"]
+    assert half["ratio"] == pytest.approx(half["section_strain"] / half["eps_f"])
+    assert cut["first_failure"]["section_strain"] <= half["section_strain"] <= frac["section_strain"]
     # a microsecond after the fracture the broken bar carries little of its peak force, the kept one most
     for r, lo, hi in ((cut, -0.2, 0.2), (keep, 0.5, 1.0)):
         h = np.array(r["history"])
