@@ -427,7 +427,8 @@ def run_fe_bar(nx: int = 16, ny: int | None = None, width: float = 1.0e-3, lengt
         if nfail > n_failed:
             n_failed = nfail
             ok = tri[~mp.failed]
-            if "separation" not in res and separated(n, ok[:, [0, 1, 2]].ravel(), ok[:, [1, 2, 0]].ravel(), bottom, top):
+            links = ok[:, [0, 1, 2]].ravel(), ok[:, [1, 2, 0]].ravel()
+            if "separation" not in res and separated(n, *links, bottom, top):
                 res["separation"] = dict(report(x), force_fraction=grip / peak)
                 if until in ("fracture", "separation"):
                     break

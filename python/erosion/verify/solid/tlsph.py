@@ -312,8 +312,8 @@ def run_tl_bar(d: float = 5.0e-5, max_time: float = 1.0e-5, h_factor: float = 1.
     pairs joins the two grips any more), or on to max_time ("time").
     crack = "cut": a failed particle is cut loose, and with it every pair whose reference segment
     meets its reference cell (crossing_pairs), so that a crack opens across the failed material; the
-    particles that lose pairs re-form their kernel correction and their F from the pairs left, and
-    one left less well supported than DETACH and than every particle of the uncut bar (L's smaller
+    particles that lose pairs re-form their kernel correction from the pairs left (their F and stress
+    go on as they were), and one left less well supported than DETACH and than every particle of the uncut bar (L's smaller
     singular value) is cut loose too. "keep": the pairs are kept (no crack opens).
     record_every > 0: "history", every that many steps, of (time, grip force, failed particles,
     particles cut loose, the middle section's strain). Every section's width is read from its
@@ -458,9 +458,10 @@ def run_tl_bar(d: float = 5.0e-5, max_time: float = 1.0e-5, h_factor: float = 1.
     res["neck"] = _neck(seen(), X, mp, row, rows, bins, t, step)
     kinetic = 0.5 * float((mass * (v**2).sum(axis=0)).sum())
     res.update(time=t, steps=step, peak_force=peak, cut_pairs=int((~alive).sum()), loose=int(loose.sum()),
-               loose_intact=int((loose & ~mp.failed).sum()), energy={"work": work, "kinetic": kinetic, "kinetic0": kinetic0,
-                                          "internal": float((mass * mp.e).sum()), "hourglass_work": hg_work,
-                                          "hourglass_energy": hg_energy})
+               loose_intact=int((loose & ~mp.failed).sum()),
+               energy={"work": work, "kinetic": kinetic, "kinetic0": kinetic0,
+                       "internal": float((mass * mp.e).sum()), "hourglass_work": hg_work,
+                       "hourglass_energy": hg_energy})
     if fields:
         res["fields"] = {"x": x, "X": X, "eps_p": mp.eps_p, "damage": mp.dmg, "F": F, "tau": mp.tau, "p": mp.p,
                          "row": row, "loose": loose, "failed": mp.failed}
@@ -486,8 +487,7 @@ def _poisson(m: dict) -> float:
 def _cut(X, vol, pi, pj, alive, loose, new, half, h, backend, detach) -> TLBody:
     """Cut the newly failed particles `new` loose, with the pairs that meet their cells (alive and
     loose updated in place), then every particle left with L's smaller singular value below detach;
-    the body of the pairs
-    left."""
+    the body of the pairs left."""
     for k in np.flatnonzero(new):
         alive &= ~crossing_pairs(X, half, pi, pj, int(k))
     loose |= new
@@ -537,7 +537,8 @@ def _failure_report(mp, m, x, X, row, failed, t, step) -> dict:
     sec = row == row[i]
     lo, hi = x[0][sec].min(), x[0][sec].max()
     out = dict(time=t, steps=step, failed_node=i, failed_row=int(row[i]), **_rows_report(mp, m, x, X, row, [row[i]]),
-               failed_eps_p=float(mp.eps_p[i]), failed_x_fraction=float((x[0][i] - 0.5 * (lo + hi)) / (0.5 * (hi - lo))),
+               failed_eps_p=float(mp.eps_p[i]),
+               failed_x_fraction=float((x[0][i] - 0.5 * (lo + hi)) / (0.5 * (hi - lo))),
                failed_nodes=int(mp.failed.sum()))
     return out
 
