@@ -424,11 +424,10 @@ def run_fe_bar(nx: int = 16, ny: int | None = None, width: float = 1.0e-3, lengt
             if until == "fracture":
                 break
         nfail = int(mp.failed.sum())
-        if nfail > n_failed:
+        if nfail > n_failed and "separation" not in res:  # the graph is looked at only when it changed
             n_failed = nfail
             ok = tri[~mp.failed]
-            links = ok[:, [0, 1, 2]].ravel(), ok[:, [1, 2, 0]].ravel()
-            if "separation" not in res and separated(n, *links, bottom, top):
+            if separated(n, ok[:, [0, 1, 2]].ravel(), ok[:, [1, 2, 0]].ravel(), bottom, top):
                 res["separation"] = dict(report(x), force_fraction=grip / peak)
                 if until in ("fracture", "separation"):
                     break

@@ -139,12 +139,16 @@ def lattice_pairs(col: np.ndarray, row: np.ndarray, reach: float, X: np.ndarray 
     return np.concatenate(pi), np.concatenate(pj)
 
 
-def crossing_pairs(X: np.ndarray, half: np.ndarray, pi: np.ndarray, pj: np.ndarray, k: int) -> np.ndarray:
+def crossing_pairs(X: np.ndarray, half: np.ndarray, pi: np.ndarray, pj: np.ndarray, k: int,
+                   longest: float | None = None) -> np.ndarray:
     """The pairs (i, j) whose reference segment X_i X_j meets particle k's reference cell, the closed
     rectangle X_k +- half[:, k] (its corners included, so that a crack of failed cells that touch
-    only at their corners is closed too; a pair with k at one end meets it). A boolean mask."""
+    only at their corners is closed too; a pair with k at one end meets it). A boolean mask. longest:
+    the longest pair's length, if the caller has it."""
     lo, hi = X[:, k] - half[:, k] * (1.0 + 1e-9), X[:, k] + half[:, k] * (1.0 + 1e-9)
-    reach = float(np.sqrt(((X[:, pj] - X[:, pi]) ** 2).sum(axis=0)).max()) + float(np.abs(half[:, k]).sum())
+    if longest is None:
+        longest = float(np.sqrt(((X[:, pj] - X[:, pi]) ** 2).sum(axis=0)).max())
+    reach = longest + float(np.abs(half[:, k]).sum())
     near = np.flatnonzero(((X[:, pi] - X[:, [k]]) ** 2).sum(axis=0) <= reach * reach)
     p0, dv = X[:, pi[near]], X[:, pj[near]] - X[:, pi[near]]
     tmin, tmax = np.zeros(near.size), np.ones(near.size)
@@ -488,8 +492,9 @@ def _cut(X, vol, pi, pj, alive, loose, new, half, h, backend, detach) -> TLBody:
     """Cut the newly failed particles `new` loose, with the pairs that meet their cells (alive and
     loose updated in place), then every particle left with L's smaller singular value below detach;
     the body of the pairs left."""
+    longest = float(np.sqrt(((X[:, pj] - X[:, pi]) ** 2).sum(axis=0)).max())
     for k in np.flatnonzero(new):
-        alive &= ~crossing_pairs(X, half, pi, pj, int(k))
+        alive &= ~crossing_pairs(X, half, pi, pj, int(k), longest)
     loose |= new
     while True:
         body = TLBody(X, vol, pi[alive], pj[alive], h, backend, detach)
