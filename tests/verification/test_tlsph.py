@@ -120,6 +120,84 @@ def test_the_core_names_a_bad_pair_index_and_a_bad_sum():
         _body(backend="c")
 
 
+def test_the_pairs_by_particle_list_each_pair_once_at_each_of_its_particles():
+    body, _, _ = _body(nx=5, ny=4)
+    ptr, ent = tlsph.pairs_by_particle(body.n, body.i, body.j)
+    assert ptr.dtype == ent.dtype == np.int32 and ptr[0] == 1 and ptr[-1] == 2 * body.i.size + 1
+    k1 = np.arange(1, body.i.size + 1)
+    assert np.array_equal(np.sort(ent), np.sort(np.concatenate([k1, -k1])))  # +k and -k once each
+    for a in range(body.n):
+        mine = ent[ptr[a] - 1:ptr[a + 1] - 1]
+        k = np.abs(mine) - 1
+        assert np.all(np.where(mine > 0, body.i[k], body.j[k]) == a)  # each entry a pair of particle a
+        assert np.all(np.diff(np.where(mine > 0, 0, body.i.size) + k) > 0)  # first side, then second, by k
+
+
+def _fused_call_args(body):
+    fa = tlsph._fused_args(body, 1.0e9, 0.0)
+    n = body.n
+    x, v = np.asfortranarray(body.X), np.zeros((2, n), order="F")
+    F = np.asfortranarray(np.broadcast_to(np.eye(2)[:, :, None], (2, 2, n)))
+    return fa, [*fa["pairs"], fa["dX"], x, v, F,
+                np.zeros((2, 2, n), order="F"), fa["linv"], np.zeros((4, n)).T, np.zeros(n), np.zeros(n),
+                fa["stiff"], fa["damp"], False, fa["work"]]
+
+
+def test_the_cores_fused_step_names_a_bad_list():
+    body, _, _ = _body()
+    fa, args = _fused_call_args(body)
+    fint, fhg, energy = core.tl_step_forces(*args)
+    assert np.abs(fint).max() == 0 and np.abs(fhg).max() == 0 and energy == 0  # at rest, unstressed
+    args[3] = fa["pairs"][3] * 0
+    with pytest.raises(core.CoreError, match="names no pair"):
+        core.tl_step_forces(*args)
+    args[3], args[2] = fa["pairs"][3], fa["pairs"][2][::-1].copy()
+    with pytest.raises(core.CoreError, match="list by particle"):
+        core.tl_step_forces(*args)
+    with pytest.raises(ValueError, match="backend 'c'"):
+        tlsph.run_tl_bar(1.0e-4, backend="c")
+
+
+@pytest.mark.parametrize("rate_law", ["plastic", "implicit", "total"])
+def test_the_fused_step_is_the_numpy_material_law_to_round_off(rate_law):
+    """The core's fused step (backend "fused", the default) against the core's pair sums with the
+    numpy material law (febar.MaterialPoints): the notched bar at 0.1 mm to 6 us, yielded across its
+    notch (951 steps; measured: every field and energy the same to 3e-12)."""
+    kw = dict(notch="mapped", rate_law=rate_law, fields=True, until="time", max_time=6.0e-6)
+    fused, ref = (tlsph.run_tl_bar(1.0e-4, backend=b, **kw) for b in ("fused", "fortran"))
+    assert fused["steps"] == ref["steps"] and fused["time"] == pytest.approx(ref["time"], rel=1e-12)
+    for k in ("work", "kinetic", "internal", "hourglass_energy"):
+        assert fused["energy"][k] == pytest.approx(ref["energy"][k], rel=1e-10)
+    for k in ("eps_p", "damage", "p", "tau", "x"):
+        a, b = fused["fields"][k], ref["fields"][k]
+        assert np.abs(a - b).max() <= 1e-10 * np.abs(b).max()
+    assert fused["neck"]["mean"] > 0.1  # the bar has yielded: the law was exercised
+
+
+def test_the_fused_step_fails_the_same_particle_at_the_same_step():
+    """The same to the first failed particle (3,230 steps). With the previous step's rate in the
+    flow stress ("plastic", the default) a yielding particle can alternate between plastic and
+    elastic steps (docs/model.md), and round-off decides some of those steps: measured, the plastic
+    strains differ by up to 9e-6 of the largest, the energies by 3e-8."""
+    kw = dict(notch="mapped", fields=True, until="first", max_time=4.0e-5)
+    fused, ref = (tlsph.run_tl_bar(1.0e-4, backend=b, **kw) for b in ("fused", "fortran"))
+    ff, fr = fused["first_failure"], ref["first_failure"]
+    assert ff["steps"] == fr["steps"] and ff["failed_node"] == fr["failed_node"]
+    assert ff["ratio"] == pytest.approx(fr["ratio"], rel=1e-6)
+    for k in ("work", "internal"):
+        assert fused["energy"][k] == pytest.approx(ref["energy"][k], rel=1e-6)
+    assert np.abs(fused["fields"]["eps_p"] - ref["fields"]["eps_p"]).max() <= 1e-4 * ref["fields"]["eps_p"].max()
+
+
+def test_the_fused_step_gives_the_same_bar_on_one_thread_and_on_two():
+    kw = dict(d=1.0e-4, max_time=2.3e-5, notch="mapped", until="time", fields=True, record_every=200)
+    one, two = (tlsph.run_tl_bar(threads=t, **kw) for t in (1, 2))
+    assert one["failed"] and one["cut_pairs"] > 0  # past the first failures: the crack's cuts too
+    assert one["history"] == two["history"] and one["energy"] == two["energy"]
+    for k in ("x", "eps_p", "damage", "F"):
+        assert np.array_equal(one["fields"][k], two["fields"][k])
+
+
 def test_the_bar_keeps_its_energy_and_yields_in_its_notch():
     r = tlsph.run_tl_bar(5.0e-5, max_time=4.0e-6, alpha=1.0)
     e = r["energy"]

@@ -307,8 +307,9 @@ def run_tl_bar(d: float = 5.0e-5, max_time: float = 1.0e-5, h_factor: float = 1.
                beta: float = 0.0, cfl: float = 0.3, speed: float = 20.0, notch_radius: float = NOTCH_RADIUS,
                grip_rows: int = 3, material: str = "ofhc-copper", damage: bool = True, rate_law: str = "plastic",
                until: str = "first", probe_times: tuple = (), bins: int = 10, fields: bool = False,
-               backend: str = "fortran", notch: str = "lattice", warm_k: float = 0.0,
-               warm_width: float | None = None, crack: str = "cut", record_every: int = 0) -> dict:
+               backend: str = "fused", notch: str = "lattice", warm_k: float = 0.0,
+               warm_width: float | None = None, crack: str = "cut", record_every: int = 0,
+               threads: int | None = None) -> dict:
     """The notched bar by total-Lagrangian SPH, on the SPH bar's particles (notch = "lattice":
     tensile.bar_state, the notches cut out of the lattice in steps) or on the lattice mapped onto
     the bar as the finite elements' mesh is ("mapped": mapped_bar, smooth notches), to max_time, or
@@ -332,9 +333,30 @@ def run_tl_bar(d: float = 5.0e-5, max_time: float = 1.0e-5, h_factor: float = 1.
     kinetic and internal energy and the hourglass penalty's work) and, with fields, the end
     state. warm_k: the particles in a band warm_width (default 0.2 mm) wide at mid length start that
     many kelvin warmer (the SPH bar's seed of a neck, for the bar without notches, notch_radius =
-    0); warm_width without warm_k is an error."""
+    0); warm_width without warm_k is an error. backend: "fused" (the default: each step is two
+    calls of the core, sph_tlsph's tl_step_forces and tl_step_update), "fortran" (the core's pair
+    sums, the material law febar.MaterialPoints in numpy) or "numpy"; all three are the same
+    scheme and law, and agree to round-off (tests/verification/test_tlsph.py). threads: the core's
+    threads for this run (default: as they are; the fused step gives the same result on any number)."""
+    kw = dict(locals())  # the arguments
+    threads = kw.pop("threads")
+    if threads is None:
+        return _run_tl_bar(**kw)
+    before = core.threads()
+    core.set_threads(threads)
+    try:
+        return _run_tl_bar(**kw)
+    finally:
+        core.set_threads(before)
+
+
+def _run_tl_bar(d, max_time, h_factor, alpha, beta, cfl, speed, notch_radius, grip_rows, material, damage, rate_law,
+                until, probe_times, bins, fields, backend, notch, warm_k, warm_width, crack, record_every) -> dict:
     if until not in ("first", "time", "fracture"):
         raise ValueError(f"until {until!r}: 'first', 'fracture' or 'time'")
+    if backend not in ("fused", "fortran", "numpy"):
+        raise ValueError(f"backend {backend!r}: 'fused' (the whole step in the core), 'fortran' (the core's pair "
+                         "sums, the material in numpy) or 'numpy'")
     if crack not in ("cut", "keep"):
         raise ValueError(f"crack {crack!r}: 'cut' (pairs cut across failed particles) or 'keep'")
     if until == "fracture" and crack != "cut":
@@ -364,7 +386,9 @@ def run_tl_bar(d: float = 5.0e-5, max_time: float = 1.0e-5, h_factor: float = 1.
         raise ValueError(f"notch {notch!r}: 'lattice' (the SPH bar's particles) or 'mapped'")
     n = X.shape[1]
     mass = m["rho0"] * vol
-    body = TLBody(X, vol, pi, pj, h_factor * d, backend)
+    fused = backend == "fused"
+    pair_backend = "fortran" if fused else backend  # TLBody's: the pair sums' backend
+    body = TLBody(X, vol, pi, pj, h_factor * d, pair_backend)
     half = np.stack([0.5 * vol / d, np.full(n, 0.5 * d)])  # the reference cells' half widths
     detach = min(DETACH, float(body.smin.min()) * (1.0 - 1e-9))  # never below the uncut bar's worst
     alive, loose = np.ones(pi.size, dtype=bool), np.zeros(n, dtype=bool)
@@ -389,6 +413,15 @@ def run_tl_bar(d: float = 5.0e-5, max_time: float = 1.0e-5, h_factor: float = 1.
     _, c2 = febar._pressure(m, rho, mp.e)
     F = np.broadcast_to(np.eye(2), (n, 2, 2)).copy()
     fdot = body.gradient_sum(v) @ body.linv
+    if fused:  # the state in the core's layout, updated in place; F and fdot are views of it
+        x, v = np.asfortranarray(x), np.asfortranarray(v)
+        fs = {"fmat": np.asfortranarray(F.transpose(1, 2, 0)), "fdot": np.asfortranarray(fdot.transpose(1, 2, 0)),
+              "tau": mp.tau.T, "p": mp.p, "q": mp.q, "e": mp.e, "eps_p": mp.eps_p, "rate": mp.rate,
+              "temp": mp.temp, "dmg": mp.dmg, "failed": mp.failed.astype(np.int32), "w_eta": mp.w_eta,
+              "w_rate": mp.w_rate, "w_temp": mp.w_temp, "rho": rho, "c2": np.ascontiguousarray(c2)}
+        F, fdot, c2 = fs["fmat"].transpose(2, 0, 1), fs["fdot"].transpose(2, 0, 1), fs["c2"]
+        fa = _fused_args(body, stiff, damp)
+        mat = np.array([m[k] for k in _FUSED_MAT] + [febar.Q1, febar.Q2])
     res = {"method": "tlsph", "spacing_mm": d * 1e3, "alpha": alpha, "beta": beta, "h_factor": h_factor,
            "notch": notch, "nodes": n,
            "pairs": int(pi.size), "failed": False}
@@ -399,8 +432,13 @@ def run_tl_bar(d: float = 5.0e-5, max_time: float = 1.0e-5, h_factor: float = 1.
     while t < max_time * (1.0 - 1e-12):
         cl = np.sqrt(c2 + 4.0 * m["shear_modulus"] / (3.0 * rho))
         dt = min(cfl * d / (float(cl.max()) * np.sqrt(1.0 + alpha)), (probes[0] if probes else max_time) - t)
-        fint = body.forces(piola(F, mp))
-        fhg, hg_energy = body.hourglass(x, F, stiff, v, fdot, damp) if alpha > 0 or beta > 0 else (0.0, 0.0)
+        if fused:
+            fint, fhg, hg_energy = core.tl_step_forces(*fa["pairs"], fa["dX"], x, v, fs["fmat"], fs["fdot"],
+                                                       fa["linv"], fs["tau"], mp.p, mp.q, fa["stiff"], fa["damp"],
+                                                       damp > 0, fa["work"])
+        else:
+            fint = body.forces(piola(F, mp))
+            fhg, hg_energy = body.hourglass(x, F, stiff, v, fdot, damp) if alpha > 0 or beta > 0 else (0.0, 0.0)
         f = fint + fhg
         grip = -float(f[1][driven].sum())
         peak = max(peak, grip)
@@ -415,18 +453,26 @@ def run_tl_bar(d: float = 5.0e-5, max_time: float = 1.0e-5, h_factor: float = 1.
         work += grip * speed * dt
         t += dt
         step += 1
-        fdot = body.gradient_sum(v) @ body.linv  # F is linear in x: F(x_half) is
-        finv_half, _ = _inv(F + 0.5 * dt * fdot)  # F_n + dt / 2 Fdot, and F_n+1 is F_n + dt Fdot
-        lv = fdot @ finv_half
-        grad = (lv[:, 0, 0], lv[:, 0, 1], lv[:, 1, 0], lv[:, 1, 1])
-        deps, sy = mp.stress_step(grad, dt)
-        F = F + dt * fdot
-        jac = F[:, 0, 0] * F[:, 1, 1] - F[:, 0, 1] * F[:, 1, 0]
-        if np.any(jac[~mp.failed] <= 0):
-            res["inverted"] = True
-            break
-        rho = m["rho0"] / np.abs(jac)
-        c2 = mp.state_step(grad, rho, dt, d * np.sqrt(np.abs(jac)), deps, sy)
+        if fused:  # the same update as below, in the core
+            inverted = core.tl_step_update(*fa["pairs"], v, fa["linv"], dt, d, mat, _RATE_LAWS[rate_law], damage,
+                                           fs, fa["work"])
+            mp.failed = fs["failed"] != 0
+            if inverted:
+                res["inverted"] = True
+                break
+        else:
+            fdot = body.gradient_sum(v) @ body.linv  # F is linear in x: F(x_half) is
+            finv_half, _ = _inv(F + 0.5 * dt * fdot)  # F_n + dt / 2 Fdot, and F_n+1 is F_n + dt Fdot
+            lv = fdot @ finv_half
+            grad = (lv[:, 0, 0], lv[:, 0, 1], lv[:, 1, 0], lv[:, 1, 1])
+            deps, sy = mp.stress_step(grad, dt)
+            F = F + dt * fdot
+            jac = F[:, 0, 0] * F[:, 1, 1] - F[:, 0, 1] * F[:, 1, 0]
+            if np.any(jac[~mp.failed] <= 0):
+                res["inverted"] = True
+                break
+            rho = m["rho0"] / np.abs(jac)
+            c2 = mp.state_step(grad, rho, dt, d * np.sqrt(np.abs(jac)), deps, sy)
         if record_every and step % record_every == 0:
             res["history"].append((t, grip, int(mp.failed.sum()), int(loose.sum()),
                                    _rows_report(mp, m, seen(), X, row, rows)["section_strain"]))
@@ -444,9 +490,13 @@ def run_tl_bar(d: float = 5.0e-5, max_time: float = 1.0e-5, h_factor: float = 1.
                                      failed_nodes=int(mp.failed.sum()), loose=int(loose.sum()))
         if crack == "cut" and np.any(mp.failed & ~loose):
             was = loose.copy()
-            body = _cut(X, vol, pi, pj, alive, loose, mp.failed & ~loose, half, h_factor * d, backend, detach)
+            body = _cut(X, vol, pi, pj, alive, loose, mp.failed & ~loose, half, h_factor * d, pair_backend, detach)
             x_cut[:, loose & ~was] = x[:, loose & ~was]
-            fdot = body.gradient_sum(v) @ body.linv
+            if fused:
+                fs["fdot"][...] = (body.gradient_sum(v) @ body.linv).transpose(1, 2, 0)
+                fa = _fused_args(body, stiff, damp)
+            else:
+                fdot = body.gradient_sum(v) @ body.linv
             if "fracture" not in res and febar.separated(n, pi[alive], pj[alive], np.flatnonzero(fixed),
                                                          np.flatnonzero(driven)):
                 res["fracture"] = dict(_rows_report(mp, m, seen(), X, row, rows), time=t, steps=step,
@@ -470,6 +520,38 @@ def run_tl_bar(d: float = 5.0e-5, max_time: float = 1.0e-5, h_factor: float = 1.
         res["fields"] = {"x": x, "X": X, "eps_p": mp.eps_p, "damage": mp.dmg, "F": F, "tau": mp.tau, "p": mp.p,
                          "row": row, "loose": loose, "failed": mp.failed}
     return res
+
+
+_RATE_LAWS = {"plastic": 1, "implicit": 2, "total": 3}  # the core's TL_RATE_* codes
+# the material constants of the core's fused step (sph_tlsph.TL_NMAT), before the bulk viscosity's
+_FUSED_MAT = ("rho0", "c0", "s", "gamma0", "shear_modulus", "jc_a", "jc_b", "jc_n", "jc_c", "jc_m", "t_ref", "t_melt",
+              "eps_rate_0", "jc_d1", "jc_d2", "jc_d3", "jc_d4", "jc_d5", "taylor_quinney", "cv")
+
+
+def _fused_args(body: TLBody, stiffness: float, damping: float) -> dict:
+    """The fused step's arguments of a body: its pairs and kernel gradients (TLBody's), L^-1 in the
+    core's layout, and each pair's hourglass stiffness and damping coefficients (TLBody.hourglass's)."""
+    geo = body.vv * body.w0 / body.r0**2
+    o = np.lexsort((body.j, body.i))  # the pairs in the order of their particles: each particle's terms
+    # are then near each other in memory (the lattice's lists go by offset, over the whole bar)
+    f = body._f
+    ptr, ent = pairs_by_particle(body.n, body.i[o], body.j[o])
+    pairs = (np.asfortranarray(f["pi"][o]), np.asfortranarray(f["pj"][o]), ptr, ent, np.asfortranarray(f["g"][:, o]),
+             f["vol"])  # the core's (pi, pj, ptr, ent, g, vol)
+    return dict(pairs=pairs, dX=np.asfortranarray(f["dX"][:, o]), linv=_fortran22(body.linv),
+                stiff=np.asfortranarray(stiffness * geo[o]), damp=np.asfortranarray(damping * (body.r0 * geo)[o]),
+                work=core.tl_step_work(body.n, body.i.size))
+
+
+def pairs_by_particle(n: int, i: np.ndarray, j: np.ndarray):
+    """The pairs (i, j) (0-based) listed by particle, as the core's fused step takes them: ent[ptr[a] -
+    1:ptr[a + 1] - 1] are particle a's entries, +(k + 1) where a is pair k's first particle and -(k + 1)
+    where it is its second, in the order of k (first the pairs where a is first); int32, 1-based."""
+    ends = np.concatenate([i, j])
+    k = np.arange(1, i.size + 1, dtype=np.int64)
+    ent = np.concatenate([k, -k])[np.argsort(ends, kind="stable")]
+    ptr = np.concatenate([[0], np.cumsum(np.bincount(ends, minlength=n))]) + 1
+    return ptr.astype(np.int32), ent.astype(np.int32)
 
 
 def _neck(x, X, mp, row, rows, bins, t, step) -> dict:
