@@ -212,6 +212,17 @@ def test_the_bar_keeps_its_energy_and_yields_in_its_notch():
         tlsph.run_tl_bar(5.0e-5, until="break")
 
 
+def test_a_long_run_reports_its_progress_on_stderr(capsys):
+    r = tlsph.run_tl_bar(1.0e-4, max_time=2.0e-7, progress=1e-9)
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == r["steps"] and err[-1].startswith(f"tlsph 0.1 mm: t = {r['time'] * 1e6:.3f} us, step "
+                                                         f"{r['steps']}, grip force")
+    tlsph.run_tl_bar(1.0e-4, max_time=2.0e-7)
+    assert capsys.readouterr().err == ""  # none by default
+    with pytest.raises(ValueError, match="progress -1"):
+        tlsph.run_tl_bar(1.0e-4, progress=-1.0)
+
+
 def test_the_mapped_bar_fills_the_notched_bar_with_smooth_notches():
     d = 5.0e-5
     X, vol, row, col, itype, v, ny = tlsph.mapped_bar(d, 3, 20.0)

@@ -90,6 +90,9 @@ JSON, and with PNG the end state drawn there (figure).
 
 from __future__ import annotations
 
+import sys
+import time as _time
+
 import numpy as np
 
 from ... import core
@@ -309,7 +312,7 @@ def run_tl_bar(d: float = 5.0e-5, max_time: float = 1.0e-5, h_factor: float = 1.
                until: str = "first", probe_times: tuple = (), bins: int = 10, fields: bool = False,
                backend: str = "fused", notch: str = "lattice", warm_k: float = 0.0,
                warm_width: float | None = None, crack: str = "cut", record_every: int = 0,
-               threads: int | None = None) -> dict:
+               threads: int | None = None, progress: float = 0.0) -> dict:
     """The notched bar by total-Lagrangian SPH, on the SPH bar's particles (notch = "lattice":
     tensile.bar_state, the notches cut out of the lattice in steps) or on the lattice mapped onto
     the bar as the finite elements' mesh is ("mapped": mapped_bar, smooth notches), to max_time, or
@@ -337,7 +340,9 @@ def run_tl_bar(d: float = 5.0e-5, max_time: float = 1.0e-5, h_factor: float = 1.
     calls of the core, sph_tlsph's tl_step_forces and tl_step_update), "fortran" (the core's pair
     sums, the material law febar.MaterialPoints in numpy) or "numpy"; all three are the same
     scheme and law, and agree to round-off (tests/verification/test_tlsph.py). threads: the core's
-    threads for this run (default: as they are; the fused step gives the same result on any number)."""
+    threads for this run (default: as they are; the fused step gives the same result on any number).
+    progress > 0: a line on stderr every that many seconds (the time, step, grip force and its
+    peak, failed and loose particles)."""
     kw = dict(locals())  # the arguments
     threads = kw.pop("threads")
     if threads is None:
@@ -351,7 +356,8 @@ def run_tl_bar(d: float = 5.0e-5, max_time: float = 1.0e-5, h_factor: float = 1.
 
 
 def _run_tl_bar(d, max_time, h_factor, alpha, beta, cfl, speed, notch_radius, grip_rows, material, damage, rate_law,
-                until, probe_times, bins, fields, backend, notch, warm_k, warm_width, crack, record_every) -> dict:
+                until, probe_times, bins, fields, backend, notch, warm_k, warm_width, crack, record_every,
+                progress) -> dict:
     if until not in ("first", "time", "fracture"):
         raise ValueError(f"until {until!r}: 'first', 'fracture' or 'time'")
     if backend not in ("fused", "fortran", "numpy"):
@@ -361,6 +367,8 @@ def _run_tl_bar(d, max_time, h_factor, alpha, beta, cfl, speed, notch_radius, gr
         raise ValueError(f"crack {crack!r}: 'cut' (pairs cut across failed particles) or 'keep'")
     if until == "fracture" and crack != "cut":
         raise ValueError("until 'fracture' needs crack 'cut': with the pairs kept the bar cannot break")
+    if not progress >= 0:
+        raise ValueError(f"progress {progress}: the seconds between progress lines, >= 0 (0: none)")
     if alpha < 0 or beta < 0 or h_factor <= 0.5 or cfl <= 0:
         raise ValueError(f"alpha {alpha} >= 0, beta {beta} >= 0, h_factor {h_factor} > 0.5 and cfl {cfl} > 0 "
                          "are needed")
@@ -429,6 +437,7 @@ def _run_tl_bar(d, max_time, h_factor, alpha, beta, cfl, speed, notch_radius, gr
     rows = sorted({int(np.floor(mid)), int(np.ceil(mid))})
     probes = sorted(p for p in probe_times if 0 < p < max_time)
     res["probes"], res["history"] = [], []
+    shown = _time.monotonic()
     while t < max_time * (1.0 - 1e-12):
         cl = np.sqrt(c2 + 4.0 * m["shear_modulus"] / (3.0 * rho))
         dt = min(cfl * d / (float(cl.max()) * np.sqrt(1.0 + alpha)), (probes[0] if probes else max_time) - t)
@@ -473,6 +482,11 @@ def _run_tl_bar(d, max_time, h_factor, alpha, beta, cfl, speed, notch_radius, gr
                 break
             rho = m["rho0"] / np.abs(jac)
             c2 = mp.state_step(grad, rho, dt, d * np.sqrt(np.abs(jac)), deps, sy)
+        if progress > 0 and _time.monotonic() >= shown + progress:
+            shown = _time.monotonic()
+            print(f"tlsph {d * 1e3:g} mm: t = {t * 1e6:.3f} us, step {step}, grip force {grip / 1e3:.1f} kN/m "
+                  f"(peak {peak / 1e3:.1f}), {int(mp.failed.sum())} failed, {int(loose.sum())} cut loose",
+                  file=sys.stderr, flush=True)
         if record_every and step % record_every == 0:
             res["history"].append((t, grip, int(mp.failed.sum()), int(loose.sum()),
                                    _rows_report(mp, m, seen(), X, row, rows)["section_strain"]))
@@ -667,6 +681,7 @@ if __name__ == "__main__":  # python -m erosion.verify.solid.tlsph [D_MM [JSON o
     kw = json.loads(sys.argv[2]) if len(sys.argv) > 2 else {}
     png = sys.argv[3] if len(sys.argv) > 3 else None
     fields = bool(kw.pop("fields", False)) or png is not None
+    kw.setdefault("progress", 60.0)  # a line on stderr each minute
     out = run_tl_bar(d_mm * 1e-3, fields=fields, **kw)
     if png:
         figure(png, [out])
