@@ -31,6 +31,10 @@ def test_the_section_profile_is_measured_across_the_current_width():
     assert s["profile"] == pytest.approx([1.95, 0.45, 0.45, 1.95])
     assert s["surface"] == pytest.approx(1.95) and s["centre"] == pytest.approx(0.45)
     assert s["mean"] == pytest.approx(1.2) and s["max"] == 2.0
+    # too few items across for the bins: an empty bin is nan and left out of the surface and centre
+    s = tensile.section_stats(np.array([0.0, 0.1, 2.9, 3.0]), np.array([1.0, 3.0, 5.0, 7.0]), bins=4)
+    assert np.isnan(s["profile"][1]) and np.isnan(s["profile"][2]) and np.isnan(s["centre"])
+    assert s["surface"] == pytest.approx(4.0)
 
 
 @pytest.mark.slow

@@ -79,9 +79,12 @@ def section_stats(x_now: np.ndarray, eps_p: np.ndarray, bins: int = 10) -> dict:
     k = np.clip(((frac + 1.0) * 0.5 * bins).astype(int), 0, bins - 1)
     prof = np.array([eps_p[k == b].mean() if np.any(k == b) else np.nan for b in range(bins)])
     mid = bins // 2
+
+    def mean_of(b):  # of the bins b that hold items (nan if none does: a section too few items across)
+        v = prof[b][~np.isnan(prof[b])]
+        return float(v.mean()) if v.size else float("nan")
     return {"mean": float(eps_p.mean()), "max": float(eps_p.max()), "profile": [float(p) for p in prof],
-            "surface": float(np.nanmean(prof[[0, bins - 1]])),
-            "centre": float(np.nanmean(prof[[mid - 1, mid]] if bins % 2 == 0 else prof[[mid]]))}
+            "surface": mean_of([0, bins - 1]), "centre": mean_of([mid - 1, mid] if bins % 2 == 0 else [mid])}
 
 
 def zone_max(xy: np.ndarray, eps_p: np.ndarray, y_section: float) -> dict:
