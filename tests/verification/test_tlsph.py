@@ -329,3 +329,54 @@ def test_the_notched_bar_breaks_in_its_notch_when_its_pairs_are_cut_and_not_when
         tlsph.run_tl_bar(1.0e-4, crack="open")
     with pytest.raises(ValueError, match="needs crack 'cut'"):
         tlsph.run_tl_bar(1.0e-4, until="fracture", crack="keep")
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="physics check that fails: the plain total-Lagrangian bar's section strain at "
+                   "its fracture (the grip force fallen to half its peak) is 0.754 of eps_f at the triaxiality there "
+                   "at 0.05 mm, and 0.835, 0.890 and 0.858 at 0.025, 0.0125 and 0.00625 mm (not settled); the finite "
+                   "elements give 0.925 and 0.912 at NX = 32 and 64; docs/damage.md")
+def test_the_plain_bars_section_strain_at_its_fracture_is_eps_f_at_the_measured_triaxiality():
+    """The issue's SPH check on the total-Lagrangian bar without notches (its neck seeded by a band 30 K
+    warmer), read as the finite elements' is: at the grip force's fall to half its peak, the middle
+    section's strain 2/sqrt(3) ln(W0/W) against eps_f at the history averages of the triaxiality, rate
+    and temperature there. 0.05 mm: about 20,000 steps."""
+    bar = tlsph.run_tl_bar(5.0e-5, notch_radius=0.0, warm_k=30.0, max_time=2.0e-4, until="fracture", notch="mapped")
+    half = bar["half_force"]
+    assert bar["first_failure"]["time"] < half["time"] <= bar["fracture"]["time"]
+    assert half["ratio"] == pytest.approx(1.0, abs=0.10)
+
+
+def test_the_crack_rules_parameters_change_the_crack_and_are_checked():
+    """cell_reach < 1 cuts only the pairs through the middle of a failed particle's cell: fewer pairs
+    are cut, and the energy is kept; detach and cell_reach out of range, or with the pairs kept, are
+    refused."""
+    runs = {c: tlsph.run_tl_bar(1.0e-4, max_time=4.0e-5, until="fracture", notch="mapped", cell_reach=c,
+                                record_every=1) for c in (1.0, 0.5)}
+    a, b = runs[1.0], runs[0.5]
+    assert a["crack_rule"] == {"detach": tlsph.DETACH, "cell_reach": 1.0} and b["crack_rule"]["cell_reach"] == 0.5
+    assert a["first_failure"] == b["first_failure"]  # the same bar up to its first failure
+    step = a["first_failure"]["steps"]
+    ha, hb = np.array(a["history"]), np.array(b["history"])
+    # the failed particles are cut loose at the end of their step: the next record has them
+    assert ha[step - 1, 3] == hb[step - 1, 3] == 0 and ha[step, 3] >= ha[step, 2] and hb[step, 3] >= hb[step, 2]
+    # at 0.1 mm the bar breaks in its notch with whole cells cut; with half cells pairs go on across
+    # the failed row, through the gaps between its half cells: its grip force halves, it does not come apart
+    assert a["fracture"]["crack_section"]["row"] in (17, 18) and "fracture" not in b
+    assert b["half_force"]["time"] > b["first_failure"]["time"] and b["loose"] < a["loose"]
+    for r in runs.values():
+        e = r["energy"]
+        balance = e["kinetic"] + e["internal"] - e["kinetic0"] - e["work"] - e["hourglass_work"]
+        assert abs(balance) < 0.002 * e["work"]
+    assert 0 < b["cut_pairs"] < a["cut_pairs"]
+    # a cell of half the reach is met by a subset of the pairs, fewer of them
+    body, col, row = _body(nx=11, ny=11)
+    half = np.full((2, body.n), 0.5e-3)
+    k = int(np.flatnonzero((col == 5) & (row == 5))[0])
+    full, part = (tlsph.crossing_pairs(body.X, c * half, body.i, body.j, k) for c in (1.0, 0.5))
+    assert np.all(full[part]) and 0 < part.sum() < full.sum()
+    for kw, match in (({"detach": 0.0}, "detach 0.0"), ({"detach": 1.0}, "detach 1.0"),
+                      ({"cell_reach": 0.0}, "cell_reach 0.0"), ({"cell_reach": 1.5}, "cell_reach 1.5"),
+                      ({"crack": "keep", "detach": 0.1}, "only with crack 'cut'")):
+        with pytest.raises(ValueError, match=match):
+            tlsph.run_tl_bar(1.0e-4, **kw)

@@ -312,7 +312,8 @@ def run_tl_bar(d: float = 5.0e-5, max_time: float = 1.0e-5, h_factor: float = 1.
                until: str = "first", probe_times: tuple = (), bins: int = 10, fields: bool = False,
                backend: str = "fused", notch: str = "lattice", warm_k: float = 0.0,
                warm_width: float | None = None, crack: str = "cut", record_every: int = 0,
-               threads: int | None = None, progress: float = 0.0) -> dict:
+               threads: int | None = None, progress: float = 0.0, detach: float = DETACH,
+               cell_reach: float = 1.0) -> dict:
     """The notched bar by total-Lagrangian SPH, on the SPH bar's particles (notch = "lattice":
     tensile.bar_state, the notches cut out of the lattice in steps) or on the lattice mapped onto
     the bar as the finite elements' mesh is ("mapped": mapped_bar, smooth notches), to max_time, or
@@ -322,7 +323,9 @@ def run_tl_bar(d: float = 5.0e-5, max_time: float = 1.0e-5, h_factor: float = 1.
     meets its reference cell (crossing_pairs), so that a crack opens across the failed material; the
     particles that lose pairs re-form their kernel correction from the pairs left (their F and stress
     go on as they were), and one left less well supported than DETACH and than every particle of the uncut bar (L's smaller
-    singular value) is cut loose too. "keep": the pairs are kept (no crack opens).
+    singular value) is cut loose too. "keep": the pairs are kept (no crack opens). detach (default
+    DETACH) and cell_reach (the failed cells' half widths, a fraction of the cells', default 1: the
+    cells tile the bar) are the crack rule's two parameters, for trials of its effect (docs/damage.md).
     record_every > 0: "history", every that many steps, of (time, grip force, failed particles,
     particles cut loose, the middle section's strain). Every section's width is read from its
     attached particles where they are and its loose ones where they were cut loose: after that a
@@ -357,7 +360,7 @@ def run_tl_bar(d: float = 5.0e-5, max_time: float = 1.0e-5, h_factor: float = 1.
 
 def _run_tl_bar(d, max_time, h_factor, alpha, beta, cfl, speed, notch_radius, grip_rows, material, damage, rate_law,
                 until, probe_times, bins, fields, backend, notch, warm_k, warm_width, crack, record_every,
-                progress) -> dict:
+                progress, detach, cell_reach) -> dict:
     if until not in ("first", "time", "fracture"):
         raise ValueError(f"until {until!r}: 'first', 'fracture' or 'time'")
     if backend not in ("fused", "fortran", "numpy"):
@@ -367,6 +370,12 @@ def _run_tl_bar(d, max_time, h_factor, alpha, beta, cfl, speed, notch_radius, gr
         raise ValueError(f"crack {crack!r}: 'cut' (pairs cut across failed particles) or 'keep'")
     if until == "fracture" and crack != "cut":
         raise ValueError("until 'fracture' needs crack 'cut': with the pairs kept the bar cannot break")
+    if crack != "cut" and (detach != DETACH or cell_reach != 1.0):
+        raise ValueError(f"detach and cell_reach are the crack rule's, and crack {crack!r} cuts nothing: "
+                         "give them only with crack 'cut'")
+    if not 0.0 < detach < 1.0 or not 0.0 < cell_reach <= 1.0:
+        raise ValueError(f"detach {detach}: in (0, 1) (a particle cut loose has 0, one inside 1); "
+                         f"cell_reach {cell_reach}: in (0, 1] (1: the failed cells tile the bar)")
     if not progress >= 0:
         raise ValueError(f"progress {progress}: the seconds between progress lines, >= 0 (0: none)")
     if alpha < 0 or beta < 0 or h_factor <= 0.5 or cfl <= 0:
@@ -397,8 +406,8 @@ def _run_tl_bar(d, max_time, h_factor, alpha, beta, cfl, speed, notch_radius, gr
     fused = backend == "fused"
     pair_backend = "fortran" if fused else backend  # TLBody's: the pair sums' backend
     body = TLBody(X, vol, pi, pj, h_factor * d, pair_backend)
-    half = np.stack([0.5 * vol / d, np.full(n, 0.5 * d)])  # the reference cells' half widths
-    detach = min(DETACH, float(body.smin.min()) * (1.0 - 1e-9))  # never below the uncut bar's worst
+    half = cell_reach * np.stack([0.5 * vol / d, np.full(n, 0.5 * d)])  # the failed cells' half widths
+    detach = min(detach, float(body.smin.min()) * (1.0 - 1e-9))  # never below the uncut bar's worst
     alive, loose = np.ones(pi.size, dtype=bool), np.zeros(n, dtype=bool)
     x_cut = np.zeros((2, n))  # where each particle was when it was cut loose
 
@@ -433,6 +442,8 @@ def _run_tl_bar(d, max_time, h_factor, alpha, beta, cfl, speed, notch_radius, gr
     res = {"method": "tlsph", "spacing_mm": d * 1e3, "alpha": alpha, "beta": beta, "h_factor": h_factor,
            "notch": notch, "nodes": n,
            "pairs": int(pi.size), "failed": False}
+    if crack == "cut":
+        res["crack_rule"] = {"detach": detach, "cell_reach": cell_reach}
     mid = (ny - 1) / 2
     rows = sorted({int(np.floor(mid)), int(np.ceil(mid))})
     probes = sorted(p for p in probe_times if 0 < p < max_time)
