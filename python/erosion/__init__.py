@@ -8,13 +8,14 @@ The public API (docs/api.md)::
     res = erosion.open_results("runs/coarse")
     study = erosion.sweep("study", vary={"particle": ["B"]}, out="runs/s")
     study = erosion.open_study("runs/s")
+    curve = erosion.curve("study", particles=["B"], angles=[30, 90], orientations=3, out="runs/c")
 
 The compiled core is :mod:`erosion._core` (Fortran through f2py), used
 through :mod:`erosion.core`; everything else is plain Python. Nothing heavy
 is imported until it is used.
 """
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 # Sharing the cores with other jobs: erosion leaves libgomp's wait policy and spin count as
 # they are (a short spin count costs 25-30 % on a quiet machine) and instead runs the core's
@@ -22,14 +23,15 @@ __version__ = "0.1.0"
 # docs/performance.md). EROSION_OMP_DEFAULTS=0 or EROSION_ADAPT_THREADS=0 switches that off.
 
 _API = ("load_case", "open_results", "open_study", "Results", "Study", "Frame")
-__all__ = ["load_case", "run", "open_results", "sweep", "open_study", "Results", "Study", "Frame", "__version__"]
+__all__ = ["load_case", "run", "open_results", "sweep", "curve", "open_study", "Results", "Study", "Frame",
+           "__version__"]
 
 
 def __getattr__(name):
     # erosion.run and erosion.sweep are also the modules behind `python -m erosion.run`
     # and `python -m erosion.sweep`; those modules are callable (they call api.run and
     # api.sweep), so erosion.run(...) works whichever of the two the name is bound to.
-    if name in ("run", "sweep"):
+    if name in ("run", "sweep", "curve"):
         import importlib
 
         return importlib.import_module(f"{__name__}.{name}")

@@ -91,10 +91,10 @@ SCHEMA = {
         "viscosity_switch": (str, "none", None, "none | balsara (the viscosity of a pair times the mean of "
                              "|div v|/(|div v| + |curl v| + 1e-4 c/h) of its nodes: on in compression, off in "
                              "shear; Balsara 1995, docs/model.md)"),
-        "flow_stress_rate": (str, "previous", None, "the strain rate of the Johnson-Cook flow stress: previous "
-                             "(the node's plastic rate of the previous step; the rate factor then alternates "
-                             "between steps, docs/model.md) | implicit (the rate of the step's own plastic "
-                             "increment, solved with it)"),
+        "flow_stress_rate": (str, "implicit", None, "the strain rate of the Johnson-Cook flow stress: implicit "
+                             "(the rate of the step's own plastic increment, solved with it) | previous (the "
+                             "node's plastic rate of the previous step, the default before version 0.2; the rate "
+                             "factor then alternates between steps, docs/model.md)"),
         "art_stress": (bool, False, None, "Gray-Monaghan-Swift artificial stress"),
         "art_stress_eps": (float, 0.3, _NONNEG, "artificial stress epsilon"),
         "xsph": (bool, False, None, "XSPH: nodes move with the smoothed velocity"),
@@ -121,6 +121,15 @@ SCHEMA = {
         "frames": (int, 40, (">= 2", lambda v: v >= 2), "target frames stored in results.h5"),
         "gif": (bool, True, None, "write impact.gif"),
         "checkpoint_s": (float, 60.0, _POS, "wall seconds between checkpoints"),
+    },
+    "ensemble": {  # read by the sweep with --realisations N > 1 and by the erosion curve (docs/sweep.md)
+        "orientation_deg": (float, 0.5, ("in [0, 45]", lambda v: 0 <= v <= 45), "realisations: half width of "
+                            "the uniform perturbation of impact.orientation_deg [deg] (the curve samples the "
+                            "orientation over the full turn instead)"),
+        "x_spacings": (float, 0.5, ("in [0, 10]", lambda v: 0 <= v <= 10), "realisations: half width of the "
+                       "uniform shift of impact.x_mm, in target node spacings (target.spacing_mm)"),
+        "speed_relative": (float, 1.0e-4, ("in [0, 0.1]", lambda v: 0 <= v <= 0.1), "realisations: half width "
+                           "of the uniform relative perturbation of impact.speed"),
     },
     "limits": {
         "memory_gib": (float, 4.0, _POS, "refuse a case whose estimated memory exceeds this [GiB] (docs/limits.md)"),

@@ -30,16 +30,19 @@ def test_ranges_and_lists():
             sweep.parse_values("orientation", bad)
 
 
-def test_the_default_flow_stress_rate_keeps_the_digest_of_a_case_made_before_the_key():
+def test_the_previous_flow_stress_rate_keeps_the_digest_of_a_case_made_before_the_key():
+    """Versions before the key ran the previous step's rate: their cases resume as "previous";
+    the default (implicit) is another case."""
     import copy
 
     sc = sweep.build_cases(tiny_base(), {"impact.orientation_deg": [0]})[0]
+    assert sc.case["numerics"]["flow_stress_rate"] == "implicit"
     older = copy.deepcopy(sc.case)
     del older["numerics"]["flow_stress_rate"]  # a resolved case of a version before the key
-    assert sweep.StudyCase(0, "x", {}, older).digest == sc.digest
-    implicit = copy.deepcopy(sc.case)
-    implicit["numerics"]["flow_stress_rate"] = "implicit"
-    assert sweep.StudyCase(0, "x", {}, implicit).digest != sc.digest
+    previous = copy.deepcopy(sc.case)
+    previous["numerics"]["flow_stress_rate"] = "previous"
+    assert sweep.StudyCase(0, "x", {}, older).digest == sweep.StudyCase(0, "x", {}, previous).digest
+    assert sweep.StudyCase(0, "x", {}, older).digest != sc.digest
 
 
 def test_cases_are_the_product_and_particles_map_to_shape_and_material():

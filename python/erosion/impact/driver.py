@@ -260,8 +260,8 @@ class ImpactRun:
         checkpoint.require(meta, arrays, path, {"case": dict, "wall": float, "frame_steps": list,
                                                 "frame_times": list, "frame_sha256": list, "has_main": bool},
                            {**{f"state.{k}": a for k, a in st.arrays().items()}, "body": self.s.body.state})
-        def results_part(c):  # the limits do not change the results: a raised limit may resume
-            return json.dumps({k: v for k, v in c.items() if k != "limits"}, sort_keys=True)
+        def results_part(c):  # the limits and the ensemble's amplitudes do not change the results
+            return json.dumps({k: v for k, v in c.items() if k not in ("limits", "ensemble")}, sort_keys=True)
 
         if results_part(meta["case"]) != results_part(io._jsonable(self.s.case)):
             raise CaseError(f"{path}: the checkpoint is of another case; run without --resume "
