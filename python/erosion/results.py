@@ -225,6 +225,10 @@ class Study:
             raise CaseError(f"{out}: no sweep.csv (is it a study directory?)")
         self.rows = read_table(csv)
         self.table = _structured(self.rows)
+        ens = self.dir / "ensemble.csv"
+        #: with realisations (--realisations N > 1): a row per case and model with the means,
+        #: 95 % intervals and probabilities of its realisations (docs/sweep.md); else None
+        self.ensemble = _structured(read_table(ens)) if ens.is_file() else None
 
     def __len__(self):
         return len(self.rows)

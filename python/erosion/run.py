@@ -163,6 +163,7 @@ def main(argv=None) -> int:
 
             c = casemod.load(name)
             from .rigidplastic import model as rigidplastic
+            from .study.ensemble import check_unused
 
             if args.model == "rigid-plastic":
                 bad = [f for f, v in (("--max-steps", args.max_steps), ("--deck", args.deck), ("--resume", args.resume),
@@ -172,6 +173,7 @@ def main(argv=None) -> int:
                     raise CaseError(f"{', '.join(bad)}: not used by the rigid-plastic model")
                 c = casemod.apply_sets(c, overrides)
                 rigidplastic.check_keys(c, args.model, overrides)
+                check_unused(c, "a single run")
                 summary = rigidplastic.run_case(c, out, figures=not args.no_figures)
                 rigidplastic.print_summary(summary, out)
                 return 0
@@ -179,6 +181,7 @@ def main(argv=None) -> int:
                 overrides["numerics.max_steps"] = int(args.max_steps)
             c = casemod.apply_sets(c, overrides)
             rigidplastic.check_keys(c, args.model, overrides)
+            check_unused(c, "a single run")
             if args.no_figures:
                 c["output"]["gif"] = None
             if args.dry_run:

@@ -12,6 +12,7 @@ import csv
 #: the table's columns: (name, unit, where it comes from)
 COLUMNS = [
     ("case_id", "", "index of the case in the study"),
+    ("realisation", "", "realisation of the case (--realisations; 0 with one)"),
     ("label", "", "folder name under cases/"),
     ("status", "", "done | failed"),
     ("model", "", "sph | rigid-plastic (--model; docs/rigid-plastic.md)"),
@@ -36,6 +37,10 @@ COLUMNS = [
     ("lip_front", "m", "lip height ahead of the crater"),
     ("lip_back", "m", "lip height behind the crater"),
     ("removed_mass", "kg", "mass no longer connected to the target (chips)"),
+    ("chip_mass", "kg", "removed mass that the particle touched (a chip it formed)"),
+    ("erosion_ratio", "", "displaced target mass per unit mass of erodent: rho_t crater_area / particle mass "
+     "per unit thickness"),
+    ("erosion_ratio_removed", "", "removed target mass per unit mass of erodent (runs with a failure model)"),
     ("contact_episodes", "", "number of impacts (by striking corner)"),
     ("craters", "", "separate dips of the final profile"),
     ("mechanism", "", "cutting-I | cutting-II | ploughing | prying-off (docs/mechanisms.md)"),

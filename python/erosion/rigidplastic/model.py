@@ -673,7 +673,7 @@ def check_keys(case: dict, model: str, sets=()) -> None:
     elif model == "rigid-plastic":
         for k in sets:
             t = k.split(".")[0]
-            if k in SPH_ONLY or (t not in ("particle", "impact", "rigid_plastic", "name", "description")
+            if k in SPH_ONLY or (t not in ("particle", "impact", "rigid_plastic", "ensemble", "name", "description")
                                  and k not in READS):
                 raise CaseError(f"--set {k}: the rigid-plastic model does not read this key (it reads [particle], "
                                 f"[impact], [rigid_plastic], {', '.join(READS)})")

@@ -107,22 +107,33 @@ class StudyCase:
     values: dict           # swept key -> value
     case: dict             # the resolved case
     digest: str = ""
+    realisation: int = 0   # the realisation of the case (--realisations; 0 with one)
+    nominal: dict | None = None  # a realisation's impact values before the perturbation
 
     def __post_init__(self):
         # the SPH's digest leaves out what only the rigid-plastic model reads (a study made before
-        # that table existed resumes; --set rigid_plastic.* does not redo the SPH cases), and
-        # numerics.flow_stress_rate at its default, what every version before the key ran (so a
+        # that table existed resumes; --set rigid_plastic.* does not redo the SPH cases), the
+        # ensemble's amplitudes (a realisation's case holds the values drawn with them), and
+        # numerics.flow_stress_rate = "previous", what every version before the key ran (so a
         # study made before it resumes)
-        sph = {k: v for k, v in self.case.items() if k != "rigid_plastic"}
+        sph = {k: v for k, v in self.case.items() if k not in ("rigid_plastic", "ensemble")}
         if sph.get("numerics", {}).get("flow_stress_rate") == "previous":
             sph["numerics"] = {k: v for k, v in sph["numerics"].items() if k != "flow_stress_rate"}
         self.digest = hashlib.sha256(json.dumps(sph, sort_keys=True).encode()).hexdigest()[:16]
-        self.digest_rp = hashlib.sha256(json.dumps(self.case, sort_keys=True).encode()).hexdigest()[:16] + "-rp"
+        rp = {k: v for k, v in self.case.items() if k != "ensemble"}
+        self.digest_rp = hashlib.sha256(json.dumps(rp, sort_keys=True).encode()).hexdigest()[:16] + "-rp"
+
+    @property
+    def key(self) -> tuple:
+        return (self.case_id, self.realisation)
 
 
-def build_cases(base: dict, vary: dict, sets: dict | None = None) -> list:
-    """The cartesian product of the swept values (the first key varies slowest)."""
+def build_cases(base: dict, vary: dict, sets: dict | None = None, realisations: int = 1, seed: int = 0) -> list:
+    """The cartesian product of the swept values (the first key varies slowest); with
+    realisations N > 1, N realisations of each (erosion.study.ensemble), labelled _rK."""
     import itertools
+
+    from . import ensemble
 
     keys = list(vary)
     combos = list(itertools.product(*(vary[k] for k in keys))) if keys else [()]
@@ -145,7 +156,17 @@ def build_cases(base: dict, vary: dict, sets: dict | None = None) -> list:
             raise SweepError(f"{what}: {exc}{hint}") from None
         c["name"] = f"{base['name']}_{i:03d}"
         label = f"{i:03d}_" + "_".join(parts) if parts else f"{i:03d}"
-        out.append(StudyCase(i, label, dict(zip(keys, combo)), c))
+        values = dict(zip(keys, combo))
+        if realisations <= 1:
+            ensemble.check_unused(c, "a sweep with one realisation")
+            out.append(StudyCase(i, label, values, c))
+            continue
+        key = ensemble.key_of(values)
+        for k in range(realisations):
+            ck = casemod.apply_sets(c, ensemble.perturbations(c, ensemble.generator(seed, key, k)))
+            ck["name"] = f"{c['name']}_r{k:03d}"
+            nominal = {n: c["impact"][n] for n in ("orientation_deg", "angle_deg", "speed")}
+            out.append(StudyCase(i, f"{label}_r{k:03d}", values, ck, realisation=k, nominal=nominal))
     return out
 
 
@@ -208,35 +229,43 @@ def finished(sc: StudyCase, folder: Path, digest: str | None = None) -> dict | N
 
 def row(sc: StudyCase, s: dict, model: str = "sph") -> dict:
     c = sc.case
-    r = {"case_id": sc.case_id, "label": sc.label if model == "sph" else sc.label + RP_SUFFIX,
+    r = {"case_id": sc.case_id, "realisation": sc.realisation,
+         "label": sc.label if model == "sph" else sc.label + RP_SUFFIX,
          "status": s.get("status", "failed"), "model": model,
          "particle": c["particle"]["shape"], "material": c["particle"]["material"],
          "orientation_deg": c["impact"]["orientation_deg"], "angle_deg": c["impact"]["angle_deg"],
          "speed": c["impact"]["speed"], "spacing_mm": c["target"]["spacing_mm"], "error": s.get("error", "")}
+    if r["status"] == "done":
+        from .ensemble import erosion_ratios
+
+        s = {**s, **erosion_ratios(s, c)}
     for name, _, _ in COLUMNS:
         if name not in r:
             r[name] = s.get(name, float("nan") if name != "mechanism" else "")
     for k in sc.values:
         if k not in ("particle", *ALIASES.values()) and k.replace(".", "_") not in r:
             r[k.replace(".", "_")] = sc.values[k]
+    for k, v in (sc.nominal or {}).items():  # a realisation: its values before the perturbation
+        r["nominal_" + k] = v
     return r
 
 
 # ---------------------------------------------------------------- the table
-def write_table(out: Path, rows: list) -> None:
+def write_table(out: Path, rows: list, name: str = "sweep") -> None:
+    """OUT/NAME.csv and OUT/NAME.h5: a row per run."""
     cols = [c for c, _, _ in COLUMNS] + sorted({k for r in rows for k in r} - {c for c, _, _ in COLUMNS})
-    rows = sorted(rows, key=lambda r: (r["case_id"], r.get("model", "sph") != "sph"))
+    rows = sorted(rows, key=_order)
     buf = _io.StringIO()
     w = csv.writer(buf)
     w.writerow(cols)
     for r in rows:
         w.writerow([_fmt(r.get(c, "")) for c in cols])
-    io.write_text(out / "sweep.csv", buf.getvalue())
+    io.write_text(out / f"{name}.csv", buf.getvalue())
     import h5py
 
     units = {c: u for c, u, _ in COLUMNS}
     about = {c: a for c, _, a in COLUMNS}
-    with io.atomic_path(out / "sweep.h5") as tmp:
+    with io.atomic_path(out / f"{name}.h5") as tmp:
         with h5py.File(tmp, "w") as f:
             g = f.create_group("table")
             g.attrs["rows"] = len(rows)
@@ -250,6 +279,10 @@ def write_table(out: Path, rows: list) -> None:
                 ds = g.create_dataset(c, data=data)
                 ds.attrs["unit"] = units.get(c, "")
                 ds.attrs["about"] = about.get(c, "swept value")
+
+
+def _order(r: dict) -> tuple:
+    return (r["case_id"], r.get("realisation", 0), r.get("model", "sph") != "sph")
 
 
 def _fmt(v):
@@ -329,14 +362,15 @@ def _run_rigid_plastic(cases, out, quiet) -> list:
 
 
 def _run_study(cases, out, workers, threads, scheduler, quiet, figures, stop_after, extra_rows=()):
-    io.write_json(out / "study.json", {"cases": [{"case_id": sc.case_id, "label": sc.label, "values": sc.values,
-                                                  "digest": sc.digest} for sc in cases]})
+    io.write_json(out / "study.json", {"cases": [{"case_id": sc.case_id, "realisation": sc.realisation,
+                                                  "label": sc.label, "values": sc.values, "digest": sc.digest}
+                                                 for sc in cases]})
     prog = StudyProgress(len(cases), quiet)
     rows, todo = {}, []
     for sc in cases:
         s = finished(sc, out / "cases" / sc.label)
         if s is not None:
-            rows[sc.case_id] = row(sc, s)
+            rows[sc.key] = row(sc, s)
             prog.done += 1
             prog.skipped += 1
         else:
@@ -350,7 +384,7 @@ def _run_study(cases, out, workers, threads, scheduler, quiet, figures, stop_aft
         workers = max(1, cores // max(threads, 1))
 
     def collect(sc, s):
-        rows[sc.case_id] = row(sc, s)
+        rows[sc.key] = row(sc, s)
         if s.get("status") == "done":
             prog.done += 1
         else:
@@ -373,11 +407,48 @@ def _run_study(cases, out, workers, threads, scheduler, quiet, figures, stop_aft
             _run_pool(todo, args, collect, workers)
     write_table(out, list(rows.values()) + list(extra_rows))
     table = [rows[k] for k in sorted(rows)]
+    several = any(sc.realisation > 0 for sc in cases)
+    if several:
+        write_ensemble(out, table + list(extra_rows))
     if figures and any(r["status"] == "done" for r in table):
         from ..plots import study as sweep_plots
 
-        sweep_plots.study_figures(out, table)
-    return sorted(table + list(extra_rows), key=lambda r: (r["case_id"], r.get("model", "sph") != "sph"))
+        # the morphology and the other case figures show each case's first realisation
+        sweep_plots.study_figures(out, [r for r in table if r.get("realisation", 0) == 0])
+        if several:
+            from ..plots import ensemble as ensemble_plots
+
+            ensemble_plots.ensemble_figure(out, read_table(out / "ensemble.csv"))
+    return sorted(table + list(extra_rows), key=_order)
+
+
+def write_ensemble(out: Path, rows: list) -> list:
+    """OUT/ensemble.csv: a row per case and model with the statistics of its realisations
+    (erosion.study.ensemble.summarise: means, standard deviations and 95 % intervals,
+    probabilities with Wilson intervals)."""
+    from . import ensemble
+
+    groups: dict = {}
+    for r in rows:
+        groups.setdefault((r["case_id"], r.get("model", "sph")), []).append(r)
+    head = ("case_id", "model", "particle", "material", "spacing_mm")
+    table = []
+    for (cid, model), rs in sorted(groups.items(), key=lambda kv: (kv[0][0], kv[0][1] != "sph")):
+        first = rs[0]
+        rec = {k: first.get(k, "") for k in head}
+        rec["label"] = str(first["label"]).rsplit("_r", 1)[0] if model == "sph" else first["label"]
+        for k in ("orientation_deg", "angle_deg", "speed"):
+            rec[k] = first.get("nominal_" + k, first.get(k, ""))
+        rec.update(ensemble.summarise(rs))
+        table.append(rec)
+    cols = list(dict.fromkeys(k for t in table for k in t))
+    buf = _io.StringIO()
+    w = csv.writer(buf)
+    w.writerow(cols)
+    for t in table:
+        w.writerow([_fmt(t.get(c, "")) for c in cols])
+    io.write_text(out / "ensemble.csv", buf.getvalue())
+    return table
 
 
 def predicted_time(case: dict) -> float:
@@ -550,6 +621,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="Dask scheduler address (tcp://host:8786), or 'local[:N]' for a local Dask cluster")
     p.add_argument("--model", default="sph", choices=("sph", "rigid-plastic", "both"),
                    help="the SPH (default), the rigid-plastic model, or both (two rows per case)")
+    p.add_argument("--realisations", type=int, default=1, metavar="N",
+                   help="run each case N times with its orientation, impact point and speed perturbed by the "
+                        "[ensemble] amplitudes; OUT/ensemble.csv then gives means, 95 %% intervals and "
+                        "probabilities (default 1: the case as given)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the realisations (default 0)")
     p.add_argument("--list", action="store_true", help="print the cases and exit")
     p.add_argument("--dry-run", action="store_true", help="check every case, print the estimate and exit")
     p.add_argument("--max-cases", type=int, default=MAX_CASES, help=f"refuse a larger study (default {MAX_CASES})")
@@ -593,6 +669,16 @@ def _check_stop():
         raise KeyboardInterrupt
 
 
+def check_counts(args, error=SweepError) -> None:
+    """--threads, --workers and --seed of a study's command line (the sweep's, the curve's)."""
+    if args.threads < 1:
+        raise error(f"--threads {args.threads}: must be >= 1")
+    if args.workers is not None and args.workers < 1:
+        raise error(f"--workers {args.workers}: must be >= 1")
+    if args.seed < 0:
+        raise error(f"--seed {args.seed}: must be >= 0")
+
+
 def main(argv=None) -> int:
     import signal
 
@@ -604,12 +690,11 @@ def main(argv=None) -> int:
         signal.signal(signal.SIGTERM, _sigterm)  # SIGTERM stops a study as Ctrl-C does
     args = build_parser().parse_args(_join_negative_values(argv))
     try:
-        if args.threads < 1:
-            raise SweepError(f"--threads {args.threads}: must be >= 1")
-        if args.workers is not None and args.workers < 1:
-            raise SweepError(f"--workers {args.workers}: must be >= 1")
+        check_counts(args)
         if args.max_cases < 1:
             raise SweepError(f"--max-cases {args.max_cases}: must be >= 1")
+        if args.realisations < 1:
+            raise SweepError(f"--realisations {args.realisations}: must be >= 1")
         base = casemod.load(args.case)
         vary = {}
         for name in ("particle", "angle", "speed", "orientation"):
@@ -627,11 +712,11 @@ def main(argv=None) -> int:
         sets = _parse_sets(args.set)
         if args.max_memory_gib is not None:
             sets["limits.memory_gib"] = args.max_memory_gib
-        count = math.prod(len(v) for v in vary.values())
+        count = math.prod(len(v) for v in vary.values()) * args.realisations
         if count > args.max_cases:
             raise SweepError(f"the study has {count:,} cases, more than --max-cases {args.max_cases:,}; "
                              "raise it or sweep fewer values")
-        cases = build_cases(base, vary, sets)
+        cases = build_cases(base, vary, sets, args.realisations, args.seed)
         from ..rigidplastic import model as rigidplastic
 
         for sc in cases[:1]:
@@ -696,20 +781,24 @@ def main(argv=None) -> int:
 
 
 def sweep(case="study", vary: dict | None = None, sets: dict | None = None, out=None, workers: int | None = None,
-          threads: int = 1, figures: bool = True, progress: bool = True):
+          threads: int = 1, figures: bool = True, progress: bool = True, realisations: int = 1, seed: int = 0):
     """Run (or resume) a study: one impact per combination of ``vary``'s values, and
     return its :class:`erosion.results.Study` (``erosion.sweep``, docs/api.md).
 
     ``vary`` maps a case key (``impact.orientation_deg``) or ``particle`` (A, B, C)
     to a list of values; ``sets`` applies to every case, as ``--set`` does.
-    With no ``vary``, the paper's orientation sweep -180..180 step 30."""
+    With no ``vary``, the paper's orientation sweep -180..180 step 30. ``realisations`` N > 1
+    runs each case N times, perturbed (``--realisations``, ``--seed``); the study's
+    ``ensemble`` then holds their statistics."""
     from ..results import Study
 
     base = casemod.load_case(case)
     vary = {ALIASES.get(k, k): list(v) for k, v in (vary or {}).items()}
     if not any(k != "particle" for k in vary):
         vary["impact.orientation_deg"] = parse_values("orientation", "-180:180:30")
-    cases = build_cases(base, vary, casemod.flatten_overrides(sets or {}))
+    if realisations < 1:
+        raise SweepError(f"realisations = {realisations!r}: must be >= 1")
+    cases = build_cases(base, vary, casemod.flatten_overrides(sets or {}), realisations, seed)
     out = Path(out) if out is not None else Path("runs") / f"sweep-{base['name']}"
     run_study(cases, out, workers=workers, threads=threads, quiet=not progress, figures=figures)
     return Study(out)
