@@ -25,6 +25,7 @@ from .callmodule import callable_module  # noqa: F401
 from .case import flatten_overrides as _flatten, load_case  # noqa: F401
 from .results import Frame, Results, Study, _structured, open_results, open_study  # noqa: F401
 from .run import run
+from .study.curve import Curve, curve  # noqa: F401
 from .study.sweep import sweep
 
-__all__ = ["load_case", "run", "open_results", "Results", "Frame", "sweep", "open_study", "Study"]
+__all__ = ["load_case", "run", "open_results", "Results", "Frame", "sweep", "open_study", "Study", "curve", "Curve"]

@@ -104,7 +104,8 @@ def test_production_modules_do_not_import_the_verification_cases():
 
 #: the package's layers, lowest first: a folder (subpackage) or a top-level module
 PY_LAYERS = ("errors", "callmodule", "core", "sets", "io", "geometry", "model", "case", "analysis", "plots",
-             "results", "impact", "rigidplastic", "study", "verify", "run", "sweep", "converge", "remeasure", "api",
+             "results", "impact", "rigidplastic", "study", "verify", "run", "sweep", "converge", "curve", "remeasure",
+             "api",
              "__init__")
 
 
