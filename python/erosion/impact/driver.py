@@ -24,6 +24,8 @@ from ..io import checkpoint, files as io
 from ..geometry import polygon as geometry
 from ..model import materials, solid, stepping
 from ..case import CaseError
+from ..errors import MachineError
+from ..io.faults import machine_error
 from ..model.particle import build_polygon, read_vertices, round_corners  # noqa: F401  (erosion.impact.build_polygon)
 from . import flight
 from .end import ImpactEnd
@@ -227,6 +229,7 @@ class ImpactRun:
         self.interrupt_after_steps = None  # testing: act as if SIGTERM arrived after this step
         self._main = None  # the target's connected body, cached by the stop check (checkpointed)
         self._outline = None  # the particle's outline in pieces, for the stop check
+        self.checkpoint_step = None  # the step of the last checkpoint written or read
         # the animation's frames over the contact (not in results.h5)
         self.anim = animation.ContactFrames(self.out / "anim.partial") if s.case["output"]["gif"] else None
 
@@ -252,6 +255,7 @@ class ImpactRun:
         if self._main is not None:
             arrays["main"] = self._main
         checkpoint.write(self.checkpoint_path, io._jsonable(meta), arrays)
+        self.checkpoint_step = int(st.step)
 
     def load_checkpoint(self) -> None:
         path = self.checkpoint_path
@@ -291,6 +295,15 @@ class ImpactRun:
         self.s.body.state[...] = arrays["body"]
         self.hist, self.wall, self.frames = [hist], meta["wall"], frames
         self._main = arrays["main"] if meta["has_main"] else None
+        self.checkpoint_step = int(st.step)
+
+    def kept(self) -> str:
+        """What a run stopped by a fault of the machine leaves to resume from, in words."""
+        if self.checkpoint_step is not None and self.checkpoint_path.is_file():
+            return (f"the checkpoint of step {self.checkpoint_step} is kept in {self.checkpoint_path}: "
+                    "free space (or fix the folder), then run again with --resume")
+        return (f"no checkpoint had been written yet (every output.checkpoint_s = "
+                f"{self.s.case['output']['checkpoint_s']!r} s): fix the fault and run again")
 
     def _handler(self, signum, frame):
         self._signal = signum
@@ -486,8 +499,14 @@ def run_impact(case: dict, out, quiet: bool = False, resume: bool = False, threa
     if threads is not None:
         core.set_threads(threads)
     s = setup(case)
-    r = ImpactRun(s, out, quiet=quiet).run(resume=resume)
-    return write_results(r)
+    r = ImpactRun(s, out, quiet=quiet)
+    try:
+        r.run(resume=resume)
+        return write_results(r)
+    except MachineError as exc:  # a full disk, a folder gone: what is computed stays resumable
+        raise MachineError(f"{exc}; {r.kept()}") from exc
+    except OSError as exc:  # one that no writer named (a folder made or emptied)
+        raise MachineError(f"{machine_error(exc, exc.filename or r.out)}; {r.kept()}") from exc
 
 
 # ---------------------------------------------------------------- decks for erosion-sph

@@ -26,29 +26,37 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
+from .faults import machine_error
 
 
 @contextmanager
 def atomic_path(path: str | os.PathLike):
     """Yield a temporary path beside ``path``; rename it over ``path`` on success.
 
-    Nothing half-written is ever left under the final name.
+    Nothing half-written is ever left under the final name. An OSError (a full disk,
+    a folder that cannot be written or is gone) becomes a MachineError naming ``path``
+    and the cause (erosion.io.faults); the temporary file is removed.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix="." + path.name + ".", suffix=".tmp" + path.suffix, dir=path.parent)
-    os.close(fd)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix="." + path.name + ".", suffix=".tmp" + path.suffix, dir=path.parent)
+        os.close(fd)
+    except OSError as exc:
+        raise machine_error(exc, path) from exc
     umask = os.umask(0)
     os.umask(umask)
-    os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the file the usual permissions
     try:
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the file the usual permissions
         yield Path(tmp)
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         try:
             os.unlink(tmp)
-        except FileNotFoundError:
+        except OSError:
             pass
+        if isinstance(exc, OSError):
+            raise machine_error(exc, path) from exc
         raise
 
 
@@ -252,7 +260,10 @@ class FrameStore(Sequence):
         return self.dir / f"frame_{k:06d}.npz"
 
     def append(self, step: int, time: float, fields: dict, body_state) -> None:
-        self.dir.mkdir(parents=True, exist_ok=True)
+        try:
+            self.dir.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise machine_error(exc, self.dir) from exc
         k = len(self._meta)
         with atomic_path(self._path(k)) as tmp:
             with open(tmp, "wb") as fh:
@@ -276,7 +287,10 @@ class FrameStore(Sequence):
         self._meta, self._digests = [], []
         if self.dir.is_dir():
             for f in self.dir.glob("frame_*.npz"):
-                f.unlink()
+                try:
+                    f.unlink()
+                except OSError as exc:
+                    raise machine_error(exc, f, "cannot remove") from exc
             try:
                 self.dir.rmdir()
             except OSError:
@@ -302,58 +316,89 @@ def body_states(frames) -> np.ndarray:
 
 
 class ResultsWriter:
-    """Frames and metadata into results.h5, written to a temporary file and renamed on close."""
+    """Frames and metadata into results.h5, written to a temporary file and renamed on close.
+
+    An OSError of HDF5 (a full disk, a folder gone) becomes a MachineError naming
+    results.h5; the file is flushed and read back before it takes its final name, so
+    a results.h5 that exists is whole."""
 
     def __init__(self, path, case_name: str, case_dict: dict):
         import h5py
 
         self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
         self._tmp = self.path.with_name("." + self.path.name + ".partial")
-        self.f = h5py.File(self._tmp, "w")
-        self.f.attrs["erosion_version"] = __version__
-        self.f.attrs["case"] = case_name
-        self.f.attrs["case_json"] = json.dumps(_jsonable(case_dict))
-        import datetime
+        self.f = None
+        try:
+            with self._writing():
+                self.path.parent.mkdir(parents=True, exist_ok=True)
+                self.f = h5py.File(self._tmp, "w")
+                self.f.attrs["erosion_version"] = __version__
+                self.f.attrs["case"] = case_name
+                self.f.attrs["case_json"] = json.dumps(_jsonable(case_dict))
+                import datetime
 
-        self.f.attrs["created"] = datetime.datetime.now(datetime.timezone.utc).isoformat()
-        self.frames = self.f.create_group("frames")
+                self.f.attrs["created"] = datetime.datetime.now(datetime.timezone.utc).isoformat()
+                self.frames = self.f.create_group("frames")
+        except BaseException:
+            self.abort()
+            raise
         self.nframes = 0
         self.frame_meta = []
 
+    @contextmanager
+    def _writing(self):
+        try:
+            yield
+        except OSError as exc:
+            raise machine_error(exc, self.path) from exc
+
     def add_frame(self, step: int, time: float, fields: dict) -> None:
         """fields: name -> array; vectors of shape (dim, n) are stored as (n, 3)."""
-        g = self.frames.create_group(f"{self.nframes:06d}")
-        g.attrs["step"] = int(step)
-        g.attrs["time"] = float(time)
-        meta = {}
-        for name, a in fields.items():
-            a = np.asarray(a)
-            if name in ("x", "v") and a.ndim == 2:
-                a = _pad3(a)
-            g.create_dataset(name, data=a, compression="gzip", compression_opts=1)
-            meta[name] = a.shape
+        with self._writing():
+            g = self.frames.create_group(f"{self.nframes:06d}")
+            g.attrs["step"] = int(step)
+            g.attrs["time"] = float(time)
+            meta = {}
+            for name, a in fields.items():
+                a = np.asarray(a)
+                if name in ("x", "v") and a.ndim == 2:
+                    a = _pad3(a)
+                g.create_dataset(name, data=a, compression="gzip", compression_opts=1)
+                meta[name] = a.shape
         self.frame_meta.append((g.name, step, time, meta))
         self.nframes += 1
 
     def add_group(self, name: str, data: dict, attrs: dict | None = None) -> None:
-        g = self.f.require_group(name)
-        for k, a in data.items():
-            g.create_dataset(k, data=np.asarray(a))
-        for k, a in (attrs or {}).items():
-            g.attrs[k] = a
+        with self._writing():
+            g = self.f.require_group(name)
+            for k, a in data.items():
+                g.create_dataset(k, data=np.asarray(a))
+            for k, a in (attrs or {}).items():
+                g.attrs[k] = a
 
     def close(self) -> None:
-        self.f.close()
-        os.replace(self._tmp, self.path)
+        import h5py
+
+        with self._writing():
+            self.f.flush()  # a failed write of the cache is raised here, not lost in close()
+            self.f.close()
+            with h5py.File(self._tmp, "r") as f:  # read back: the file is whole
+                if len(f["frames"]) != self.nframes:
+                    raise OSError(f"{self._tmp}: {len(f['frames'])} frames read back, {self.nframes} written")
+            os.replace(self._tmp, self.path)
         write_xdmf(self.path.with_suffix(".xdmf"), self.path.name, self.frame_meta)
 
     def abort(self) -> None:
         try:
-            self.f.close()
+            if self.f is not None:
+                self.f.close()
+        except Exception:  # noqa: BLE001 - the file is removed below whatever state it is in
+            pass
         finally:
-            if self._tmp.exists():
-                self._tmp.unlink()
+            try:
+                self._tmp.unlink(missing_ok=True)
+            except OSError:
+                pass
 
 
 def write_xdmf(path, h5name: str, frames) -> None:
