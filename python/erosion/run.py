@@ -16,6 +16,7 @@ import sys
 
 from . import __version__
 from .sets import parse_sets as _parse_sets  # erosion.run._parse_sets: the --set of every command line
+from .sets import set_option
 
 DEFAULT_CASE = "default"
 
@@ -113,6 +114,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="print the estimate of an impact case (nodes, memory, steps, time) and exit without running")
     p.add_argument("--max-memory-gib", type=float, default=None, metavar="GIB",
                    help="memory limit of an impact case (the key limits.memory_gib, default 4)")
+    p.add_argument("--strict", action="store_true",
+                   help="impact cases: refuse to start when the output folder's file system has less free space "
+                        "than the run's estimated output (without it: a warning)")
     p.add_argument("--model", default="sph", choices=("sph", "rigid-plastic"),
                    help="impact cases: the SPH (default) or the rigid-plastic model (docs/rigid-plastic.md)")
     p.add_argument("--quiet", action="store_true", help="no progress output")
@@ -125,7 +129,9 @@ def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     from . import core
     from .verify.book.cases import CASES
-    from .errors import CaseError
+    from .errors import EXIT_MACHINE, CaseError, MachineError
+    from .io.faults import cause
+    from .io.lock import run_lock
     from .verify.book.fluidrun import run_case, write_deck
 
     if args.list:
@@ -138,17 +144,21 @@ def main(argv=None) -> int:
             print(f"  {name:20s} {doc}")
         return 0
     name = args.case or DEFAULT_CASE
+    lock = None
     try:
         if args.threads is not None and args.threads < 1:
             raise CaseError(f"--threads {args.threads}: must be >= 1")
         overrides = _parse_sets(args.set)
         if args.max_memory_gib is not None:
-            overrides["limits.memory_gib"] = args.max_memory_gib
+            set_option(overrides, "limits.memory_gib", args.max_memory_gib, "--max-memory-gib")
         out = args.out or os.path.join("runs", name)
-        from .impact.guards import check_output_dir
+        from .impact.guards import check_free_space, check_output_dir
 
-        if not args.dry_run:  # before any work: the folders can be made and written
+        if not args.dry_run:  # before any work: the folders can be made and written, and no one else writes there
             check_output_dir(args.deck, "--deck") if args.deck else check_output_dir(args.out or args.post or out)
+            target = args.deck or args.out or args.post or out
+            if target != args.post or os.path.isdir(target):  # (--post refuses a deck folder that is not there)
+                lock = run_lock(target).acquire()
         if args.post:
             if args.model != "sph":
                 raise CaseError(f"--post reads an erosion-sph deck: not with --model {args.model}")
@@ -167,7 +177,7 @@ def main(argv=None) -> int:
             if args.model == "rigid-plastic":
                 bad = [f for f, v in (("--max-steps", args.max_steps), ("--deck", args.deck), ("--resume", args.resume),
                                       ("--threads", args.threads), ("--dry-run", args.dry_run),
-                                      ("--max-memory-gib", args.max_memory_gib)) if v]
+                                      ("--max-memory-gib", args.max_memory_gib), ("--strict", args.strict)) if v]
                 if bad:
                     raise CaseError(f"{', '.join(bad)}: not used by the rigid-plastic model")
                 c = casemod.apply_sets(c, overrides)
@@ -176,7 +186,7 @@ def main(argv=None) -> int:
                 rigidplastic.print_summary(summary, out)
                 return 0
             if args.max_steps is not None:
-                overrides["numerics.max_steps"] = int(args.max_steps)
+                set_option(overrides, "numerics.max_steps", int(args.max_steps), "--max-steps")
             c = casemod.apply_sets(c, overrides)
             rigidplastic.check_keys(c, args.model, overrides)
             if args.no_figures:
@@ -190,6 +200,9 @@ def main(argv=None) -> int:
                 path = write_impact_deck(c, args.deck)
                 print(f"wrote {path}; run it with: erosion-sph {path}; then: python -m erosion.run --post {args.deck}")
                 return 0
+            from .impact.guards import check_case
+
+            check_free_space(out, check_case(c, args.threads or core.threads())["disk_bytes"], args.strict)
             try:
                 summary = run_impact(c, out, quiet=args.quiet, resume=args.resume, threads=args.threads)
             except Interrupted as exc:
@@ -197,8 +210,8 @@ def main(argv=None) -> int:
                 return 130
             _print_impact(summary, out)
             return 0
-        if args.dry_run or args.max_memory_gib is not None:
-            raise CaseError(f"--dry-run and --max-memory-gib are options of the impact cases, not of {name!r}")
+        if args.dry_run or args.max_memory_gib is not None or args.strict:
+            raise CaseError(f"--dry-run, --max-memory-gib and --strict are options of the impact cases, not of {name!r}")
         if args.model != "sph":
             raise CaseError(f"--model {args.model}: for impact cases only, not {name!r}")
         if name in VERIFICATION:
@@ -207,7 +220,7 @@ def main(argv=None) -> int:
             if args.threads is not None:
                 core.set_threads(args.threads)
             if args.max_steps is not None:
-                overrides["max_steps"] = int(args.max_steps)
+                set_option(overrides, "max_steps", int(args.max_steps), "--max-steps")
             summary = run_verification(name, out, overrides, quiet=args.quiet, figures=not args.no_figures)
             _print_summary(summary, out)
             return 0
@@ -225,9 +238,18 @@ def main(argv=None) -> int:
     except core.CoreError as exc:
         print(f"error from the SPH core: {exc}", file=sys.stderr)
         return 3
+    except MachineError as exc:  # a full disk, a folder gone or not writable, another writer
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_MACHINE
+    except OSError as exc:  # one that no writer named: still the machine's, still no traceback
+        print(f"error: {exc.filename or 'a file'}: {cause(exc, exc.filename or '.')}", file=sys.stderr)
+        return EXIT_MACHINE
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    finally:
+        if lock is not None:
+            lock.release()
     print(f"{summary['case']}: {summary['n_particles']} particles, {summary['n_steps']} steps, "
           f"t_end = {summary['t_end']:.4g} s, wall {summary['wall_time_s']:.2f} s on {summary['threads']} thread(s)")
     if "mean_abs_error_vs_exact" in summary:
@@ -256,7 +278,10 @@ def run(case="default", out=None, threads: int | None = None, progress: bool = T
     if not figures:
         c["output"]["gif"] = None
     out = Path(out) if out is not None else Path("runs") / c["name"]
-    run_impact(c, out, quiet=not progress, resume=resume, threads=threads)
+    from .io.lock import run_lock
+
+    with run_lock(out):  # one writer per folder, as python -m erosion.run
+        run_impact(c, out, quiet=not progress, resume=resume, threads=threads)
     return Results(out)
 
 

@@ -30,3 +30,12 @@ def parse_sets(items) -> dict:
         k, v = item.split("=", 1)
         out[k.strip()] = parse_value(v)
     return out
+
+
+def set_option(overrides: dict, key: str, value, option: str) -> None:
+    """Put the value of a command-line option (``--max-steps``) under its case key
+    (``numerics.max_steps``); the key given with ``--set`` as well is an error that
+    names both, whatever the two values."""
+    if key in overrides:
+        raise CaseError(f"{option} {value} and --set {key}={overrides[key]!r} both set {key}: give only one of them")
+    overrides[key] = value

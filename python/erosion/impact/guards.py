@@ -150,7 +150,8 @@ def check_case(c: dict, threads: int = 1) -> dict:
     nv = p["n_sides"] if p["shape"] == "regular_polygon" else 0
     if e_mem + float(nv) ** 2 * BYTES_PER_BODY_PAIR > c["limits"]["memory_gib"] * 2**30:
         e = {"memory_bytes": e_mem + float(nv) ** 2 * BYTES_PER_BODY_PAIR}
-        _refuse_memory(c, e, f"{nx * ny:,} nodes" + (f", {nv:,} vertices" if nv else ""))
+        _refuse_memory(c, e, f"{nx * ny:,} nodes" + (f", {nv:,} vertices" if nv else ""),
+                       {"nodes": float(nx) * float(ny) * BYTES_PER_NODE, "body": float(nv) ** 2 * BYTES_PER_BODY_PAIR})
     e = estimate(c, threads)
     size = e["particle_size_m"]
     if size > length:
@@ -173,14 +174,126 @@ def check_case(c: dict, threads: int = 1) -> dict:
                         f"{length / 2 / MM:.3f} mm)")
     if e["memory_bytes"] > e["memory_limit_bytes"]:
         _refuse_memory(c, e, f"{e['nodes']:,.0f} nodes, {e['boundary_points']:,.0f} boundary points on "
-                             f"{e['vertices']:,} vertices")
+                             f"{e['vertices']:,} vertices",
+                       {"nodes": e["nodes"] * BYTES_PER_NODE,
+                        "body": e["boundary_points"] * (e["vertices"] * BYTES_PER_BODY_PAIR + 100)})
     return e
 
 
-def _refuse_memory(c, e, what):
+def _memory(c: dict) -> float:
+    """The estimate's memory [bytes] of a case, from its numbers alone (for :func:`_fit`)."""
+    t, p = c["target"], c["particle"]
+    nx, ny = _lattice(c)
+    nv, perimeter, _, _ = _particle(c)
+    points = perimeter / ((p["boundary_spacing_mm"] or t["spacing_mm"]) * MM) + nv
+    return BYTES_BASE + float(nx) * float(ny) * BYTES_PER_NODE + points * (nv * BYTES_PER_BODY_PAIR + 100)
+
+
+#: the keys that make a case large: (table, key, part of the estimate, True where a larger value needs more)
+_SIZE_KEYS = (("target", "spacing_mm", "nodes", False), ("target", "length_mm", "nodes", True),
+              ("target", "depth_mm", "nodes", True), ("particle", "boundary_spacing_mm", "body", False),
+              ("particle", "n_sides", "body", True))
+
+
+def _fit(c: dict, table: str, key: str, grows: bool, limit: float):
+    """The value of table.key nearest to the case's that fits the memory limit, everything
+    else as it is (None where no value does)."""
+    import copy
+
+    v0 = c[table][key] or (c["target"]["spacing_mm"] if key == "boundary_spacing_mm" else 0)
+    trial = copy.deepcopy(c)
+
+    def fits(v):
+        trial[table][key] = v
+        try:
+            return _memory(trial) <= limit
+        except (ValueError, ZeroDivisionError, OverflowError):
+            return False
+    if key == "n_sides":
+        lo, hi = 3, int(v0)
+        if not fits(lo):
+            return None
+        while hi - lo > 1:  # the largest count that fits
+            mid = (lo + hi) // 2
+            lo, hi = (mid, hi) if fits(mid) else (lo, mid)
+        return lo
+    if grows:  # the largest value that fits, down from v0
+        lo, hi = v0 * 1e-30, v0
+    else:  # the smallest value that fits, up from v0
+        lo, hi = v0, v0 * 1e30
+    if not fits(lo if grows else hi):
+        return None
+    for _ in range(200):  # bisection in the logarithm
+        mid = math.sqrt(lo * hi)
+        if fits(mid) == grows:
+            lo = mid
+        else:
+            hi = mid
+        if hi / lo < 1 + 1e-4:
+            break
+    return lo if grows else hi
+
+
+def _driver(c: dict, parts: dict) -> str:
+    """Which key makes the case large, and what value of it would fit the limit."""
+    from ..case import defaults
+
+    d0 = defaults()
+    t, p = c["target"], c["particle"]
+    part = max(parts, key=parts.get)
+    ratios = {}
+    for table, key, where, grows in _SIZE_KEYS:
+        if where != part or (key == "n_sides" and p["shape"] != "regular_polygon"):
+            continue
+        v, v0 = c[table][key], d0[table][key]
+        if key == "boundary_spacing_mm":
+            if not v:
+                continue  # unset: the target's spacing, named with it
+            v0 = v0 or d0["target"]["spacing_mm"]
+        if v and v0:
+            ratios[(table, key, grows)] = v / v0 if grows else v0 / v
+    if part == "body" and not ratios and p["shape"] == "polygon":
+        return (f"the particle's boundary points drive it: {parts['body'] / 2**30:.3g} GiB for its vertices "
+                f"(particle.vertices_mm or particle.vertices_file); give fewer vertices")
+    if not ratios:
+        ratios[("target", "spacing_mm", False)] = 1.0
+    table, key, grows = max(ratios, key=ratios.get)
+    fit = _fit(c, table, key, grows, c["limits"]["memory_gib"] * 2**30)
+    n = parts["nodes"] / BYTES_PER_NODE
+    what = {"nodes": f"{n:,.0f} target nodes" if n < 1e15 else f"{n:.3g} target nodes",
+            "body": f"{parts['body'] / 2**30:.3g} GiB for the particle's boundary points"}[part]
+    head = f"{table}.{key} = {c[table][key]!r} drives it ({what})"
+    if fit is None:
+        return head + f"; no value of {table}.{key} alone fits the limit"
+    fit_s = f"{fit:,}" if isinstance(fit, int) else f"{fit:.3g}"
+    return head + f"; with everything else as it is, {table}.{key} {'<=' if grows else '>='} {fit_s} fits the limit"
+
+
+def _refuse_memory(c, e, what, parts):
     raise CaseError(f"the case needs about {e['memory_bytes'] / 2**30:.3g} GiB ({what}), more than the limit "
-                    f"limits.memory_gib = {c['limits']['memory_gib']!r} GiB; raise it (--set limits.memory_gib=N "
-                    "or --max-memory-gib N) or coarsen the case")
+                    f"limits.memory_gib = {c['limits']['memory_gib']!r} GiB; {_driver(c, parts)}; raise the limit "
+                    "(--set limits.memory_gib=N or --max-memory-gib N) or coarsen the case")
+
+
+def check_free_space(out, need_bytes: float, strict: bool = False) -> None:
+    """The output folder's file system against the run's estimated output (the estimate's
+    disk_bytes: frames x nodes): a warning on stderr where it has less free space, a
+    MachineError with ``strict``."""
+    import sys
+
+    from ..errors import MachineError
+    from ..io.faults import existing_parent, free_bytes, size_words
+
+    free = free_bytes(out)
+    if free is None or need_bytes <= free:
+        return
+    msg = (f"{out}: the run's output needs about {size_words(need_bytes)} (output.frames frames of every node), "
+           f"and {existing_parent(out)} has {size_words(free)} free")
+    if strict:
+        raise MachineError(msg + "; free space, write elsewhere (--out) or store fewer frames (output.frames), "
+                                 "or leave out --strict to start anyway")
+    print(f"warning: {msg}; the run stops when the disk is full, and its last checkpoint is kept "
+          "(free space, then run again with --resume)", file=sys.stderr)
 
 
 def check_output_dir(path, what: str = "--out") -> None:
