@@ -34,7 +34,11 @@ import numpy as np
 
 from .. import case as casemod
 from ..io import files as io
+from ..errors import EXIT_MACHINE, MachineError
+from ..io.faults import machine_error
+from ..io.lock import FolderLock
 from ..sets import parse_sets as _parse_sets  # the --set KEY=VALUE of python -m erosion.run
+from ..sets import set_option
 from ..io.studytable import COLUMNS, read_table  # noqa: F401  (erosion.sweep.COLUMNS, .read_table)
 
 PARTICLES = {"A": ("particle_A", "quartz"), "B": ("particle_B", "sic"), "C": ("particle_C", "alumina")}
@@ -401,69 +405,118 @@ def longest_first(todo: list) -> list:
     return [sc for _, _, sc in sorted(zip((-p for p in pred), range(len(todo)), todo), key=lambda t: (t[0], t[1]))]
 
 
+#: a case whose worker dies (killed, out of memory, a lost Dask worker) is run this many times
+#: more before its row says failed (docs/sweep.md)
+RETRIES = 1
+
+
 def _run_pool(todo, args, collect, workers):
+    """The cases in spawned worker processes, at most ``workers`` at a time.
+
+    A worker that dies breaks a concurrent.futures pool, and every case in flight in it
+    has then lost its process: each of them is run again (RETRIES times), alone in a pool
+    of its own, so that a case that kills its own worker is told from those that only
+    shared the pool; the cases not yet started go on in a new pool. A case whose worker
+    dies again is a failed row that names the exit (its signal or status)."""
+    items, lost = list(zip(todo, args)), []
+    while items:  # a new pool after each break
+        items, broken = _pool_round(items, collect, workers, alone=False)
+        lost += broken
+    for attempt in range(RETRIES):
+        for sc, _, why in lost:
+            print(f"sweep: {sc.label}: its worker process {why}; it runs again in a process of its own",
+                  file=sys.stderr)
+        items, lost = [(sc, a) for sc, a, _ in lost], []
+        while items:
+            items, broken = _pool_round(items, collect, workers, alone=True)
+            lost += broken
+    for sc, _, why in lost:
+        collect(sc, {"status": "failed", "error": f"worker lost {RETRIES + 1} times: its process {why} (killed, "
+                                                  "or out of memory); run the same command again to retry it"})
+
+
+def _pool_round(items, collect, workers, alone):
+    """Run (case, args) items in spawned processes, at most ``workers`` at a time: in one
+    shared pool, or (alone) each in a pool of one process. Returns the items not started
+    (the shared pool broke) and the (case, args, how its process ended) of the cases lost."""
     import concurrent.futures as cf
     import multiprocessing as mp
+    from concurrent.futures.process import BrokenProcessPool
 
-    # spawn: a forked child of a process that already ran OpenMP may hang
-    ex = cf.ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"))
-    futs = {ex.submit(run_one, *a): sc for sc, a in zip(todo, args)}
+    def new_pool(n):  # spawn: a forked child of a process that already ran OpenMP may hang
+        return cf.ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn"))
+
+    shared = None if alone else new_pool(workers)
+    flight, pools, lost, broken = {}, ([] if alone else [shared]), [], False
     try:
-        for f in cf.as_completed(futs):
-            sc = futs[f]
-            try:
-                s = f.result()
-            except Exception as exc:  # the worker process died
-                s = {"status": "failed", "error": f"worker: {type(exc).__name__}: {exc}"}
-            collect(sc, s)
-    except KeyboardInterrupt:
-        # Ctrl-C / SIGTERM: drop the queued cases; the running ones get SIGTERM, write
-        # their checkpoint and stop (the next run resumes them from it)
-        for f in futs:
-            f.cancel()
-        for p in list(getattr(ex, "_processes", {}).values()):
-            if p.is_alive():
-                p.terminate()
-        ex.shutdown(wait=True, cancel_futures=True)
+        while flight or (items and not broken):
+            while items and not broken and len(flight) < workers:
+                sc, a = items.pop(0)
+                ex = shared or new_pool(1)
+                if alone:
+                    pools.append(ex)
+                try:
+                    f = ex.submit(run_one, *a)
+                except BrokenProcessPool:  # broke before one of its futures said so
+                    items.insert(0, (sc, a))
+                    broken = True
+                    break
+                flight[f] = (sc, a, ex, list((getattr(ex, "_processes", None) or {}).values()))
+            if not flight:
+                break
+            done, _ = cf.wait(flight, return_when=cf.FIRST_COMPLETED)
+            for f in done:
+                sc, a, ex, procs = flight.pop(f)
+                try:
+                    s = f.result()
+                except BrokenProcessPool:  # the process died: the case is lost, not failed
+                    broken = not alone
+                    lost.append((sc, a, _process_end(procs)))
+                    continue
+                except Exception as exc:  # noqa: BLE001 - a case's failure is data
+                    s = {"status": "failed", "error": f"worker: {type(exc).__name__}: {exc}"}
+                finally:
+                    if alone:
+                        ex.shutdown(wait=False)
+                collect(sc, s)
+    except BaseException:
+        # Ctrl-C / SIGTERM (or the study's own table cannot be written): drop the queued cases;
+        # the running ones get SIGTERM, write their checkpoint and stop (the next run resumes them)
+        for ex in pools:
+            for p in list((getattr(ex, "_processes", None) or {}).values()):
+                if p.is_alive():
+                    p.terminate()
+            ex.shutdown(wait=True, cancel_futures=True)
         raise
-    ex.shutdown(wait=True)
+    for ex in pools:
+        ex.shutdown(wait=True)
+    return items, lost
 
 
-class _StudyLock:
-    """OUT/.sweep.lock: one study process per folder at a time."""
+def _process_end(procs) -> str:
+    """How the worker processes of a broken pool ended, in words."""
+    import signal as _signal
 
-    def __init__(self, out: Path):
-        self.path = out / ".sweep.lock"
-
-    def __enter__(self):
-        try:
-            fd = os.open(self.path, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
-        except FileExistsError:
-            try:
-                pid = int(self.path.read_text().strip() or 0)
-            except (OSError, ValueError):
-                pid = 0
-            if pid and _alive(pid):
-                raise SweepError(f"{self.path.parent}: another sweep (pid {pid}) is running in this folder") from None
-            self.path.unlink(missing_ok=True)  # left by a process that is gone
-            fd = os.open(self.path, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
-        with os.fdopen(fd, "w") as fh:
-            fh.write(str(os.getpid()))
-        return self
-
-    def __exit__(self, *exc):
-        self.path.unlink(missing_ok=True)
-        return False
-
-
-def _alive(pid: int) -> bool:
+    codes = []
+    for p in procs:
+        p.join(timeout=5)
+        if p.exitcode:
+            codes.append(p.exitcode)
+    # the pool ends its other workers with SIGTERM: the one that died first ended otherwise
+    codes.sort(key=lambda c: c == -_signal.SIGTERM)
+    if not codes:
+        return "died"
+    if codes[0] > 0:
+        return f"ended with exit status {codes[0]}"
     try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
+        return f"was killed by signal {-codes[0]} ({_signal.Signals(-codes[0]).name})"
+    except ValueError:
+        return f"was killed by signal {-codes[0]}"
+
+
+def _StudyLock(out: Path) -> FolderLock:
+    """OUT/.sweep.lock: one study process per folder at a time (erosion.io.lock)."""
+    return FolderLock(out / ".sweep.lock", "sweep")
 
 
 def check_scheduler(address: str) -> None:
@@ -504,8 +557,14 @@ def _run_dask(scheduler, todo, args, collect, workers, threads):
         raise SweepError("--scheduler needs dask[distributed]: pip install 'erosion[sweep]'") from None
     cluster = None
     if scheduler == "local" or scheduler.startswith("local:"):
+        import dask
+
         n = int(scheduler.split(":", 1)[1]) if ":" in scheduler else workers
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
+        # a task whose worker dies is run RETRIES times more, then fails (KilledWorker); one task
+        # at a time on each worker, so that a worker's death counts against the case it ran only
+        with dask.config.set({"distributed.scheduler.allowed-failures": RETRIES,
+                              "distributed.scheduler.worker-saturation": 1.0}):
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
         client = Client(cluster)
     else:
         try:
@@ -520,7 +579,10 @@ def _run_dask(scheduler, todo, args, collect, workers, threads):
             try:
                 s = f.result()
             except Exception as exc:
-                s = {"status": "failed", "error": f"dask: {type(exc).__name__}: {exc}"}
+                lost = type(exc).__name__ == "KilledWorker"  # every worker that ran it died
+                s = {"status": "failed", "error": ("dask: worker lost: its process died (killed, or out of memory) "
+                                                   "each time the case ran; run the same command again to retry "
+                                                   "it. " if lost else "dask: ") + f"{type(exc).__name__}: {exc}"}
             collect(sc, s)
     finally:
         client.close()
@@ -626,7 +688,7 @@ def main(argv=None) -> int:
             vary["impact.orientation_deg"] = parse_values("orientation", "-180:180:30")
         sets = _parse_sets(args.set)
         if args.max_memory_gib is not None:
-            sets["limits.memory_gib"] = args.max_memory_gib
+            set_option(sets, "limits.memory_gib", args.max_memory_gib, "--max-memory-gib")
         count = math.prod(len(v) for v in vary.values())
         if count > args.max_cases:
             raise SweepError(f"the study has {count:,} cases, more than --max-cases {args.max_cases:,}; "
@@ -680,6 +742,12 @@ def main(argv=None) -> int:
     except (SweepError, casemod.CaseError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except MachineError as exc:  # a full disk, a folder gone, another sweep in the folder
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_MACHINE
+    except OSError as exc:  # one that no writer named (a folder made): still the machine's
+        print(f"error: {machine_error(exc, exc.filename or args.out or '.')}", file=sys.stderr)
+        return EXIT_MACHINE
     except KeyboardInterrupt:
         print("interrupted: finished cases are kept; run the same command again to resume", file=sys.stderr)
         return 130
