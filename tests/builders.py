@@ -25,3 +25,42 @@ def tiny_case(**sets):
     for k, v in {**base, **sets}.items():
         c = case.apply_set(c, k, v)
     return c
+
+
+def assert_same_results(a, b):
+    """results.h5 of two impact run folders hold the same frames and body history, bit for bit."""
+    import h5py
+    import numpy as np
+
+    with h5py.File(a / "results.h5") as fa, h5py.File(b / "results.h5") as fb:
+        assert list(fa["frames"]) == list(fb["frames"])
+        for g in fa["frames"]:
+            for k in fa["frames"][g]:
+                np.testing.assert_array_equal(fa["frames"][g][k][()], fb["frames"][g][k][()], err_msg=f"{g}/{k}")
+        for k in fa["body"]:
+            np.testing.assert_array_equal(fa["body"][k][()], fb["body"][k][()], err_msg=k)
+
+
+def run_or_die(case, folder, threads, digest, model="sph"):
+    """erosion.study.sweep.run_one in a worker process, except that a case folder holding a
+    file ``die`` with a count n > 0 has its worker killed (SIGKILL) just after the case's
+    first checkpoint; each start takes one off the count."""
+    import os
+    import signal
+    from pathlib import Path
+
+    from erosion.impact import driver
+    from erosion.study import sweep
+
+    marker = Path(folder) / "die"
+    n = int(marker.read_text()) if marker.is_file() else 0
+    if n > 0:
+        marker.write_text(str(n - 1))
+        save = driver.ImpactRun.save_checkpoint
+
+        def save_and_die(self):
+            save(self)
+            os.kill(os.getpid(), signal.SIGKILL)
+
+        driver.ImpactRun.save_checkpoint = save_and_die
+    return sweep.run_one(case, folder, threads, digest, model)

@@ -22,7 +22,7 @@ from erosion.io import checkpoint
 from erosion.impact import driver as impact
 from erosion import run as runmod
 
-from builders import tiny_case
+from builders import assert_same_results, tiny_case
 
 RESULTS = ("results.h5", "results.xdmf", "summary.json", "crater_profile.png", "study.json", "sweep.csv",
            "deck.nml", "target.dat")
@@ -192,8 +192,6 @@ def _toml(c):
 
 def test_resume_after_sigkill_from_a_periodic_checkpoint_is_bitwise(tmp_path):
     """Kill -9 a run that writes a checkpoint every chunk; --resume gives the uninterrupted results."""
-    import h5py
-
     # 6000 steps take over a second even on a quiet machine: the kill, 0.1 s after the first
     # checkpoint, lands in the middle of the run (1500 steps ended before a 0.5 s wait there)
     c = tiny_case(**{"numerics.t_end": 1.0, "numerics.max_steps": 6000, "output.frames": 6,
@@ -216,13 +214,7 @@ def test_resume_after_sigkill_from_a_periodic_checkpoint_is_bitwise(tmp_path):
     assert 0 < step < 6000
     r = subprocess.run([*cmd, "--out", str(tmp_path / "cut"), "--resume"], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
-    with h5py.File(tmp_path / "full" / "results.h5") as a, h5py.File(tmp_path / "cut" / "results.h5") as b:
-        assert list(a["frames"]) == list(b["frames"])
-        for g in a["frames"]:
-            for k in a["frames"][g]:
-                np.testing.assert_array_equal(a["frames"][g][k][()], b["frames"][g][k][()], err_msg=f"{g}/{k}")
-        for k in a["body"]:
-            np.testing.assert_array_equal(a["body"][k][()], b["body"][k][()], err_msg=k)
+    assert_same_results(tmp_path / "full", tmp_path / "cut")
     print(f"killed at step {int(step)} of 6000, resumed bitwise")
 
 
@@ -325,19 +317,28 @@ def test_post_of_an_intact_deck_runs(deck_run, tmp_path, capsys):
 
 
 # ---------------------------------------------------------------- resources
-@pytest.mark.parametrize("sets, fragment", [
-    (["target.spacing_mm=1e-9"], "nodes), more than the limit limits.memory_gib = 4.0 GiB"),
-    (["target.length_mm=1e9"], "500,000,000,000 nodes"),
-    (["particle.boundary_spacing_mm=1e-9"], "boundary points on 4 vertices"),
-    (["particle.shape=regular_polygon", "particle.n_sides=100000"], "100,000 vertices"),
+@pytest.mark.parametrize("sets, fragment, cause", [
+    (["target.spacing_mm=1e-9"], "nodes), more than the limit limits.memory_gib = 4.0 GiB",
+     "target.spacing_mm = 1e-09 drives it (8e+19 target nodes); with everything else as it is, "
+     "target.spacing_mm >= 0.00513 fits the limit"),
+    (["target.length_mm=1e9"], "500,000,000,000 nodes", "target.length_mm = 1000000000.0 drives it "
+     "(500,000,000,000 target nodes); with everything else as it is, target.length_mm <= 6.08e+03 fits"),
+    (["particle.boundary_spacing_mm=1e-9"], "boundary points on 4 vertices",
+     "particle.boundary_spacing_mm = 1e-09 drives it (3.99e+03 GiB for the particle's boundary points); "
+     "with everything else as it is, particle.boundary_spacing_mm >= 1.01e-06 fits"),
+    (["particle.shape=regular_polygon", "particle.n_sides=100000"], "100,000 vertices",
+     "particle.n_sides = 100000 drives it (224 GiB for the particle's boundary points); with everything else "
+     "as it is, particle.n_sides <= 13,264 fits the limit"),
+    (["target.depth_mm=1e7"], "16,000,000,000 nodes", "target.depth_mm = 10000000.0 drives it"),
 ])
-def test_memory_guard_refuses_before_allocating(tmp_path, capsys, sets, fragment):
+def test_memory_guard_refuses_before_allocating(tmp_path, capsys, sets, fragment, cause):
     import resource
 
     before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     argv = ["default", "--out", str(tmp_path / "o"), "--quiet"] + [a for s in sets for a in ("--set", s)]
     err = refused(capsys, argv, fragment, out=tmp_path / "o")
-    assert "GiB" in err and "raise it" in err
+    assert cause in err
+    assert "GiB" in err and "raise the limit" in err
     assert resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before < 200_000  # KiB: nothing large allocated
 
 

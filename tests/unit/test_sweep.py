@@ -8,6 +8,7 @@ import pytest
 
 from erosion import case
 from erosion.analysis import measures as analysis
+from erosion.errors import FolderBusy
 from erosion.study import sweep
 
 
@@ -204,7 +205,7 @@ def test_a_second_sweep_in_the_same_folder_is_refused(tmp_path):
     (tmp_path / "cases").mkdir()
     (tmp_path / ".sweep.lock").write_text(str(os.getpid()))  # a live process holds it
     cases = sweep.build_cases(tiny_base(), {"impact.orientation_deg": [0]})
-    with pytest.raises(sweep.SweepError, match="another sweep"):
+    with pytest.raises(FolderBusy, match=rf"another sweep \(pid {os.getpid()} on host "):
         sweep.run_study(cases, tmp_path, workers=1, quiet=True, figures=False)
     (tmp_path / ".sweep.lock").write_text("999999999")  # stale: its process is gone
     assert sweep.run_study(cases, tmp_path, workers=1, quiet=True, figures=False)[0]["status"] == "done"
