@@ -209,3 +209,18 @@ def test_the_erosion_ratio_of_one_run():
     assert math.isnan(e["erosion_ratio_removed"])  # no failure model: no removed measure
     e = ensemble.erosion_ratios(s, case.apply_set(c, "target.damage", "johnson-cook"))
     assert e["erosion_ratio_removed"] == pytest.approx(1e-10 / 2e-8, rel=1e-14)
+
+
+def test_the_documented_curve_session_runs(tmp_path, monkeypatch):
+    """docs/curve.md's Python block, as written (rigid-plastic, seconds)."""
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[2] / "docs" / "curve.md").read_text()
+    blocks = re.findall(r"^```python\n(.*?)^```", text, flags=re.S | re.M)
+    assert blocks
+    monkeypatch.chdir(tmp_path)
+    ns: dict = {}
+    exec(compile("\n".join(blocks), "docs/curve.md", "exec"), ns)
+    assert (tmp_path / "runs" / "c-rp" / "curve.csv").is_file()
+    assert ns["c"].select("B", "rigid-plastic")[0]["n"] == 200

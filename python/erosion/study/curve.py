@@ -39,6 +39,8 @@ from pathlib import Path
 import numpy as np
 
 from .. import case as casemod
+from ..errors import EXIT_MACHINE, MachineError
+from ..io.faults import machine_error
 from ..io import files as io
 from ..sets import parse_sets
 from . import ensemble, stats
@@ -333,6 +335,10 @@ def main(argv=None) -> int:
     except (CurveError, sweepmod.SweepError, casemod.CaseError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except (MachineError, OSError) as exc:  # a full disk, a folder gone, another writer in the folder
+        err = exc if isinstance(exc, MachineError) else machine_error(exc, exc.filename or args.out or ".")
+        print(f"error: {err}", file=sys.stderr)
+        return EXIT_MACHINE
     except KeyboardInterrupt:
         print("interrupted: finished runs are kept; run the same command again to resume", file=sys.stderr)
         return 130
