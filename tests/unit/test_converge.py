@@ -264,6 +264,7 @@ def test_converge_runs_the_levels_writes_the_report_and_keeps_finished_levels(tm
     (["--jobs", "0"], "--jobs"),
     (["--perturb", "-1"], "--perturb"),
     (["--set", "target.nope=1"], "nope"),
+    (["--set", "ensemble.x_spacings=1"], "ensemble.x_spacings = 1.0 is read only where realisations are drawn"),
 ])
 def test_converge_errors(tmp_path, capsys, extra, msg):
     assert converge.main(TINY + extra + ["--out", str(tmp_path / "c")]) == 2

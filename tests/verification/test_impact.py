@@ -193,13 +193,19 @@ def test_vertex_impacts_are_told_apart_by_the_striking_corner():
 
 
 @pytest.mark.slow
-def test_default_case_rotates_backward_with_two_impacts(tmp_path):
-    """The paper's validation case (section 3, Fig. 6): backward rotation, a
-    primary and a secondary crater made by two corners. About 80 s."""
+def test_default_case_strikes_with_its_tip_then_its_rear_corner(tmp_path):
+    """The paper's validation case (section 3, Fig. 6): a primary and a secondary crater made
+    by two corners, the tip first. About 80 s.
+
+    What holds in all of its eight realisations at 0.1 mm (python -m erosion.sweep default
+    --orientation 50 --realisations 8, README.md): the tip strikes first and the rear corner
+    second, and the particle loses 0.875 to 0.983 of its energy. Its sense of rotation does
+    not hold: 7 of 8 realisations turn backward (P = 0.88, Wilson interval 0.53 to 0.98),
+    and this run, the case as given, turns forward; so this test asserts none."""
     c = case.apply_set(case.load("default"), "output.gif", False)
     s, r, h = run(c, tmp_path)
     res = analysis.impact_summary(s, r.frames, h)
-    assert res["rebound_omega"] > 0
+    assert 0.85 < res["energy_loss"] < 1.0
     assert res["contact_episodes"] >= 2
     first, second = res["impacts"][:2]
     assert first["vertices"] == [s.descriptors.vertex]

@@ -529,6 +529,9 @@ def main(argv=None) -> int:
         base = casemod.load(args.case)
         for k, v in sets.items():
             base = casemod.apply_set(base, k, v)
+        from .ensemble import check_unused
+
+        check_unused(base, "the refinement study; its --perturb copies change the speed by round-off")
         spacings = spacings_of(base["target"]["spacing_mm"], args.levels, args.spacings)
         cases = level_cases(base, spacings)
         from ..impact.driver import setup
