@@ -212,3 +212,18 @@ def test_a_second_sweep_in_the_same_folder_is_refused(tmp_path):
         sweep.run_study(cases, tmp_path, workers=1, quiet=True, figures=False)
     (tmp_path / ".sweep.lock").write_text("999999999")  # stale: its process is gone
     assert sweep.run_study(cases, tmp_path, workers=1, quiet=True, figures=False)[0]["status"] == "done"
+
+
+def test_a_checkpoint_left_for_another_case_of_the_label_is_dropped(tmp_path):
+    """A study made again with other values (another --orientations of a curve, say) reuses
+    labels: a checkpoint of the label's earlier case is not resumed, the case starts afresh."""
+    sc = sweep.build_cases(tiny_base(), {"impact.orientation_deg": [30]})[0]
+    folder = tmp_path / "cases" / sc.label
+    (folder / "frames.partial").mkdir(parents=True)
+    (folder / "checkpoint.ckpt").write_bytes(b"a checkpoint of another case")
+    (folder / "frames.partial" / "frame_000000.npz").write_bytes(b"x")
+    (folder / "case.json").write_text(json.dumps({"digest": "0123456789abcdef", "case": {}}))
+    s = sweep.run_one(sc.case, str(folder), 1, sc.digest)
+    assert s["status"] == "done", s.get("error")
+    assert json.loads((folder / "case.json").read_text())["digest"] == sc.digest
+    assert not (folder / "checkpoint.ckpt").exists() and not (folder / "frames.partial").exists()

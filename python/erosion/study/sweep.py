@@ -185,6 +185,7 @@ def run_one(case: dict, folder: str, threads: int, digest: str, model: str = "sp
         core.set_threads(int(threads))
         d = Path(folder)
         d.mkdir(parents=True, exist_ok=True)
+        _drop_another_cases_checkpoint(d, digest)
         io.write_json(d / "case.json", {"digest": digest, "case": case})
         c = json.loads(json.dumps(case))
         if model == "rigid-plastic":
@@ -211,6 +212,26 @@ def run_one(case: dict, folder: str, threads: int, digest: str, model: str = "sp
         except Exception:
             pass
         return {"status": "failed", "error": msg, "wall_time_s": time.perf_counter() - t0}
+
+
+def _drop_another_cases_checkpoint(d: Path, digest: str) -> None:
+    """A checkpoint in a case's folder that an earlier study left for another case of that
+    label (its case.json holds another digest, or none) cannot be resumed by this one: it
+    and its frames are removed, and the case starts afresh."""
+    import shutil
+
+    from ..impact import driver as impact
+
+    ckpt = d / impact.CHECKPOINT
+    if not ckpt.exists():
+        return
+    try:
+        old = json.loads((d / "case.json").read_text()).get("digest")
+    except (OSError, ValueError, AttributeError):
+        old = None
+    if old != digest:
+        ckpt.unlink(missing_ok=True)
+        shutil.rmtree(d / "frames.partial", ignore_errors=True)
 
 
 def finished(sc: StudyCase, folder: Path, digest: str | None = None) -> dict | None:
