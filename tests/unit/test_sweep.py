@@ -217,13 +217,18 @@ def test_a_second_sweep_in_the_same_folder_is_refused(tmp_path):
 def test_a_checkpoint_left_for_another_case_of_the_label_is_dropped(tmp_path):
     """A study made again with other values (another --orientations of a curve, say) reuses
     labels: a checkpoint of the label's earlier case is not resumed, the case starts afresh."""
+    from erosion.io import checkpoint
+
     sc = sweep.build_cases(tiny_base(), {"impact.orientation_deg": [30]})[0]
+    other = sweep.build_cases(tiny_base(), {"impact.orientation_deg": [31]})[0]
     folder = tmp_path / "cases" / sc.label
     (folder / "frames.partial").mkdir(parents=True)
-    (folder / "checkpoint.ckpt").write_bytes(b"a checkpoint of another case")
+    checkpoint.write(folder / "checkpoint.ckpt", {"case": other.case}, {"body": np.zeros(3)})
     (folder / "frames.partial" / "frame_000000.npz").write_bytes(b"x")
-    (folder / "case.json").write_text(json.dumps({"digest": "0123456789abcdef", "case": {}}))
     s = sweep.run_one(sc.case, str(folder), 1, sc.digest)
     assert s["status"] == "done", s.get("error")
     assert json.loads((folder / "case.json").read_text())["digest"] == sc.digest
-    assert not (folder / "checkpoint.ckpt").exists() and not (folder / "frames.partial").exists()
+    # one that cannot be read is left for the run to refuse, with its reason
+    (folder / "checkpoint.ckpt").write_bytes(b"not a checkpoint")
+    s = sweep.run_one(sc.case, str(folder), 1, sc.digest)
+    assert s["status"] == "failed" and "checkpoint" in s["error"]

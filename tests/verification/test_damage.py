@@ -346,7 +346,9 @@ def test_the_damage_spacing_key():
     assert impact.setup(case.load("default")).cfg.damage_href == 0.0
 
 
-@pytest.mark.xfail(strict=True, reason="physics check that fails: the flow stress takes its rate factor from the "
+@pytest.mark.xfail(strict=True, reason="physics check that fails with flow_rate = previous (the rule of the case "
+                   "files before version 0.2, and still the core's SolidConfig default that the verification bars "
+                   "use; the case files' default is implicit): the flow stress takes its rate factor from the "
                    "previous step's plastic rate, so a node that yields at one step is elastic at the next (its "
                    "flow stress raised by the rate factor) and the plastic rate alternates with 0; measured at "
                    "0.1 mm: 61 % of the plain bar's gauge nodes have rate 0 at any step from 4 to 23 us; the "
@@ -355,7 +357,8 @@ def test_the_damage_spacing_key():
 def test_the_plastic_rate_of_a_steadily_stretched_bar_does_not_alternate_with_zero():
     from erosion.verify.solid import tensile
 
-    cfg = solid.SolidConfig.from_material("ofhc-copper", damage=1, art_stress=True, as_dp=1e-4, as_eps=1.0, delta=0.1)
+    cfg = solid.SolidConfig.from_material("ofhc-copper", damage=1, art_stress=True, as_dp=1e-4, as_eps=1.0, delta=0.1,
+                                          flow_rate=solid.FLOW_RATE["previous"])
     st, top, row, col, g, ny = tensile.bar_state(cfg, 1e-3, 3e-3, 1e-4, 3, 0, 20.0, 2, 30.0, 1.5, True, 0.0)
     gauge = (row >= g) & (row < ny - g)
     solid.advance(cfg, st, 1200)

@@ -33,6 +33,12 @@ from ..io.progress import Progress
 from ..model.solidrun import frame_fields
 
 MM = 1.0e-3
+def results_part(c: dict) -> str:
+    """The part of a resolved case that its results depend on, as text: a checkpoint resumes
+    only the same (the limits and the ensemble's amplitudes do not change a run's results)."""
+    return json.dumps({k: v for k, v in c.items() if k not in ("limits", "ensemble")}, sort_keys=True)
+
+
 CHECKPOINT = "checkpoint.ckpt"   # erosion.io.checkpoint; checkpoint.pkl of older versions is never read
 LEGACY_CHECKPOINT = "checkpoint.pkl"
 
@@ -264,9 +270,6 @@ class ImpactRun:
         checkpoint.require(meta, arrays, path, {"case": dict, "wall": float, "frame_steps": list,
                                                 "frame_times": list, "frame_sha256": list, "has_main": bool},
                            {**{f"state.{k}": a for k, a in st.arrays().items()}, "body": self.s.body.state})
-        def results_part(c):  # the limits and the ensemble's amplitudes do not change the results
-            return json.dumps({k: v for k, v in c.items() if k not in ("limits", "ensemble")}, sort_keys=True)
-
         if results_part(meta["case"]) != results_part(io._jsonable(self.s.case)):
             raise CaseError(f"{path}: the checkpoint is of another case; run without --resume "
                             "or into another --out directory")

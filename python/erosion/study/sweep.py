@@ -185,7 +185,6 @@ def run_one(case: dict, folder: str, threads: int, digest: str, model: str = "sp
         core.set_threads(int(threads))
         d = Path(folder)
         d.mkdir(parents=True, exist_ok=True)
-        _drop_another_cases_checkpoint(d, digest)
         io.write_json(d / "case.json", {"digest": digest, "case": case})
         c = json.loads(json.dumps(case))
         if model == "rigid-plastic":
@@ -195,6 +194,7 @@ def run_one(case: dict, folder: str, threads: int, digest: str, model: str = "sp
             summary["status"] = "done"
             return summary
         c["output"]["gif"] = None  # the study draws its own figures
+        _drop_another_cases_checkpoint(d, c)
         resume = (d / impact.CHECKPOINT).exists()
         summary = impact.run_impact(c, d, quiet=True, resume=resume)
         summary["status"] = "done"
@@ -214,22 +214,24 @@ def run_one(case: dict, folder: str, threads: int, digest: str, model: str = "sp
         return {"status": "failed", "error": msg, "wall_time_s": time.perf_counter() - t0}
 
 
-def _drop_another_cases_checkpoint(d: Path, digest: str) -> None:
-    """A checkpoint in a case's folder that an earlier study left for another case of that
-    label (its case.json holds another digest, or none) cannot be resumed by this one: it
-    and its frames are removed, and the case starts afresh."""
+def _drop_another_cases_checkpoint(d: Path, case: dict) -> None:
+    """A checkpoint in a case's folder that holds another case (one an earlier study left
+    for another case of that label) cannot be resumed: it and its frames are removed, and
+    the case starts afresh. One that cannot be read is left for the run to report."""
     import shutil
 
     from ..impact import driver as impact
+    from ..io import checkpoint
 
     ckpt = d / impact.CHECKPOINT
     if not ckpt.exists():
         return
     try:
-        old = json.loads((d / "case.json").read_text()).get("digest")
-    except (OSError, ValueError, AttributeError):
-        old = None
-    if old != digest:
+        meta, _ = checkpoint.read(ckpt)
+        other = impact.results_part(meta["case"])
+    except Exception:  # noqa: BLE001 - damaged or planted: the run refuses it with its reason
+        return
+    if other != impact.results_part(io._jsonable(case)):
         ckpt.unlink(missing_ok=True)
         shutil.rmtree(d / "frames.partial", ignore_errors=True)
 
