@@ -364,7 +364,11 @@ def test_a_killed_pool_worker_is_run_again_then_failed_and_resume_completes(tmp_
     rows = sweep.run_study(cases, tmp_path, workers=2, quiet=True, figures=False)
     monkeypatch.undo()
     assert [r["status"] for r in rows] == ["done", "failed", "done"], [r["error"] for r in rows]
-    assert "worker lost 2 times: its process was killed by signal 9 (SIGKILL)" in rows[1]["error"]
+    # the signal is named when the dead process's exit status can still be read; the pool's own
+    # thread may reap it first (seen once in four runs of the suite), and the row then says "died"
+    err = rows[1]["error"]
+    assert ("worker lost 2 times: its process was killed by signal 9 (SIGKILL)" in err
+            or "worker lost 2 times: its process died (killed, or out of memory)" in err), err
     assert "run the same command again" in rows[1]["error"]
     assert [r["status"] for r in sweep.read_table(tmp_path / "sweep.csv")] == ["done", "failed", "done"]
     assert "it runs again in a process of its own" in capsys.readouterr().err
