@@ -359,7 +359,10 @@ def test_a_killed_pool_worker_is_run_again_then_failed_and_resume_completes(tmp_
     from erosion.study import sweep
 
     cases = _study()
-    _die(tmp_path, cases, (1, 2, 0))  # case 0 is killed once, case 1 every time it runs
+    # case 1 is killed every time it runs; case 0, beside it in the pool, may lose its process
+    # with it and then runs again alone. (A case killed once that also shared a broken pool
+    # can be lost twice, which makes its outcome depend on timing: not tested here.)
+    _die(tmp_path, cases, (0, 2, 0))
     monkeypatch.setattr(sweep, "run_one", run_or_die)
     rows = sweep.run_study(cases, tmp_path, workers=2, quiet=True, figures=False)
     monkeypatch.undo()
