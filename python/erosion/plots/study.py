@@ -36,7 +36,7 @@ from .common import _save  # noqa: E402
 
 MM, US = 1e3, 1e6  # m -> mm, s -> us
 
-#: candidate x keys, in order of preference (the brief of the study figures)
+#: candidate x keys of the study figures, in order of preference
 X_KEYS = ("orientation_deg", "angle_deg", "speed", "spacing_mm")
 #: columns that can tell groups apart when they vary
 GROUP_KEYS = ("particle", "material", "orientation_deg", "angle_deg", "speed", "spacing_mm")
