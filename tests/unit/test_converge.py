@@ -349,3 +349,69 @@ def test_the_spread_is_the_range_over_the_copies_and_is_reported_beside_the_chan
     assert cd["within_spread"] is False and cd["converged"] is False
     assert "spread" not in converge.report([dict(lv(0.005, 10.0, sp)), dict(q, spacing_mm=0.0025)],
                                            converge.TOLERANCES)["quantities"]["crater_depth"]
+
+
+def test_difference_of_two_means_is_welch_s_interval():
+    from scipy import stats as sst
+
+    from erosion.study import stats
+
+    a, b = [1.0, 2.0, 3.0, 4.0], [2.0, 2.5, 3.5]
+    d = stats.difference_ci(a, b)
+    va, vb = np.var(a, ddof=1) / 4, np.var(b, ddof=1) / 3
+    dof = (va + vb) ** 2 / (va ** 2 / 3 + vb ** 2 / 2)
+    half = sst.t.ppf(0.975, dof) * math.sqrt(va + vb)
+    assert d["diff"] == pytest.approx(2.5 - 8.0 / 3.0) and d["dof"] == pytest.approx(dof)
+    assert (d["ci_low"], d["ci_high"]) == pytest.approx((d["diff"] - half, d["diff"] + half))
+    assert d["agree"] is True
+    far = stats.difference_ci([10.0, 10.1, 9.9], [1.0, 1.1, 0.9])
+    assert far["agree"] is False and far["ci_low"] > 0
+    assert stats.difference_ci([1.0], [1.0, 2.0])["agree"] is None  # one run: no interval
+    assert stats.difference_ci([1.0, 1.0], [1.0, 1.0])["agree"] is True  # no spread, no difference
+
+
+def test_converge_with_realisations_compares_the_levels_means(tmp_path, capsys):
+    from erosion import case as casemod
+
+    out = tmp_path / "conv"
+    args = TINY + ["--spacings", "0.08,0.04", "--realisations", "3", "--seed", "4", "--out", str(out), "--quiet",
+                   "--no-figure"]
+    assert converge.main(args) == 0
+    text = capsys.readouterr().out
+    rep = json.loads((out / "convergence.json").read_text())
+    assert [lv["spacing_mm"] for lv in rep["levels"]] == pytest.approx([0.08, 0.04])
+    for lv in rep["levels"]:
+        runs = lv["realisations"]
+        assert len(runs) == 3 and lv["ensemble"]["n"] == 3
+        vals = [r["rebound_speed"] for r in runs]
+        assert lv["rebound_speed"] == pytest.approx(np.mean(vals))  # the level's value is its mean
+        assert lv["ensemble"]["rebound_speed_ci_low"] < lv["rebound_speed"] < lv["ensemble"]["rebound_speed_ci_high"]
+        assert len(set(vals)) == 3  # each realisation its own impact
+    for k in ("rebound_speed", "energy_loss", "crater_depth"):
+        q = rep["quantities"][k]
+        runs = [[r[k] for r in lv["realisations"]] for lv in rep["levels"]]
+        from erosion.study import stats
+
+        ref = stats.difference_ci(runs[1], runs[0])
+        assert q["difference"]["diff"] == pytest.approx(ref["diff"]) and q["means_agree"] == ref["agree"]
+        assert q["runs_per_level"] == 3 and len(q["ci"]) == 2
+        assert k in text and ("means agree" in text or "means DIFFER" in text)
+    assert "P(backward) by level" in text
+    # realisation k draws the same numbers at every level: the same orientation and speed,
+    # the impact point moved by the same fraction of each level's spacing
+    base = casemod.load("study")
+    from erosion.sets import parse_sets
+
+    for k, v in parse_sets([a for a in TINY if "=" in a]).items():
+        base = casemod.apply_set(base, k, v)
+    cases = converge.realised_cases(converge.level_cases(base, [0.08, 0.04]), 3, 4)
+    assert [c.label for c in cases][:3] == ["d0p08mm_r000", "d0p08mm_r001", "d0p08mm_r002"]
+    for k in range(3):
+        coarse, fine = cases[k].case["impact"], cases[3 + k].case["impact"]
+        assert coarse["orientation_deg"] == fine["orientation_deg"] != base["impact"]["orientation_deg"]
+        assert coarse["speed"] == fine["speed"]
+        assert (coarse["x_mm"] - base["impact"]["x_mm"]) / 0.08 == pytest.approx(
+            (fine["x_mm"] - base["impact"]["x_mm"]) / 0.04, rel=1e-9)
+    # the ensemble's amplitudes are read here; --perturb with realisations is refused
+    assert converge.main(args[:-4] + ["--realisations", "2", "--perturb", "1", "--out", str(tmp_path / "c")]) == 2
+    assert "give one of the two" in capsys.readouterr().err

@@ -210,6 +210,47 @@ def perturbed_cases(cases: list, n: int) -> list:
     return out
 
 
+def realised_cases(cases: list, n: int, seed: int) -> list:
+    """n realisations of each level (erosion.study.ensemble: the orientation, impact point and
+    speed perturbed within the case's [ensemble] amplitudes), labelled _r000, _r001, ...
+    Every level draws the same uniform numbers for realisation k (one spawn key for the
+    study), so realisation k is the same perturbation at every level, in node spacings for
+    the impact point."""
+    from . import ensemble, sweep
+
+    key = ensemble.key_of("converge")
+    out = []
+    for sc in cases:
+        nominal = {k: sc.case["impact"][k] for k in ("orientation_deg", "angle_deg", "speed")}
+        for k in range(n):
+            c = casemod.apply_sets(sc.case, ensemble.perturbations(sc.case, ensemble.generator(seed, key, k)))
+            c["name"] = f"{sc.case['name']}_r{k:03d}"
+            out.append(sweep.StudyCase(sc.case_id, f"{sc.label}_r{k:03d}", dict(sc.values), c, realisation=k,
+                                       nominal=nominal))
+    return out
+
+
+def ensemble_level(recs: list) -> dict:
+    """A level from the records of its realisations: each quantity's mean (the level's value, so
+    that the order and the extrapolation are those of the means), ``realisations`` (the runs),
+    ``ensemble`` (each quantity's mean, sd and 95 % t interval; the probabilities of backward
+    rotation, of a chip and of each mechanism with Wilson intervals: erosion.study.ensemble)."""
+    from . import ensemble
+
+    names = [k for k, _, _ in QUANTITIES]
+    stats = ensemble.summarise(recs, quantities=names)
+    lv = {k: recs[0][k] for k in ("spacing_mm", "n_particles")}
+    lv["n_steps"] = float(np.mean([r["n_steps"] for r in recs]))
+    lv["wall_time_s"] = float(np.mean([r["wall_time_s"] for r in recs]))  # per run
+    for k in names:
+        lv[k] = stats[f"{k}_mean"]
+    lv["ensemble"] = stats
+    lv["realisations"] = [{k: r.get(k) for k in names + ["n_steps", "wall_time_s", "mechanism", "folder"]}
+                          for r in recs]
+    lv["footprints_outside_fine_zone"] = max((r.get("footprints_outside_fine_zone") or 0) for r in recs) or None
+    return lv
+
+
 def spread(base: dict, copies: list) -> dict:
     """For each quantity, (max - min) / |base| over the level's run and its perturbed copies
     (None where a value is missing; inf where the base value is 0 and the others are not)."""
@@ -346,7 +387,11 @@ def report(levels: list, tolerances: dict, formal_order: float = 1.0, max_order:
     still change < tolerance), ``mean_change``: the relative change between the two
     finest levels' means over their run and its copies, ``mean_change_error``: its standard
     error (sqrt(s1^2/n1 + s2^2/n2) / |finest mean|, s the levels' sample deviations),
-    ``runs_per_level`` and ``mean_converged``: mean_change < tolerance."""
+    ``runs_per_level`` and ``mean_converged``: mean_change < tolerance. Where the levels are
+    ensembles (--realisations), each level's value is its mean, and each quantity also gets
+    ``difference`` (finest mean minus the next, with Welch's 95 % interval), ``means_agree``
+    (that interval holds 0), ``ci`` (each level's interval of its mean) and
+    ``runs_per_level``."""
     d = [lv["spacing_mm"] for lv in levels]
     quantities = {}
     if len(levels) >= 2:
@@ -373,6 +418,19 @@ def report(levels: list, tolerances: dict, formal_order: float = 1.0, max_order:
                 quantities[k]["runs_per_level"] = min(len(r) for r in runs)
                 tol_k = tolerances.get(k)
                 quantities[k]["mean_converged"] = None if tol_k is None else bool(mc < tol_k)
+            if all("realisations" in lv for lv in levels[-2:]):
+                # the two finest levels' ensembles: the difference of their means with Welch's
+                # interval; means_agree: the interval holds 0
+                from .stats import difference_ci
+
+                runs = [[r.get(k) for r in lv["realisations"]] for lv in levels[-2:]]
+                runs = [[math.nan if v is None else float(v) for v in r] for r in runs]
+                dif = difference_ci(runs[1], runs[0])  # finest minus the one before
+                quantities[k]["difference"] = dif
+                quantities[k]["means_agree"] = dif["agree"]
+                quantities[k]["runs_per_level"] = min(int(np.isfinite(r).sum()) for r in map(np.array, runs))
+                quantities[k]["ci"] = [[lv["ensemble"][f"{k}_ci_low"], lv["ensemble"][f"{k}_ci_high"]]
+                                       for lv in levels]
     return {"levels": levels, "quantities": quantities,
             "tolerances": tolerances, "formal_order": formal_order, "max_order": max_order}
 
@@ -403,6 +461,12 @@ def format_line(k: str, q: dict) -> str:
         me = "" if me is None or not math.isfinite(me) else f" +- {100 * me:.1f} %"
         mc = "" if mc is None else ("; of the means inf" if not math.isfinite(mc) else f"; of the means {100 * mc:.1f} %{me}")
         verdict += f"  (round-off spread {sp}{mc}" + (": change within it)" if q["within_spread"] else ")")
+    if q.get("difference") is not None:
+        dq = q["difference"]
+        if math.isfinite(dq["ci_low"]):
+            agree = "means agree" if dq["agree"] else "means DIFFER"
+            verdict += (f"  (finest minus next {val(dq['diff'])} [{val(dq['ci_low'])}, {val(dq['ci_high'])}]: "
+                        f"{agree}, {q['runs_per_level']} runs a level)")
     return (f"{k:18s} {val(q['finest']):>10s} {unit:6s} change {ch:>8s}{tol:11s} order {order:>5s}  "
             f"extrapolated {val(q['extrapolated']):>10s}  GCI {g:>8s}{verdict}")
 
@@ -427,6 +491,13 @@ def figure(path, rep: dict, title: str = "") -> None:
             yp = [r[k] for r in lv.get("perturbed", []) if r.get(k) is not None]
             if yp:
                 ax.plot([dd] * len(yp), np.array(yp, dtype=float) * scale, "x", color="C0", ms=5, mew=1)
+            yr = [r[k] for r in lv.get("realisations", []) if r.get(k) is not None]
+            if yr:  # --realisations: each run, and the level mean's 95 % interval
+                ax.plot([dd] * len(yr), np.array(yr, dtype=float) * scale, ".", color="0.55", ms=4)
+                lo, hi = lv["ensemble"][f"{k}_ci_low"], lv["ensemble"][f"{k}_ci_high"]
+                if lo is not None and math.isfinite(lo):
+                    ax.errorbar([dd], [lv[k] * scale], yerr=[[(lv[k] - lo) * scale], [(hi - lv[k]) * scale]],
+                                color="C0", capsize=3, lw=1.2)
         if k == "crater_depth" and all(lv.get("crater_depth_single_bin") is not None for lv in rep["levels"]):
             yb = np.array([lv["crater_depth_single_bin"] for lv in rep["levels"]]) * scale
             ax.plot(d_um, yb, "s:", color="0.5", lw=1, ms=3, label="stylus, single bin")
@@ -450,7 +521,9 @@ def figure(path, rep: dict, title: str = "") -> None:
         ax.tick_params(labelsize=8)
     fig.suptitle((title + ": " if title else "") + "each quantity against the surface spacing (finer to the right); "
                  "green band: tolerance about the finest, red dashed: Richardson extrapolation"
-                 + (", x: speed perturbed by 1e-12" if any("perturbed" in lv for lv in rep["levels"]) else ""),
+                 + (", x: speed perturbed by 1e-12" if any("perturbed" in lv for lv in rep["levels"]) else "")
+                 + (", dots: realisations, bars: 95 % interval of the mean"
+                    if any("realisations" in lv for lv in rep["levels"]) else ""),
                  fontsize=9)
     fig.tight_layout()
     plots._save(fig, path)
@@ -482,6 +555,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--perturb", type=int, default=0, metavar="N",
                    help="also run each level N times with impact.speed changed by 1e-12, 2e-12, ... (relative) "
                         "and report the spread of each quantity beside its change (default 0)")
+    p.add_argument("--realisations", type=int, default=1, metavar="N",
+                   help="run each level N times with its orientation, impact point and speed perturbed within "
+                        "the case's [ensemble] amplitudes; each level's value is then its mean, with a 95 %% "
+                        "interval, and the two finest levels' means are compared (default 1: the case as given)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the realisations (default 0)")
     p.add_argument("--no-figure", action="store_true", help="skip convergence.png")
     p.add_argument("--quiet", action="store_true", help="no progress output")
     return p
@@ -520,6 +598,11 @@ def main(argv=None) -> int:
             raise ConvergeError(f"--jobs {args.jobs}: must be >= 1")
         if args.perturb < 0:
             raise ConvergeError(f"--perturb {args.perturb}: must be >= 0")
+        if args.realisations < 1:
+            raise ConvergeError(f"--realisations {args.realisations}: must be >= 1")
+        if args.realisations > 1 and args.perturb:
+            raise ConvergeError(f"--perturb {args.perturb} with --realisations {args.realisations}: the realisations "
+                                "already perturb each level (by the case's [ensemble] amplitudes); give one of the two")
         if args.formal_order <= 0 or args.max_order <= 0:
             raise ConvergeError("--formal-order and --max-order must be > 0")
         tol = tolerances_of(args.tol)
@@ -531,7 +614,9 @@ def main(argv=None) -> int:
             base = casemod.apply_set(base, k, v)
         from .ensemble import check_unused
 
-        check_unused(base, "the refinement study; its --perturb copies change the speed by round-off")
+        if args.realisations <= 1:
+            check_unused(base, "a refinement study without --realisations; its --perturb copies change the speed "
+                               "by round-off")
         spacings = spacings_of(base["target"]["spacing_mm"], args.levels, args.spacings)
         cases = level_cases(base, spacings)
         from ..impact.driver import setup
@@ -540,20 +625,46 @@ def main(argv=None) -> int:
         zone = pin_fine_zone(cases, base, setup)
         copies = perturbed_cases(cases, args.perturb)
         out = Path(args.out or os.path.join("runs", f"converge-{base['name']}"))
-        table = sweep.run_study(cases + copies, out, workers=args.jobs, threads=args.threads, quiet=args.quiet,
-                                figures=False)
-        table, ptable = table[:len(cases)], table[len(cases):]
+        if args.realisations > 1:
+            runs = realised_cases(cases, args.realisations, args.seed)
+            rtable = sweep.run_study(runs, out, workers=args.jobs, threads=args.threads, quiet=args.quiet,
+                                     figures=False)
+        else:
+            table = sweep.run_study(cases + copies, out, workers=args.jobs, threads=args.threads, quiet=args.quiet,
+                                    figures=False)
+            table, ptable = table[:len(cases)], table[len(cases):]
     except (ConvergeError, sweep.SweepError, casemod.CaseError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("interrupted: finished levels are kept; run the same command again to resume", file=sys.stderr)
         return 130
-    done = [(sc, r) for sc, r in zip(cases, table) if r["status"] == "done"]
-    for sc, r in zip(cases, table):
-        if r["status"] != "done":
-            print(f"level {sc.label}: FAILED: {r.get('error', '')}", file=sys.stderr)
-    levels = [level_record(r, out / "cases" / sc.label) for sc, r in done]
+    if args.realisations > 1:
+        levels, failed = [], 0
+        for sc in cases:
+            mine = [(rc, r) for rc, r in zip(runs, rtable) if rc.case_id == sc.case_id]
+            for rc, r in mine:
+                if r["status"] != "done":
+                    failed += 1
+                    print(f"run {rc.label}: FAILED: {r.get('error', '')}", file=sys.stderr)
+            recs = []
+            for rc, r in mine:
+                if r["status"] == "done":
+                    rec = level_record(r, out / "cases" / rc.label)
+                    rec["mechanism"] = r.get("mechanism")
+                    if r.get("chip_mass") is not None:
+                        rec["chip_mass"] = r["chip_mass"]
+                    recs.append(rec)
+            if recs:
+                levels.append(ensemble_level(recs))
+        complete = not failed and len(levels) == len(cases)
+    else:
+        done = [(sc, r) for sc, r in zip(cases, table) if r["status"] == "done"]
+        for sc, r in zip(cases, table):
+            if r["status"] != "done":
+                print(f"level {sc.label}: FAILED: {r.get('error', '')}", file=sys.stderr)
+        levels = [level_record(r, out / "cases" / sc.label) for sc, r in done]
+        complete = len(done) == len(cases)
     if args.perturb:
         for lv, (sc, r) in zip(levels, done):
             mine = [(pc, pr) for pc, pr in zip(copies, ptable) if pc.label.rsplit("_p", 1)[0] == sc.label]
@@ -581,10 +692,20 @@ def main(argv=None) -> int:
     for k, _, _ in QUANTITIES:
         if k in rep["quantities"]:
             print(format_line(k, rep["quantities"][k]))
+    if args.realisations > 1:
+        from .ensemble import MECHANISMS
+
+        for name in ("backward", "chip") + MECHANISMS:
+            vals = [lv["ensemble"][f"p_{name}"] for lv in levels]
+            if name in MECHANISMS and all(v == 0 for v in vals):
+                continue
+            print(f"P({name}) by level: " + ", ".join(
+                f"{lv['ensemble'][f'p_{name}']:.2f} [{lv['ensemble'][f'p_{name}_ci_low']:.2f}, "
+                f"{lv['ensemble'][f'p_{name}_ci_high']:.2f}]" for lv in levels))
     for line in zone_warnings(levels):
         print(line)
     print(f"results in {out / 'convergence.json'}")
-    if len(done) < len(cases):
+    if not complete:
         return 1
     return 0
 

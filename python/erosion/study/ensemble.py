@@ -65,8 +65,8 @@ def check_unused(case: dict, where: str) -> None:
     for k, spec in SCHEMA["ensemble"].items():
         if case["ensemble"][k] != spec[1]:
             raise CaseError(f"ensemble.{k} = {case['ensemble'][k]!r} is read only where realisations are drawn "
-                            f"({where}): use python -m erosion.sweep --realisations N (N > 1) or "
-                            "python -m erosion.curve, or remove the key")
+                            f"({where}): use --realisations N (N > 1) of python -m erosion.sweep or "
+                            "python -m erosion.converge, or python -m erosion.curve, or remove the key")
 
 
 # ---------------------------------------------------------------- derived results of one run

@@ -7,6 +7,8 @@ with its Wilson interval, and the bootstrap of quantities derived from a whole c
 * a probability k of n (a mechanism, a sense of rotation, a chip shed or not): the Wilson
   score interval (scipy.stats.binomtest), which stays inside [0, 1] and behaves at k = 0
   and k = n, where the normal interval does not;
+* the difference of two ensembles' means (a refinement: the same case at two spacings):
+  Welch's t interval (``difference_ci``);
 * a quantity of the whole curve (the angle of the maximum, E(90) / E(max)): each angle's
   runs resampled with replacement, the quantity computed from the resampled means, and the
   2.5 and 97.5 percentiles of it (``bootstrap_curve``).
@@ -36,6 +38,31 @@ def mean_ci(values, level: float = LEVEL) -> dict:
     sd = float(v.std(ddof=1))
     half = float(stats.t.ppf(0.5 + level / 2, n - 1)) * sd / math.sqrt(n)
     return {"n": n, "mean": mean, "sd": sd, "ci_low": mean - half, "ci_high": mean + half}
+
+
+def difference_ci(a, b, level: float = LEVEL) -> dict:
+    """The difference of two means, mean(a) - mean(b), with Welch's t interval (unequal
+    variances; Welch-Satterthwaite degrees of freedom): ``agree`` is True where the interval
+    holds 0 (the two ensembles' means agree at the level), False where it does not, None
+    where it is not defined (fewer than two finite values on a side)."""
+    from scipy import stats
+
+    x = np.asarray([float(v) for v in a], dtype=float)
+    y = np.asarray([float(v) for v in b], dtype=float)
+    x, y = x[np.isfinite(x)], y[np.isfinite(y)]
+    if x.size == 0 or y.size == 0:
+        return {"diff": math.nan, "ci_low": math.nan, "ci_high": math.nan, "dof": math.nan, "agree": None}
+    diff = float(x.mean() - y.mean())
+    if x.size < 2 or y.size < 2:
+        return {"diff": diff, "ci_low": math.nan, "ci_high": math.nan, "dof": math.nan, "agree": None}
+    vx, vy = float(x.var(ddof=1)) / x.size, float(y.var(ddof=1)) / y.size
+    se = math.sqrt(vx + vy)
+    if se == 0.0:
+        return {"diff": diff, "ci_low": diff, "ci_high": diff, "dof": math.inf, "agree": diff == 0.0}
+    dof = (vx + vy) ** 2 / ((vx ** 2 / (x.size - 1) if vx else 0.0) + (vy ** 2 / (y.size - 1) if vy else 0.0))
+    half = float(stats.t.ppf(0.5 + level / 2, dof)) * se
+    return {"diff": diff, "ci_low": diff - half, "ci_high": diff + half, "dof": dof,
+            "agree": bool(diff - half <= 0.0 <= diff + half)}
 
 
 def wilson(k: int, n: int, level: float = LEVEL) -> dict:
