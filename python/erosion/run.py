@@ -195,9 +195,14 @@ def main(argv=None) -> int:
             if args.no_figures:
                 c["output"]["gif"] = None
             if args.dry_run:
-                from .impact.guards import check_case, describe
+                from .impact.guards import check_case, describe, with_nodes
 
-                print(f"{c['name']} (nothing is run):\n" + describe(check_case(c, args.threads or core.threads())))
+                e = check_case(c, args.threads or core.threads())
+                if c["target"]["grading"] == "graded":  # within the limits as a uniform block: built, and counted
+                    from .impact.driver import setup
+
+                    e = with_nodes(e, setup(c).state.x.shape[1])
+                print(f"{c['name']} (nothing is run):\n" + describe(e))
                 return 0
             if args.deck:
                 path = write_impact_deck(c, args.deck)

@@ -356,6 +356,19 @@ def test_memory_limit_can_be_raised_and_dry_run_prints_the_estimate(tmp_path, ca
     assert "nodes: 8,000 (160 x 50)" in capsys.readouterr().out
 
 
+def test_dry_run_of_a_graded_case_counts_the_nodes_it_builds(capsys):
+    from erosion import case as casemod
+    from erosion.impact.driver import setup
+
+    sets = ["--set", "target.grading=graded", "--set", "target.spacing_mm=0.05"]
+    assert runmod.main(["default", *sets, "--dry-run"]) == 0
+    out = capsys.readouterr().out
+    c = casemod.apply_sets(casemod.load("default"), {"target.grading": "graded", "target.spacing_mm": 0.05})
+    n = setup(c).state.x.shape[1]
+    assert n < 32_000 / 2  # the fine zone and its coarser levels, not the whole block at 0.05 mm
+    assert f"nodes: {n:,} (graded; 32,000 on a uniform block at the surface spacing)" in out
+
+
 def test_sweep_size_is_guarded(tmp_path, capsys):
     from erosion.study import sweep
 

@@ -85,6 +85,19 @@ def estimate(c: dict, threads: int = 1) -> dict:
             "particle_size_m": size, "d": d, "c0": c0}
 
 
+def with_nodes(e: dict, nodes: int) -> dict:
+    """The estimate ``e`` of a graded case with the node count of its built target: the
+    pairs, memory, disk and time that scale with the nodes scaled to it (the time step is the
+    fine spacing's, as in the run: every node steps at it). ``uniform_nodes`` keeps the
+    uniform block's count that ``estimate`` assumed (its upper bound)."""
+    out = dict(e)
+    ratio = nodes / e["nodes"]
+    out.update(nodes=float(nodes), uniform_nodes=e["nodes"], pairs=e["pairs"] * ratio,
+               time_s=e["time_s"] * ratio, disk_bytes=e["disk_bytes"] * ratio,
+               memory_bytes=e["memory_bytes"] - (e["nodes"] - nodes) * BYTES_PER_NODE)
+    return out
+
+
 def _si(v: float, unit: str) -> str:
     for f, pre in ((1e12, "T"), (1e9, "G"), (1e6, "M"), (1e3, "k")):
         if abs(v) >= f:
@@ -94,8 +107,10 @@ def _si(v: float, unit: str) -> str:
 
 def describe(e: dict) -> str:
     """The estimate as --dry-run prints it."""
+    lattice = (f"graded; {e['uniform_nodes']:,.0f} on a uniform block at the surface spacing"
+               if "uniform_nodes" in e else f"{e['nx']:,} x {e['ny']:,}")
     return "\n".join([
-        f"nodes: {e['nodes']:,.0f} ({e['nx']:,} x {e['ny']:,}); boundary points {e['boundary_points']:,.0f} "
+        f"nodes: {e['nodes']:,.0f} ({lattice}); boundary points {e['boundary_points']:,.0f} "
         f"on {e['vertices']:,} vertices; neighbour pairs about {e['pairs']:,.0f}",
         f"memory: about {e['memory_bytes'] / 2**30:.3g} GiB (limit {e['memory_limit_bytes'] / 2**30:.3g} GiB, "
         f"limits.memory_gib); disk about {e['disk_bytes'] / 2**30:.3g} GiB",
