@@ -359,10 +359,10 @@ def test_a_killed_pool_worker_is_run_again_then_failed_and_resume_completes(tmp_
     from erosion.study import sweep
 
     cases = _study()
-    # case 1 is killed every time it runs; case 0, beside it in the pool, may lose its process
-    # with it and then runs again alone. (A case killed once that also shared a broken pool
-    # can be lost twice, which makes its outcome depend on timing: not tested here.)
-    _die(tmp_path, cases, (0, 2, 0))
+    # case 1 is killed every time it runs (three times: once in the shared pool, twice alone);
+    # case 0 is killed once, in the shared pool or (having lost its process beside case 1 there)
+    # in its first run alone: either way it is done, whatever the timing
+    _die(tmp_path, cases, (1, 3, 0))
     monkeypatch.setattr(sweep, "run_one", run_or_die)
     rows = sweep.run_study(cases, tmp_path, workers=2, quiet=True, figures=False)
     monkeypatch.undo()
@@ -370,8 +370,8 @@ def test_a_killed_pool_worker_is_run_again_then_failed_and_resume_completes(tmp_
     # the signal is named when the dead process's exit status can still be read; the pool's own
     # thread may reap it first (seen once in four runs of the suite), and the row then says "died"
     err = rows[1]["error"]
-    assert ("worker lost 2 times: its process was killed by signal 9 (SIGKILL)" in err
-            or "worker lost 2 times: its process died (killed, or out of memory)" in err), err
+    assert ("worker lost 2 times in a process of its own: its process was killed by signal 9 (SIGKILL)" in err
+            or "worker lost 2 times in a process of its own: its process died (killed, or out of memory)" in err), err
     assert "run the same command again" in rows[1]["error"]
     assert [r["status"] for r in sweep.read_table(tmp_path / "sweep.csv")] == ["done", "failed", "done"]
     assert "it runs again in a process of its own" in capsys.readouterr().err

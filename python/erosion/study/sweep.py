@@ -500,7 +500,8 @@ def longest_first(todo: list) -> list:
 
 
 #: a case whose worker dies (killed, out of memory, a lost Dask worker) is run this many times
-#: more before its row says failed (docs/sweep.md)
+#: more before its row says failed; in a process pool, counted in processes of its own only
+#: (docs/sweep.md)
 RETRIES = 1
 
 
@@ -508,15 +509,16 @@ def _run_pool(todo, args, collect, workers):
     """The cases in spawned worker processes, at most ``workers`` at a time.
 
     A worker that dies breaks a concurrent.futures pool, and every case in flight in it
-    has then lost its process: each of them is run again (RETRIES times), alone in a pool
-    of its own, so that a case that kills its own worker is told from those that only
-    shared the pool; the cases not yet started go on in a new pool. A case whose worker
-    dies again is a failed row that names the exit (its signal or status)."""
+    has then lost its process, whichever of them killed it: each of them is run again alone,
+    in a pool of its own, where a death is its own, and is a failed row (naming the exit: its
+    signal or status) once its own process has died RETRIES + 1 times. A loss in the shared
+    pool is not counted against a case, so a case beside one that kills its worker is never
+    failed for it. The cases not yet started go on in a new shared pool."""
     items, lost = list(zip(todo, args)), []
     while items:  # a new pool after each break
         items, broken = _pool_round(items, collect, workers, alone=False)
         lost += broken
-    for attempt in range(RETRIES):
+    for attempt in range(RETRIES + 1):
         for sc, _, why in lost:
             print(f"sweep: {sc.label}: its worker process {why}; it runs again in a process of its own",
                   file=sys.stderr)
@@ -525,8 +527,9 @@ def _run_pool(todo, args, collect, workers):
             items, broken = _pool_round(items, collect, workers, alone=True)
             lost += broken
     for sc, _, why in lost:
-        collect(sc, {"status": "failed", "error": f"worker lost {RETRIES + 1} times: its process {why} (killed, "
-                                                  "or out of memory); run the same command again to retry it"})
+        collect(sc, {"status": "failed", "error": f"worker lost {RETRIES + 1} times in a process of its own: its "
+                                                  f"process {why} (killed, or out of memory); run the same command "
+                                                  "again to retry it"})
 
 
 def _pool_round(items, collect, workers, alone):
