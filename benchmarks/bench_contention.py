@@ -44,7 +44,7 @@ from erosion.core import ompenv, sharing
 from erosion.impact import driver as impact
 from erosion.model import solid
 sp, steps, repeats, late = float(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4])
-c = case.apply_set(case.load("default"), "target.spacing_mm", sp)
+c = case.apply_sets(case.load("default"), {"target.spacing_mm": sp, "target.grading": "uniform"})
 walls, teams = [], []
 for r in range(repeats):
     s = impact.setup(c)

@@ -42,7 +42,7 @@ try:
 except ImportError:  # a build from before the subpackages (--against)
     from erosion import impact, solid
 sp, steps, repeats = float(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3])
-c = case.apply_set(case.load("default"), "target.spacing_mm", sp)
+c = case.apply_sets(case.load("default"), {"target.spacing_mm": sp, "target.grading": "uniform"})
 walls = []
 for r in range(repeats):
     s = impact.setup(c)
@@ -70,7 +70,7 @@ try:
     from erosion.model import solid
 except ImportError:  # a build from before the subpackages (--against)
     from erosion import impact, solid
-c = case.apply_set(case.load("default"), "target.spacing_mm", 0.028)
+c = case.apply_sets(case.load("default"), {"target.spacing_mm": 0.028, "target.grading": "uniform"})
 c = case.apply_set(c, "numerics.t_end", 3.2e-6)
 c["output"]["gif"] = None
 with tempfile.TemporaryDirectory() as d:
