@@ -193,6 +193,7 @@ def test_vertex_impacts_are_told_apart_by_the_striking_corner():
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(600)  # measured 79 s on 2 cores beside other jobs; the suite's default is 300 s
 def test_default_case_strikes_with_its_tip_then_its_rear_corner(tmp_path):
     """The paper's validation case (section 3, Fig. 6): a primary and a secondary crater made
     by two corners, the tip first. About 80 s.

@@ -10,6 +10,11 @@ import pytest
 from erosion.verify.solid import neck, tensile, tlsph
 
 
+#: the limit of a test that may carry the set-up of `runs` (measured 58 s on 2 cores beside other jobs;
+#: with tl_runs 90 s); the suite's default is 300 s
+LONG = pytest.mark.timeout(600)
+
+
 @pytest.fixture(scope="module")
 def runs():
     fe = neck.fe_neck(16)  # about 35 s
@@ -37,6 +42,7 @@ def test_the_section_profile_is_measured_across_the_current_width():
     assert s["surface"] == pytest.approx(4.0)
 
 
+@LONG
 @pytest.mark.slow
 def test_the_artificial_stress_holds_the_sph_neck_back_and_a_smaller_epsilon_halves_the_lag(runs):
     fe, sph = runs
@@ -47,6 +53,7 @@ def test_the_artificial_stress_holds_the_sph_neck_back_and_a_smaller_epsilon_hal
     assert 0.0 < lag[0.5] < 0.6 * lag[1.0]
 
 
+@LONG
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="physics check that fails: the SPH notch's surface nodes strain about half "
                    "as much as the continuum's notch surface (0.30 against 0.61 at 10 us, 0.025 mm, epsilon 0.5; "
@@ -57,6 +64,7 @@ def test_the_sph_notch_surface_strains_as_the_continuums_does(runs):
     assert sph[0.5]["surface"] == pytest.approx(fe["surface"], rel=0.2)
 
 
+@LONG
 @pytest.mark.slow
 def test_the_total_lagrangian_neck_approaches_the_continuums_with_its_profile(runs, tl_runs):
     fe, _ = runs
