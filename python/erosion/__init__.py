@@ -17,10 +17,12 @@ is imported until it is used.
 
 __version__ = "0.2.0"
 
-# Sharing the cores with other jobs: erosion leaves libgomp's wait policy and spin count as
-# they are (a short spin count costs 25-30 % on a quiet machine) and instead runs the core's
-# calls with fewer threads while other jobs hold the cores (erosion/core/sharing.py,
-# docs/performance.md). EROSION_OMP_DEFAULTS=0 or EROSION_ADAPT_THREADS=0 switches that off.
+# Sharing the cores with other jobs: importing erosion changes nothing. At the first call into
+# the core, before libgomp is loaded, a short spin count is set only if other jobs hold the cores
+# then (a short spin count costs 25-30 % on a quiet machine; erosion/core/ompenv.py), and while a
+# run goes the core's calls run with fewer threads whenever other jobs hold the cores
+# (erosion/core/sharing.py, docs/performance.md). EROSION_OMP_DEFAULTS=0 switches both off,
+# EROSION_ADAPT_THREADS=0 the second; OMP_WAIT_POLICY or GOMP_SPINCOUNT set by the user are kept.
 
 _API = ("load_case", "open_results", "open_study", "Results", "Study", "Frame")
 __all__ = ["load_case", "run", "open_results", "sweep", "curve", "open_study", "Results", "Study", "Frame",

@@ -1,6 +1,7 @@
 """Sharing the cores: the spin count chosen at start (erosion.core.ompenv) and the team of threads
 that follows the load of the machine during a run (erosion.core.sharing)."""
 
+import json
 import os
 import subprocess
 import sys
@@ -75,23 +76,78 @@ def test_switched_off_the_spin_count_is_libgomps(monkeypatch):
     assert "GOMP_SPINCOUNT" not in environ
 
 
-def test_a_busy_machine_at_start_gives_the_short_spin_in_the_core():
-    """In a fresh process beside two busy loops, libgomp gets GOMP_SPINCOUNT=1000 before it loads."""
+#: imports erosion's public modules, then calls the core once, watching files opened (an audit hook) and
+#: os.environ; prints what it saw after the imports and after the call
+_WATCH = """
+import json, os, sys
+opened, at_load = [], []
+def hook(event, args):
+    if event == "open" and isinstance(args[0], str) and args[0].startswith("/proc"):
+        opened.append(args[0])
+    elif event == "import" and args[0] == "erosion._core":  # libgomp's variables as the extension loads
+        at_load.append([sys.modules["erosion.core.ompenv"].choice, os.environ.get("GOMP_SPINCOUNT")])
+sys.addaudithook(hook)
+env0 = dict(os.environ)
+import erosion, erosion.core, erosion.api, erosion.run, erosion.sweep, erosion.curve
+from erosion.core import ompenv
+seen = {"imports": {"opened": list(opened), "env_same": dict(os.environ) == env0, "choice": ompenv.choice,
+                    "loaded": "erosion._core" in sys.modules}}
+erosion.core.threads()
+seen["call"] = {"opened": list(opened), "choice": ompenv.choice, "loaded": "erosion._core" in sys.modules,
+                "at_load": at_load}
+print(json.dumps(seen))
+"""
+
+
+def _env(**kw):
+    env = {k: v for k, v in os.environ.items() if k not in ("GOMP_SPINCOUNT", "OMP_WAIT_POLICY",
+                                                            "EROSION_OMP_DEFAULTS", "OMP_DISPLAY_ENV")}
+    env.update(kw)
+    return env
+
+
+def test_importing_erosion_measures_nothing_and_the_first_call_chooses_before_the_core_loads():
     if ompenv.machine_busy_s() is None:
         pytest.skip("no /proc/stat")
-    env = {k: v for k, v in os.environ.items() if k not in ("GOMP_SPINCOUNT", "OMP_WAIT_POLICY",
-                                                            "EROSION_OMP_DEFAULTS")}
-    env["OMP_NUM_THREADS"] = str(ompenv.cores() if ompenv.cores() > 1 else 2)
+    r = subprocess.run([sys.executable, "-c", _WATCH], env=_env(OMP_NUM_THREADS="2"), capture_output=True,
+                       text=True, check=True, timeout=120)
+    seen = json.loads(r.stdout)
+    # the imports: /proc/stat not read, os.environ as it was, nothing chosen, the extension not loaded
+    assert seen["imports"] == {"opened": [], "env_same": True, "choice": None, "loaded": False}
+    # the first call into the core: the load measured (/proc/stat read), then the extension loaded, once
+    call = seen["call"]
+    assert "/proc/stat" in call["opened"] and call["loaded"]
+    assert call["choice"] in ("long", "short")
+    assert call["at_load"] == [[call["choice"], "1000" if call["choice"] == "short" else None]]
+
+
+def _spin_seen_by_libgomp(stderr: str) -> str:
+    """GOMP_SPINCOUNT as libgomp printed it at its start (OMP_DISPLAY_ENV=verbose)."""
+    (line,) = [ln for ln in stderr.splitlines() if ln.strip().startswith("GOMP_SPINCOUNT")]
+    return line.split("=", 1)[1].strip().strip("'")
+
+
+def test_a_busy_machine_at_start_gives_the_short_spin_in_the_core():
+    """In a fresh process beside busy loops, libgomp starts with GOMP_SPINCOUNT=1000 (as it prints it
+    itself), unless the user set the variable or switched the defaults off."""
+    if ompenv.machine_busy_s() is None:
+        pytest.skip("no /proc/stat")
+    n = str(ompenv.cores() if ompenv.cores() > 1 else 2)
+    code = "import os\nfrom erosion import core\ncore.threads()\nprint(core.ompenv.choice, os.environ.get('GOMP_SPINCOUNT'))"
     hogs = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(ompenv.cores())]
     try:
-        r = subprocess.run([sys.executable, "-c", "import os\nfrom erosion import core\nfrom erosion.core import ompenv\n"
-                            "print(ompenv.choice, os.environ.get('GOMP_SPINCOUNT'))"],
-                           env=env, capture_output=True, text=True, check=True, timeout=120)
+        r = {name: subprocess.run([sys.executable, "-c", code], env=_env(OMP_NUM_THREADS=n, OMP_DISPLAY_ENV="verbose",
+                                                                         **extra),
+                                  capture_output=True, text=True, check=True, timeout=120)
+             for name, extra in [("busy", {}), ("user", {"GOMP_SPINCOUNT": "7"}),
+                                 ("off", {"EROSION_OMP_DEFAULTS": "0"})]}
     finally:
         for p in hogs:
             p.kill()
             p.wait()
-    assert r.stdout.split() == ["short", "1000"]
+    assert r["busy"].stdout.split() == ["short", "1000"] and _spin_seen_by_libgomp(r["busy"].stderr) == "1000"
+    assert r["user"].stdout.split() == ["user", "7"] and _spin_seen_by_libgomp(r["user"].stderr) == "7"
+    assert r["off"].stdout.split() == ["user", "None"] and _spin_seen_by_libgomp(r["off"].stderr) != "1000"
 
 
 def test_the_team_follows_the_load_both_ways():

@@ -11,21 +11,54 @@ Conventions (kept by every caller):
   raises :class:`CoreError` (or a subclass) carrying that message.
 * The long-running routines release the GIL, so a Python thread can show
   progress while the core computes.
+* Importing this module loads nothing compiled: the extension, and with it
+  libgomp, is loaded by the first call into the core (:func:`extension`), right
+  after :func:`erosion.core.ompenv.choose` has set libgomp's variables.
 """
 
 from __future__ import annotations
 
+import importlib
 import os
+import sys
+import threading
 from dataclasses import dataclass
 
 import numpy as np
 
 from . import ompenv
 
-if ompenv.choice is None:  # before libgomp is loaded, which reads the variables once
-    ompenv.choose()
+_EXTENSION = "erosion._core"
+_loading = threading.Lock()
 
-from .. import _core  # noqa: E402
+
+def extension():
+    """The compiled core, :mod:`erosion._core`. The first call chooses libgomp's variables from the
+    machine's load (:func:`erosion.core.ompenv.choose`: libgomp reads them once, when it is loaded
+    with the extension) and then loads it; later calls return it."""
+    global _core
+    with _loading:
+        mod = sys.modules.get(_EXTENSION)
+        if mod is None:
+            if ompenv.choice is None:
+                ompenv.choose()
+            mod = importlib.import_module(_EXTENSION)
+        _core = mod
+    return mod
+
+
+class _NotLoaded:
+    """Stands for the extension until its first use, which loads it (:func:`extension`) and puts
+    the module itself in its place; ``core._core.api_x`` works before and after."""
+
+    def __getattr__(self, name):
+        return getattr(extension(), name)
+
+    def __repr__(self):
+        return f"<{_EXTENSION}, loaded at its first use>"
+
+
+_core = _NotLoaded()
 
 #: Status codes of fortran/base/sph_status.f90.
 OK, ERR_INPUT, ERR_SIZE, ERR_NONFINITE, ERR_RUNAWAY, ERR_IO, ERR_ALLOC = range(7)

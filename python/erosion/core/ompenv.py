@@ -6,7 +6,12 @@ a quiet machine that saves a wake-up at each of a step's barriers; beside other
 CPU-bound jobs a spinning thread burns the core that the thread it waits for
 needs, and a run can slow down by up to 10x. A short spin (1000) shares well but
 costs 25-30 % on a quiet machine. libgomp reads the variable once, when it is
-loaded, so the choice is made then (docs/performance.md):
+loaded with the compiled core, so the choice is made just before that: at the
+first call into the core (see :func:`erosion.core.extension`): a run, or the
+first read of the core's tables (a case checked against them, or the import of
+erosion.model.solid, which builds SolidConfig from them). Importing erosion,
+erosion.core or the public modules (erosion.api, run, sweep, curve) neither
+measures the machine nor changes os.environ (docs/performance.md):
 
 * the user set OMP_WAIT_POLICY or GOMP_SPINCOUNT, or EROSION_OMP_DEFAULTS=0:
   nothing is changed;
@@ -17,8 +22,10 @@ loaded, so the choice is made then (docs/performance.md):
   SHORT_SPIN; if not, libgomp's default stays, and erosion.core.sharing runs the
   core's calls with fewer threads should other jobs start later.
 
-This module imports nothing of erosion: erosion.core calls :func:`choose` before
-it loads the compiled core.
+The variables the user set win, since they are never overwritten. This module
+imports nothing of erosion: erosion.core calls :func:`choose` once, before it
+loads the compiled core; a process that loaded erosion._core itself before any
+call into erosion.core keeps libgomp's settings (``choice`` stays None).
 """
 
 from __future__ import annotations
