@@ -174,15 +174,36 @@ def test_the_fused_step_is_the_numpy_material_law_to_round_off(rate_law):
     assert fused["neck"]["mean"] > 0.1  # the bar has yielded: the law was exercised
 
 
+def _mirror_images(X, i):
+    """Particle i and its images under the bar's two mirrors (the bar's axis, and its mid length:
+    the grips move at 0 and `speed`, which is the same bar seen moving at speed / 2), found in the
+    reference positions X."""
+    lo, hi = X.min(axis=1), X.max(axis=1)
+    out = set()
+    for flip in ((1, 1), (-1, 1), (1, -1), (-1, -1)):
+        centre, f = 0.5 * (lo + hi), np.array(flip, dtype=float)
+        image = centre + f * (X[:, i] - centre)
+        dist = np.hypot(*(X - image[:, None]))
+        j = int(np.argmin(dist))
+        assert dist[j] < 1e-6 * (hi - lo).min()  # the lattice is symmetric: every image is a particle
+        out.add(j)
+    return out
+
+
 def test_the_fused_step_fails_the_same_particle_at_the_same_step():
-    """The same to the first failed particle (3,230 steps). With the previous step's rate in the
-    flow stress ("plastic", the default) a yielding particle can alternate between plastic and
-    elastic steps (docs/model.md), and round-off decides some of those steps: measured, the plastic
-    strains differ by up to 9e-6 of the largest, the energies by 3e-8."""
+    """The same to the first failed particle (3,230 steps), up to the bar's mirrors. With the
+    previous step's rate in the flow stress ("plastic", the default) a yielding particle can
+    alternate between plastic and elastic steps (docs/model.md), and round-off decides some of those
+    steps: measured, the plastic strains differ by up to 9e-6 of the largest, the energies by 3e-8.
+    The particles that fail first are mirror images of each other, reaching eps_f at the same step,
+    and which of them is the most strained is round-off's choice: the two backends may name either."""
     kw = dict(notch="mapped", fields=True, until="first", max_time=4.0e-5)
     fused, ref = (tlsph.run_tl_bar(1.0e-4, backend=b, **kw) for b in ("fused", "fortran"))
     ff, fr = fused["first_failure"], ref["first_failure"]
-    assert ff["steps"] == fr["steps"] and ff["failed_node"] == fr["failed_node"]
+    X = ref["fields"]["X"]
+    images = _mirror_images(X, fr["failed_node"])
+    assert len(images) == 4  # off both mirror lines: four particles, any of which round-off may fail first
+    assert ff["steps"] == fr["steps"] and ff["failed_node"] in images
     assert ff["ratio"] == pytest.approx(fr["ratio"], rel=1e-6)
     for k in ("work", "internal"):
         assert fused["energy"][k] == pytest.approx(ref["energy"][k], rel=1e-6)
