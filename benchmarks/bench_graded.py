@@ -1,6 +1,6 @@
 """Time to a converged answer of the study case: uniform against graded target, in one run.
 
-The study case of the convergence issue (particle B, SiC, theta_i = 30 deg, 100 m/s at
+The convergence study's case (particle B, SiC, theta_i = 30 deg, 100 m/s at
 30 deg on OFHC copper, a 1.4 x 0.3 mm target) is run at each surface spacing of
 --spacings (coarsest first) on a uniform and on a graded target (target.grading =
 graded: the spacing only in the surface zone the particle reaches). Each run is an
@@ -9,7 +9,7 @@ ordinary ``python -m erosion.run`` in its own process. One JSON line per run:
 "ns_per_particle_step", "crater_depth", "rebound_speed", "energy_loss", "rebound_omega"}.
 The last line, {"bench": "graded-summary", ...}, gives per grading the spacing at which
 one more halving changed crater_depth, rebound_speed and energy_loss by less than 5 %
-and |rebound_omega| by less than 10 % (the issue's tolerances; null if none did), the
+and |rebound_omega| by less than 10 % (the convergence study's tolerances; null if none did), the
 time to that answer (the sum of the wall times of the runs it took, the confirming one
 included), their ratio, and the time per particle-step of graded over uniform at each
 spacing (the graded lattice's cost per node; O(N) when the ratio stays near 1).

@@ -1,4 +1,4 @@
-"""The build and the Python/Fortran boundary (issue: build and packaging)."""
+"""The build and the packaging, and the Python/Fortran boundary."""
 
 import os
 import subprocess

@@ -358,7 +358,7 @@ def test_the_notched_bar_breaks_in_its_notch_when_its_pairs_are_cut_and_not_when
                    "at 0.05 mm, and 0.835, 0.890 and 0.858 at 0.025, 0.0125 and 0.00625 mm (not settled); the finite "
                    "elements give 0.925, 0.912 and 0.904 at NX = 32, 64 and 96; docs/damage.md")
 def test_the_plain_bars_section_strain_at_its_fracture_is_eps_f_at_the_measured_triaxiality():
-    """The issue's SPH check on the total-Lagrangian bar without notches (its neck seeded by a band 30 K
+    """The tensile bar's SPH check on the total-Lagrangian bar without notches (its neck seeded by a band 30 K
     warmer), read as the finite elements' is: at the grip force's fall to half its peak, the middle
     section's strain 2/sqrt(3) ln(W0/W) against eps_f at the history averages of the triaxiality, rate
     and temperature there. 0.05 mm: about 20,000 steps."""
