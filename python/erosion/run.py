@@ -48,21 +48,27 @@ def run_verification(name, out, overrides, quiet=False, figures=True):
         raise CaseError(f"{name}: {exc}") from None
 
 
+def _book_cases():
+    """The Liu & Liu book's fluid cases: loaded only by the commands that name or list them."""
+    from .verify.book.cases import CASES
+
+    return CASES
+
+
 def _is_impact(name: str) -> bool:
     from importlib import resources
 
-    from .verify.book.cases import CASES
-
-    if name.endswith(".toml") or (name not in CASES and name not in VERIFICATION and os.path.exists(name)):
+    if name.endswith(".toml") or resources.files("erosion").joinpath(f"cases/{name}.toml").is_file():
         return True
-    return resources.files("erosion").joinpath(f"cases/{name}.toml").is_file()
+    # a file of another name is a case file, unless the name is a verification or a book case
+    return name not in VERIFICATION and os.path.exists(name) and name not in _book_cases()
 
 
 def _unknown_case(name: str):
-    from .verify.book.cases import CASES
     from .errors import CaseError
 
-    return CaseError(f"unknown case {name!r}; built-in cases: {', '.join([*_impact_cases(), *CASES, *VERIFICATION])} "
+    names = [*_impact_cases(), *_book_cases(), *VERIFICATION]
+    return CaseError(f"unknown case {name!r}; built-in cases: {', '.join(names)} "
                      "(or a .toml case file; --list describes them)")
 
 
@@ -128,17 +134,15 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     from . import core
-    from .verify.book.cases import CASES
     from .errors import EXIT_MACHINE, CaseError, MachineError
     from .io.faults import cause
     from .io.lock import run_lock
-    from .verify.book.fluidrun import run_case, write_deck
 
     if args.list:
         print("built-in cases:")
         for name in _impact_cases():
             print(f"  {name:20s} impact case (cases/{name}.toml)")
-        for name in CASES:
+        for name in _book_cases():
             print(f"  {name:20s} Liu & Liu book case (fluid)")
         for name, (_, doc) in VERIFICATION.items():
             print(f"  {name:20s} {doc}")
@@ -219,7 +223,7 @@ def main(argv=None) -> int:
             raise CaseError(f"--model {args.model}: for impact cases only, not {name!r}")
         if name in VERIFICATION:
             if args.deck:
-                raise CaseError(f"--deck is available for the fluid cases ({', '.join(CASES)}), not {name!r}")
+                raise CaseError(f"--deck is available for the fluid cases ({', '.join(_book_cases())}), not {name!r}")
             if args.threads is not None:
                 core.set_threads(args.threads)
             if args.max_steps is not None:
@@ -227,8 +231,10 @@ def main(argv=None) -> int:
             summary = run_verification(name, out, overrides, quiet=args.quiet, figures=not args.no_figures)
             _print_summary(summary, out)
             return 0
-        if name not in CASES:
+        if name not in _book_cases():
             raise _unknown_case(name)
+        from .verify.book.fluidrun import run_case, write_deck
+
         if args.deck:
             path = write_deck(name, args.deck, args.max_steps, overrides)
             print(f"wrote {path}; run it with: erosion-sph {path}")

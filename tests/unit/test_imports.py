@@ -102,6 +102,42 @@ def test_production_modules_do_not_import_the_verification_cases():
             assert not {w for w in _reachable(graph, m) if w.startswith("verify")}, m
 
 
+#: the product path in a fresh process: its modules, a rigid-plastic curve through the API and a rigid-plastic
+#: run from the command line; then --list, which names the book's cases; prints the verification modules
+#: loaded after each
+_PRODUCT = """
+import json, sys
+import erosion, erosion.run, erosion.sweep, erosion.curve
+out = sys.argv[1]
+loaded = lambda: sorted(m for m in sys.modules if m.startswith("erosion.verify"))
+seen = {"imports": loaded()}
+c = erosion.curve("study", particles=["B"], angles=[90], orientations=1, model="rigid-plastic", out=out + "/curve",
+                  workers=1, figures=False, progress=False)
+assert len(c.rows) == 1 and c.rows[0]["n"] == 1 and c.rows[0]["n_failed"] == 0
+assert erosion.run.main(["default", "--model", "rigid-plastic", "--out", out + "/run", "--quiet", "--no-figures"]) == 0
+seen["runs"] = loaded()
+assert erosion.run.main(["--list"]) == 0
+seen["list"] = loaded()
+print(json.dumps(seen))
+"""
+
+
+def test_the_product_path_loads_no_verification_code(tmp_path):
+    """Importing erosion's public modules and running the product (an erosion curve, a run from the
+    command line) loads nothing of erosion.verify; the commands that need it (--list, which names the
+    book's cases) load it then."""
+    import json
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, "-c", _PRODUCT, str(tmp_path)], capture_output=True, text=True,
+                       timeout=240, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    seen = json.loads(r.stdout.splitlines()[-1])
+    assert seen["imports"] == [] and seen["runs"] == []
+    assert "erosion.verify.book.cases" in seen["list"]  # the check sees a verification module when one loads
+
+
 #: the package's layers, lowest first: a folder (subpackage) or a top-level module
 PY_LAYERS = ("errors", "callmodule", "core", "sets", "io", "geometry", "model", "case", "analysis", "plots",
              "results", "impact", "rigidplastic", "study", "verify", "run", "sweep", "converge", "curve", "remeasure",
