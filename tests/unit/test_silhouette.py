@@ -119,7 +119,9 @@ def test_known_polygons(tmp_path, name, light):
     res = silhouette.corner_vertices(draw(tmp_path, name, true_px, light), PX_MM)
     check_result(res, true_px)
     assert res.particle == ("light" if light else "dark")
-    assert res.otsu and 0.1 < res.threshold < 0.9
+    # two grey levels: Otsu's threshold separates them (grey <= threshold is the dark class)
+    dark, bright = np.unique(res.grey)
+    assert res.otsu and dark <= res.threshold < bright
 
 
 def test_default_tolerance(tmp_path):
@@ -212,6 +214,22 @@ def test_trace_outline_rectangle():
     area = 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)
     assert area == pytest.approx(mask.sum() - 0.5)            # positive: CCW
     assert not Polygon.from_vertices(out).was_clockwise
+
+
+def test_a_pocket_open_only_through_a_diagonal_pinch_is_filled():
+    """A ring whose right wall steps out by a pixel, touching the step only at a corner: the inside
+    reaches the outside only diagonally, so it is a hole and is filled; the outline goes once round the
+    filled block (52 pixels; marching squares cuts 1/8 px^2 at each of its 5 convex corners and adds
+    1/8 at its concave one)."""
+    m = np.zeros((12, 12), bool)
+    m[2, 2:9] = m[2:9, 2] = m[8, 2:10] = m[2:6, 8] = m[6:9, 9] = True
+    filled = np.zeros_like(m)
+    filled[2:9, 2:9] = filled[6:9, 9] = True
+    assert np.array_equal(silhouette._largest_filled(m), filled)
+    out = silhouette.trace_outline(m)
+    x, y = out[:, 0], out[:, 1]
+    assert 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y) == 52 - 5 / 8 + 1 / 8
+    assert len(np.unique(out, axis=0)) == len(out)
 
 
 def test_simplify_closed_outline():
@@ -330,3 +348,16 @@ def test_cli_subprocess(tmp_path):
     assert bad.returncode == 2
     assert "missing.png: file not found" in bad.stderr
     assert "Traceback" not in bad.stderr and bad.stderr.count("\n") == 1
+
+
+def test_without_scikit_image_the_error_names_the_extra(tmp_path, monkeypatch, capsys):
+    img = draw(tmp_path, "sq", SHAPES["square"])
+    for name in ("skimage", "skimage.filters", "skimage.measure"):
+        monkeypatch.setitem(sys.modules, name, None)  # an import of it raises ImportError
+    with pytest.raises(silhouette.MissingExtraError, match=r"scikit-image.*pip install 'erosion\[silhouette\]'"):
+        silhouette.corner_vertices(img, PX_MM)
+    with pytest.raises(ImportError, match="silhouette"):
+        silhouette.trace_outline(np.ones((3, 3), bool))
+    assert silhouette.main([str(img), "--pixel-size-mm", "0.01", "--out", str(tmp_path / "v.csv")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "erosion[silhouette]" in err and not (tmp_path / "v.csv").exists()

@@ -2,26 +2,31 @@
 
 The paper measures the corner vertices of real particles by hand; this
 module does it from a PNG silhouette (a micrograph or a scan of one
-particle, see ``docs/silhouette.md``).  numpy and matplotlib only.
+particle, see ``docs/silhouette.md``).  The image steps and the
+simplification are scikit-image's and scipy's (the optional extra
+``erosion[silhouette]``: ``pip install 'erosion[silhouette]'``); without it the
+functions raise :class:`MissingExtraError`, which names the extra.
 
 Pipeline:
 
-1. :func:`load_mask` reads the PNG (grey, grey+alpha, RGB or RGBA), converts
-   it to grey (ITU-R BT.601 luma), thresholds it (Otsu's method, or a given
-   threshold), picks the particle side (the class that touches the image
-   border less, or ``invert``), keeps the largest 4-connected component and
-   fills its holes.
+1. :func:`load_mask` reads the PNG (grey, grey+alpha, RGB or RGBA; matplotlib),
+   converts it to grey (ITU-R BT.601 luma), thresholds it (Otsu's method,
+   ``skimage.filters.threshold_otsu``, or a given threshold), picks the particle
+   side (the class that touches the image border less, or ``invert``), keeps
+   the largest 4-connected component (``skimage.measure.label``) and fills its
+   holes (``scipy.ndimage.binary_fill_holes``).
 2. :func:`trace_outline` walks the outer boundary: the marching-squares
-   contour at level 1/2 of the binary mask, i.e. the polygon through the
-   midpoints of the pixel edges that separate particle from background,
-   counter-clockwise, in pixels with x to the right and y up (origin at the
-   bottom-left corner of the image; pixel row r, column c has its centre at
-   ``(c + 0.5, H - r - 0.5)``).
+   contour at level 1/2 of the binary mask (``skimage.measure.find_contours``),
+   i.e. the polygon through the midpoints of the pixel edges that separate
+   particle from background, counter-clockwise, in pixels with x to the right
+   and y up (origin at the bottom-left corner of the image; pixel row r, column
+   c has its centre at ``(c + 0.5, H - r - 0.5)``).
 3. :func:`simplify` reduces the outline to its corners: Ramer-Douglas-Peucker
-   (RDP) split at the two mutually farthest outline points; a clean-up that
-   slides vertices onto the corners, drops redundant ones and merges two
-   vertices straddling one corner; then vertices whose interior angle is
-   within ``collinear_deg`` of 180 are dropped.
+   (RDP, ``skimage.measure.approximate_polygon``) on the two halves between the
+   two mutually farthest outline points; a clean-up that slides vertices onto
+   the corners, drops redundant ones and merges two vertices straddling one
+   corner; then vertices whose interior angle is within ``collinear_deg`` of
+   180 are dropped.
 4. :func:`corner_vertices` does all of it, refines each corner to the
    intersection of straight lines fitted to its two edges, scales to mm,
    centres the polygon on its centroid and validates it with
@@ -51,6 +56,7 @@ from ..io import files as io
 
 __all__ = [
     "SilhouetteError",
+    "MissingExtraError",
     "CornerVertices",
     "load_mask",
     "trace_outline",
@@ -83,6 +89,20 @@ def _cross(a, b):
 
 class SilhouetteError(ValueError):
     """An image that gives no usable particle outline; the message names the file."""
+
+
+class MissingExtraError(ImportError):
+    """scikit-image, which the silhouette tools use, is not installed; the message names the extra."""
+
+
+def _skimage():
+    """scikit-image's filters and measure modules, or :class:`MissingExtraError`."""
+    try:
+        from skimage import filters, measure
+    except ImportError as exc:
+        raise MissingExtraError(f"the silhouette tools need scikit-image ({exc}): install the extra with "
+                                "pip install 'erosion[silhouette]'") from None
+    return filters, measure
 
 
 # ------------------------------------------------------------------ image
@@ -136,89 +156,10 @@ def _read_png(path):
 
 
 def _otsu(values):
-    """Otsu's threshold of values in 0..1 (256-bin histogram).
-
-    Returns t such that ``values <= t`` is the dark class; the middle of
-    the plateau when several thresholds separate the classes equally well.
-    """
-    hist, edges = np.histogram(values, bins=256, range=(0.0, 1.0))
-    if np.count_nonzero(hist) < 2:
-        return 0.5 * (float(np.min(values)) + float(np.max(values)))
-    p = hist / hist.sum()
-    centres = 0.5 * (edges[:-1] + edges[1:])
-    omega = np.cumsum(p)[:-1]            # weight of the dark class, threshold after bin k
-    mu = np.cumsum(p * centres)[:-1]
-    mu_t = float(np.sum(p * centres))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        sb = (mu_t * omega - mu) ** 2 / (omega * (1.0 - omega))
-    sb = np.where(np.isfinite(sb), sb, -1.0)
-    best = np.flatnonzero(sb >= sb.max() * (1.0 - 1e-9))
-    # threshold between bins k and k+1; take the middle of the best ones, but
-    # keep it strictly between the occupied bins on either side
-    k_lo, k_hi = int(best[0]), int(best[-1])
-    occupied = np.flatnonzero(hist)
-    below = occupied[occupied <= k_lo].max()
-    above = occupied[occupied > k_hi].min()
-    return 0.5 * (edges[below + 1] + edges[above])
-
-
-def _runs(mask):
-    """Horizontal runs of True: (row, first column, end column exclusive)."""
-    h, w = mask.shape
-    m = np.zeros((h, w + 2), np.int8)
-    m[:, 1:-1] = mask
-    d = np.diff(m, axis=1)
-    rs, cs = np.nonzero(d == 1)
-    _, ce = np.nonzero(d == -1)
-    return rs, cs, ce
-
-
-def _components(mask):
-    """4-connected components by runs and union-find.
-
-    Returns (rows, c0, c1, label, sizes): the runs, each run's component
-    label 0..K-1 and each component's pixel count.
-    """
-    w = mask.shape[1]
-    rs, cs, ce = _runs(mask)
-    n = rs.size
-    if n == 0:
-        return rs, cs, ce, np.zeros(0, int), np.zeros(0, int)
-    s = w + 2
-    k_start = rs * s + cs
-    k_end = rs * s + ce
-    # runs b of row r+1 that overlap run a of row r: c0b < c1a and c1b > c0a
-    lo = np.searchsorted(k_end, (rs + 1) * s + cs, side="right")
-    hi = np.searchsorted(k_start, (rs + 1) * s + ce, side="left")
-    cnt = np.clip(hi - lo, 0, None)
-    ea = np.repeat(np.arange(n), cnt)
-    first = np.repeat(np.cumsum(cnt) - cnt, cnt)
-    eb = np.repeat(lo, cnt) + (np.arange(ea.size) - first)
-    parent = np.arange(n)
-    while True:
-        pa, pb = parent[ea], parent[eb]
-        diff = pa != pb
-        if not diff.any():
-            break
-        pa, pb = pa[diff], pb[diff]
-        np.minimum.at(parent, np.maximum(pa, pb), np.minimum(pa, pb))
-        while True:  # pointer jumping: every run points at its root
-            pp = parent[parent]
-            if np.array_equal(pp, parent):
-                break
-            parent = pp
-    _, label = np.unique(parent, return_inverse=True)
-    sizes = np.bincount(label, weights=ce - cs).astype(int)
-    return rs, cs, ce, label, sizes
-
-
-def _paint(shape, rs, cs, ce):
-    """Mask of the given runs."""
-    h, w = shape
-    acc = np.zeros((h, w + 1), np.int32)
-    np.add.at(acc, (rs, cs), 1)
-    np.add.at(acc, (rs, ce), -1)
-    return np.cumsum(acc, axis=1)[:, :w] > 0
+    """Otsu's threshold of the grey values (skimage.filters.threshold_otsu, 256 bins over the values'
+    range): ``values <= t`` is the dark class."""
+    filters, _ = _skimage()
+    return float(filters.threshold_otsu(np.asarray(values, float), nbins=256))
 
 
 def _largest_filled(mask):
@@ -228,17 +169,15 @@ def _largest_filled(mask):
     pocket that reaches the outside only through a diagonal pinch is filled
     too: the outline then never touches itself.
     """
-    rs, cs, ce, label, sizes = _components(mask)
+    from scipy import ndimage
+
+    _, measure = _skimage()
+    label = measure.label(np.asarray(mask, bool), connectivity=1)
+    sizes = np.bincount(label.ravel())[1:]
     if sizes.size == 0:
         return None
-    keep = label == int(np.argmax(sizes))
-    comp = _paint(mask.shape, rs[keep], cs[keep], ce[keep])
-    bg = np.ones((mask.shape[0] + 2, mask.shape[1] + 2), bool)
-    bg[1:-1, 1:-1] = ~comp
-    rs, cs, ce, label, _ = _components(bg)
-    outside = label == label[0]  # run 0 is the top padding row
-    out = _paint(bg.shape, rs[outside], cs[outside], ce[outside])
-    return ~out[1:-1, 1:-1]
+    comp = label == 1 + int(np.argmax(sizes))
+    return ndimage.binary_fill_holes(comp)  # its default structure: the background 4-connected
 
 
 def _border_count(cls):
@@ -333,48 +272,27 @@ def _trace_dense(mask):
 
     ``mask`` must be one 4-connected component without holes (as made by
     :func:`_largest_filled`).  One point per boundary pixel edge, in pixels,
-    x right, y up.
+    x right, y up, starting at the lowest (then leftmost) one.
     """
-    m = np.asarray(mask, bool)[::-1]          # row k now spans y in [k, k+1]
+    _, measure = _skimage()
+    m = np.asarray(mask, bool)
     h, w = m.shape
-    pad = np.zeros((h + 2, w + 2), bool)
+    pad = np.zeros((h + 2, w + 2))
     pad[1:-1, 1:-1] = m
-    core = pad[1:-1, 1:-1]
-    starts, ends = [], []
-    # directed unit edges with the particle on the left (CCW)
-    for nb, d0, d1 in (
-        (pad[:-2, 1:-1], (0, 0), (1, 0)),     # bottom edge, going +x
-        (pad[2:, 1:-1], (1, 1), (0, 1)),      # top edge, going -x
-        (pad[1:-1, 2:], (1, 0), (1, 1)),      # right edge, going +y
-        (pad[1:-1, :-2], (0, 1), (0, 0)),     # left edge, going -y
-    ):
-        k, c = np.nonzero(core & ~nb)
-        starts.append(np.stack([c + d0[0], k + d0[1]], axis=1))
-        ends.append(np.stack([c + d1[0], k + d1[1]], axis=1))
-    a = np.concatenate(starts)
-    b = np.concatenate(ends)
-    if a.shape[0] == 0:
+    contours = measure.find_contours(pad, 0.5)
+    if not contours:
         raise SilhouetteError("the mask is empty: no outline")
-    sid = a[:, 1] * (w + 1) + a[:, 0]
-    eid = b[:, 1] * (w + 1) + b[:, 0]
-    order = np.argsort(sid, kind="stable")
-    ss = sid[order]
-    if np.any(ss[1:] == ss[:-1]):
-        raise SilhouetteError("the mask's outline touches itself (clean it with load_mask)")
-    nxt = order[np.searchsorted(ss, eid)].tolist()
-    n = len(nxt)
-    # start at the lowest, then leftmost edge so the walk is reproducible
-    e = int(np.lexsort((a[:, 0], a[:, 1]))[0])
-    seq = np.empty(n, int)
-    e0 = e
-    for i in range(n):
-        seq[i] = e
-        e = nxt[e]
-        if e == e0:
-            break
-    if i != n - 1:
+    if len(contours) > 1:
         raise SilhouetteError("the mask has several outlines (holes or pieces); clean it with load_mask")
-    return 0.5 * (a[seq] + b[seq]).astype(float)
+    rc = contours[0][:-1]  # closed: the first point is repeated at the end
+    # padded (row, column) -> x right, y up: pixel (r, c) has its centre at (c + 0.5, h - r - 0.5)
+    p = np.stack([rc[:, 1] - 0.5, h + 0.5 - rc[:, 0]], axis=1)
+    if np.unique(p, axis=0).shape[0] != p.shape[0]:
+        raise SilhouetteError("the mask's outline touches itself (clean it with load_mask)")
+    x, y = p[:, 0], p[:, 1]
+    if np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y) < 0.0:
+        p = p[::-1]
+    return np.roll(p, -int(np.lexsort((p[:, 0], p[:, 1]))[0]), axis=0)
 
 
 def _drop_straight(points):
@@ -422,22 +340,11 @@ def _seg_dist(p, a, b):
 
 
 def _rdp_open(p, tol):
-    """Indices kept by Ramer-Douglas-Peucker on the open chain p (iterative)."""
-    keep = np.zeros(len(p), bool)
-    keep[0] = keep[-1] = True
-    stack = [(0, len(p) - 1)]
-    while stack:
-        i, j = stack.pop()
-        if j - i < 2:
-            continue
-        d = _seg_dist(p[i + 1:j], p[i], p[j])
-        k = int(np.argmax(d))
-        if d[k] > tol:
-            k += i + 1
-            keep[k] = True
-            stack.append((i, k))
-            stack.append((k, j))
-    return np.flatnonzero(keep)
+    """Indices kept by Ramer-Douglas-Peucker on the open chain p (skimage.measure.approximate_polygon,
+    which returns a subset of the points themselves)."""
+    _, measure = _skimage()
+    kept = measure.approximate_polygon(p, tol)
+    return np.flatnonzero((p[:, None, :] == kept[None, :, :]).all(axis=2).any(axis=1))
 
 
 def _farthest_pair(p):
@@ -877,7 +784,7 @@ def main(argv=None):
                     write(target)
                 except OSError as exc:
                     raise SilhouetteError(f"{target}: cannot write: {exc.strerror or exc}") from None
-    except SilhouetteError as exc:
+    except (SilhouetteError, MissingExtraError) as exc:
         print(f"erosion.geometry.silhouette: error: {exc}", file=sys.stderr)
         return 2
     print(res.summary())
