@@ -145,7 +145,7 @@ def test_tensile_bar_fails_in_the_neck(bar):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(reason="at 0.05 mm the section strain at the first failure is 0.60 against eps_f = "
+@pytest.mark.xfail(raises=AssertionError, reason="at 0.05 mm the section strain at the first failure is 0.60 against eps_f = "
                    "1.02 at the section's triaxiality 0.91 (ratio 0.59; 0.95 at 0.1 mm, 0.43 at 0.025 mm): with the "
                    "pressure noise removed (delta-SPH) and a driven grip the SPH neck localises into crossing shear "
                    "bands a few nodes wide, and the first node fails at their crossing at eps_p 0.92 while the section "
@@ -206,7 +206,7 @@ def nonlocal_bar():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(reason="with the nonlocal damage (l = 0.2 mm) no node has failed when the SPH bar "
+@pytest.mark.xfail(raises=AssertionError, reason="with the nonlocal damage (l = 0.2 mm) no node has failed when the SPH bar "
                    "comes apart along its shear bands (section strain 0.59, largest D 0.58 at 0.05 mm; l = 0.1 mm: "
                    "D 0.82; at 0.025 mm D 0.42 and 0.51); at 0.1 mm the ratio is 1.21 (l = 0.2 mm) and 1.02 "
                    "(l = 0.1 mm); before a failure the damage does not act on the motion, so the nonlocal damage "
@@ -346,7 +346,7 @@ def test_the_damage_spacing_key():
     assert impact.setup(case.load("default")).cfg.damage_href == 0.0
 
 
-@pytest.mark.xfail(strict=True, reason="physics check that fails with flow_rate = previous (the rule of the case "
+@pytest.mark.xfail(raises=AssertionError, reason="physics check that fails with flow_rate = previous (the rule of the case "
                    "files before version 0.2, and still the core's SolidConfig default that the verification bars "
                    "use; the case files' default is implicit): the flow stress takes its rate factor from the "
                    "previous step's plastic rate, so a node that yields at one step is elastic at the next (its "

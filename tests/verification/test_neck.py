@@ -55,7 +55,7 @@ def test_the_artificial_stress_holds_the_sph_neck_back_and_a_smaller_epsilon_hal
 
 @LONG
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="physics check that fails: the SPH notch's surface nodes strain about half "
+@pytest.mark.xfail(raises=AssertionError, reason="physics check that fails: the SPH notch's surface nodes strain about half "
                    "as much as the continuum's notch surface (0.30 against 0.61 at 10 us, 0.025 mm, epsilon 0.5; "
                    "0.25 at 0.0125 mm against 0.56 at NX = 32) and the section's centre more, so the SPH's first "
                    "node fails at the centre before the section has strained as the continuum's has (docs/damage.md)")

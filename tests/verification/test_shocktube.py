@@ -17,7 +17,7 @@ def _errors(book):
     return shock_tube_errors(s.x[0], s.rho, s.v[0], s.p, s.time), case
 
 
-@pytest.mark.xfail(strict=True, reason=(
+@pytest.mark.xfail(raises=AssertionError, reason=(
     "physics check that fails: with the correct sound speed sqrt(gamma (gamma-1) u) the Monaghan "
     "viscosity (alpha = beta = 1) is stronger and the shock is smeared more than in the book; "
     "measured mean errors rho 0.0164, v 0.0232, p 0.0192 against the book's 0.016, 0.022, 0.019"))

@@ -353,7 +353,7 @@ def test_the_notched_bar_breaks_in_its_notch_when_its_pairs_are_cut_and_not_when
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="physics check that fails: the plain total-Lagrangian bar's section strain at "
+@pytest.mark.xfail(raises=AssertionError, reason="physics check that fails: the plain total-Lagrangian bar's section strain at "
                    "its fracture (the grip force fallen to half its peak) is 0.754 of eps_f at the triaxiality there "
                    "at 0.05 mm, and 0.835, 0.890 and 0.858 at 0.025, 0.0125 and 0.00625 mm (not settled); the finite "
                    "elements give 0.925, 0.912 and 0.904 at NX = 32, 64 and 96; docs/damage.md")
