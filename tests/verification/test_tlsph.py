@@ -174,15 +174,36 @@ def test_the_fused_step_is_the_numpy_material_law_to_round_off(rate_law):
     assert fused["neck"]["mean"] > 0.1  # the bar has yielded: the law was exercised
 
 
+def _mirror_images(X, i):
+    """Particle i and its images under the bar's two mirrors (the bar's axis, and its mid length:
+    the grips move at 0 and `speed`, which is the same bar seen moving at speed / 2), found in the
+    reference positions X."""
+    lo, hi = X.min(axis=1), X.max(axis=1)
+    out = set()
+    for flip in ((1, 1), (-1, 1), (1, -1), (-1, -1)):
+        centre, f = 0.5 * (lo + hi), np.array(flip, dtype=float)
+        image = centre + f * (X[:, i] - centre)
+        dist = np.hypot(*(X - image[:, None]))
+        j = int(np.argmin(dist))
+        assert dist[j] < 1e-6 * (hi - lo).min()  # the lattice is symmetric: every image is a particle
+        out.add(j)
+    return out
+
+
 def test_the_fused_step_fails_the_same_particle_at_the_same_step():
-    """The same to the first failed particle (3,230 steps). With the previous step's rate in the
-    flow stress ("plastic", the default) a yielding particle can alternate between plastic and
-    elastic steps (docs/model.md), and round-off decides some of those steps: measured, the plastic
-    strains differ by up to 9e-6 of the largest, the energies by 3e-8."""
+    """The same to the first failed particle (3,230 steps), up to the bar's mirrors. With the
+    previous step's rate in the flow stress ("plastic", the default) a yielding particle can
+    alternate between plastic and elastic steps (docs/model.md), and round-off decides some of those
+    steps: measured, the plastic strains differ by up to 9e-6 of the largest, the energies by 3e-8.
+    The particles that fail first are mirror images of each other, reaching eps_f at the same step,
+    and which of them is the most strained is round-off's choice: the two backends may name either."""
     kw = dict(notch="mapped", fields=True, until="first", max_time=4.0e-5)
     fused, ref = (tlsph.run_tl_bar(1.0e-4, backend=b, **kw) for b in ("fused", "fortran"))
     ff, fr = fused["first_failure"], ref["first_failure"]
-    assert ff["steps"] == fr["steps"] and ff["failed_node"] == fr["failed_node"]
+    X = ref["fields"]["X"]
+    images = _mirror_images(X, fr["failed_node"])
+    assert len(images) == 4  # off both mirror lines: four particles, any of which round-off may fail first
+    assert ff["steps"] == fr["steps"] and ff["failed_node"] in images
     assert ff["ratio"] == pytest.approx(fr["ratio"], rel=1e-6)
     for k in ("work", "internal"):
         assert fused["energy"][k] == pytest.approx(ref["energy"][k], rel=1e-6)
@@ -332,12 +353,12 @@ def test_the_notched_bar_breaks_in_its_notch_when_its_pairs_are_cut_and_not_when
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="physics check that fails: the plain total-Lagrangian bar's section strain at "
+@pytest.mark.xfail(raises=AssertionError, reason="physics check that fails: the plain total-Lagrangian bar's section strain at "
                    "its fracture (the grip force fallen to half its peak) is 0.754 of eps_f at the triaxiality there "
                    "at 0.05 mm, and 0.835, 0.890 and 0.858 at 0.025, 0.0125 and 0.00625 mm (not settled); the finite "
                    "elements give 0.925, 0.912 and 0.904 at NX = 32, 64 and 96; docs/damage.md")
 def test_the_plain_bars_section_strain_at_its_fracture_is_eps_f_at_the_measured_triaxiality():
-    """The issue's SPH check on the total-Lagrangian bar without notches (its neck seeded by a band 30 K
+    """The tensile bar's SPH check on the total-Lagrangian bar without notches (its neck seeded by a band 30 K
     warmer), read as the finite elements' is: at the grip force's fall to half its peak, the middle
     section's strain 2/sqrt(3) ln(W0/W) against eps_f at the history averages of the triaxiality, rate
     and temperature there. 0.05 mm: about 20,000 steps."""
