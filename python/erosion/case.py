@@ -11,6 +11,7 @@ from __future__ import annotations
 import copy
 import json
 import math
+import sys
 from pathlib import Path
 
 try:
@@ -20,11 +21,71 @@ except ModuleNotFoundError:  # Python 3.10
 
 
 from .errors import CaseError  # noqa: F401  (erosion.case.CaseError: the name to catch)
+from .model import solid as _solid
+
+_MM = 1.0e-3
+_BIG = sys.float_info.max  # the core's unbounded end (huge(1.0_rk))
+_CORE = object()  # SolidKey: the default is the core's
 
 
-# key: (type, default, check, help). type is float, int, bool, str, or "vertices".
+class SolidKey(tuple):
+    """The SCHEMA entry of a case key that sets one parameter of the core's solid table
+    (fortran/solid/sph_solid_params.f90, read back as ``model.solid.PARAM``).
+
+    It is ``(type, default, check, help)`` like every entry, with the type, the rule
+    and a switch's value names taken from the core's table and the default the core's
+    (a switch's: the name of its value). Written here is only what the core does not
+    know: the help, a default of the case's own (``default``), the conversion of the
+    case's value to the core's units (``to_core(value, case)``, a positive multiple such
+    as mm -> m, so the core's rule reads the same in the case's units) and the option it
+    applies with (``used_when``, an entry of USED_WHEN). ``solid_params`` maps a resolved
+    case to the core's parameters through these entries; tests/unit/test_solid_keys.py
+    checks each one against the core's table, field by field."""
+
+    def __new__(cls, field: str, help: str, default=_CORE, to_core=None, used_when=None):
+        if field not in _solid.PARAM:
+            raise KeyError(f"case.SCHEMA: {field!r} is not a parameter of the core's solid table "
+                           f"(fortran/solid/sph_solid_params.f90; it has {', '.join(_solid.PARAM)})")
+        p = _solid.PARAM[field]
+        if to_core is not None and (default is _CORE or p.lo not in (0.0, -_BIG) or p.hi != _BIG):
+            raise ValueError(f"case.SCHEMA: the key of {field!r} converts its value: it needs a default in the "
+                             "case's units, and the core's rule bounds 0 or none (a multiple keeps them)")
+        if default is _CORE:
+            default = p.choices[int(p.default) - int(p.lo)] if p.choices else p.default
+        if p.choices:
+            typ, check = str, None  # the names: _check_choices, with the other fixed sets (CHOICES)
+        elif p.kind is bool:
+            typ, check = bool, None
+        else:
+            typ, check = p.kind, (p.words, _rule(p))
+        self = super().__new__(cls, (typ, default, check, help))
+        self.field, self.param, self.to_core, self.used_when = field, p, to_core, used_when
+        return self
+
+    def core_value(self, value, c: dict):
+        """The core's value of this key's value in the resolved case c."""
+        if self.param.choices:
+            return self.param.codes()[value]
+        return self.to_core(value, c) if self.to_core is not None else value
+
+
+def _rule(p):
+    """The core's rule of a number parameter as a check of the case's value."""
+    lo, hi = p.lo, p.hi
+    above = (lambda v: v > lo) if p.rule[0] == "(" else (lambda v: v >= lo)
+    below = (lambda v: v < hi) if p.rule[1] == ")" else (lambda v: v <= hi)
+    return lambda v: above(v) and below(v)
+
+
+def _mm(value, c):
+    return value * _MM
+
+
+# key: (type, default, check, help). type is float, int, bool, str, or "vertices";
+# a SolidKey sets a parameter of the core's solid table.
 _POS = ("> 0", lambda v: v > 0)
 _NONNEG = (">= 0", lambda v: v >= 0)
+_JC_DAMAGE = ("target.damage", ("johnson-cook",))
 SCHEMA = {
     "particle": {
         "shape": (str, "rhombus", None, "square | rhombus | triangle | regular_polygon | particle_A | particle_B | "
@@ -63,8 +124,8 @@ SCHEMA = {
         "h_factor": (float, 1.2, ("in [1, 2]", lambda v: 1 <= v <= 2), "smoothing length h / d_ini"),
         "fixed_layers": (int, 3, (">= 1", lambda v: v >= 1), "fixed node layers at the bottom (and sides)"),
         "fixed_sides": (bool, True, None, "hold the side layers fixed (else free sides)"),
-        "strength": (str, "johnson-cook", None, "johnson-cook | perfectly-plastic | elastic"),
-        "grading": (str, "uniform", None, "uniform (spacing d everywhere) | graded (d only in a surface zone, "
+        "strength": SolidKey("strength", "strength law of the target"),
+        "grading": (str, "uniform", None, "uniform (spacing d everywhere) or graded (d only in a surface zone, "
                     "coarser in 2:1 steps with depth and to the sides; docs/model.md)"),
         "fine_from_mm": (float, 0.0, None, "graded: x where the fine zone starts [mm]; from = to = 0: derived "
                          "from the impact"),
@@ -74,32 +135,35 @@ SCHEMA = {
                    "coarsest <= min(L, H)/6 (at most 6)"),
         "band_layers": (int, 6, (">= 2", lambda v: v >= 2), "graded: each level's band is more than this many "
                         "of its own spacings thick"),
-        "damage": (str, "none", None, "none | johnson-cook (Johnson-Cook 1985 failure; docs/model.md)"),
-        "damage_spacing_mm": (float, 0.0, _NONNEG, "johnson-cook: the spacing at which eps_f holds as fitted; > 0 "
-                              "scales eps_f by it over each node's spacing (a fracture energy per band width, "
-                              "docs/damage.md); 0 = eps_f as fitted at every spacing"),
-        "damage_length_mm": (float, 0.0, _NONNEG, "johnson-cook: the material length l of the nonlocal damage "
-                             "[mm]; > 0: the damage grows with the plastic strain averaged over l (implicit "
-                             "gradient, docs/model.md); 0 = local damage"),
+        "damage": SolidKey("damage", "failure model (johnson-cook: Johnson-Cook 1985 failure; docs/model.md)"),
+        "damage_spacing_mm": SolidKey("damage_href", "johnson-cook: the spacing at which eps_f holds as fitted; "
+                                      "> 0 scales eps_f by it over each node's spacing (a fracture energy per band "
+                                      "width, docs/damage.md); 0 = eps_f as fitted at every spacing", default=0.0,
+                                      to_core=lambda v, c: v * _MM * c["target"]["h_factor"], used_when=_JC_DAMAGE),
+        "damage_length_mm": SolidKey("damage_length", "johnson-cook: the material length l of the nonlocal damage "
+                                     "[mm]; > 0: the damage grows with the plastic strain averaged over l (implicit "
+                                     "gradient, docs/model.md); 0 = local damage", default=0.0, to_core=_mm,
+                                     used_when=_JC_DAMAGE),
     },
     "numerics": {
-        "kernel": (str, "cubic", None, "cubic | gauss | quintic"),
-        "cfl": (float, 0.3, ("in (0, 1]", lambda v: 0 < v <= 1), "Courant number"),
-        "alpha": (float, 1.0, _NONNEG, "Monaghan viscosity alpha"),
-        "beta": (float, 1.0, _NONNEG, "Monaghan viscosity beta"),
-        "etq": (float, 0.1, _POS, "viscosity singularity parameter eta"),
-        "viscosity_switch": (str, "none", None, "none | balsara (the viscosity of a pair times the mean of "
-                             "|div v|/(|div v| + |curl v| + 1e-4 c/h) of its nodes: on in compression, off in "
-                             "shear; Balsara 1995, docs/model.md)"),
-        "flow_stress_rate": (str, "implicit", None, "the strain rate of the Johnson-Cook flow stress: implicit "
-                             "(the rate of the step's own plastic increment, solved with it) | previous (the "
-                             "node's plastic rate of the previous step, the default before version 0.2; the rate "
-                             "factor then alternates between steps, docs/model.md)"),
-        "art_stress": (bool, False, None, "Gray-Monaghan-Swift artificial stress"),
-        "art_stress_eps": (float, 0.3, _NONNEG, "artificial stress epsilon"),
-        "xsph": (bool, False, None, "XSPH: nodes move with the smoothed velocity"),
-        "xsph_eps": (float, 0.5, ("in [0, 1]", lambda v: 0 <= v <= 1), "XSPH epsilon"),
-        "form": (int, 1, ("1 or 2", lambda v: v in (1, 2)), "momentum form: 1 paper Eq. 1, 2 sigma/rho^2"),
+        "kernel": SolidKey("skf", "smoothing kernel: cubic spline, Gaussian or quintic spline (docs/model.md)"),
+        "cfl": SolidKey("cfl", "Courant number"),
+        "alpha": SolidKey("alpha", "Monaghan viscosity alpha"),
+        "beta": SolidKey("beta", "Monaghan viscosity beta"),
+        "etq": SolidKey("etq", "viscosity singularity parameter eta"),
+        "viscosity_switch": SolidKey("visc_switch", "balsara: the viscosity of a pair times the mean of "
+                                     "|div v|/(|div v| + |curl v| + 1e-4 c/h) of its nodes, on in compression, off "
+                                     "in shear (Balsara 1995, docs/model.md); none: the viscosity everywhere"),
+        "flow_stress_rate": SolidKey("flow_rate", "the strain rate of the Johnson-Cook flow stress: implicit (the "
+                                     "rate of the step's own plastic increment, solved with it) or previous (the "
+                                     "node's plastic rate of the previous step, the default before version 0.2; "
+                                     "the rate factor then alternates between steps, docs/model.md)",
+                                     default="implicit", used_when=("target.strength", ("johnson-cook",))),
+        "art_stress": SolidKey("art_stress", "Gray-Monaghan-Swift artificial stress"),
+        "art_stress_eps": SolidKey("as_eps", "artificial stress epsilon", used_when=("numerics.art_stress", (True,))),
+        "xsph": SolidKey("xsph", "XSPH: nodes move with the smoothed velocity"),
+        "xsph_eps": SolidKey("xsph_eps", "XSPH epsilon", used_when=("numerics.xsph", (True,))),
+        "form": SolidKey("form", "momentum form: 1 paper Eq. 1, 2 sigma/rho^2"),
         "t_end": (float, 1.0e-3, _POS, "end time [s] (the run stops earlier when the particle has left)"),
         "max_steps": (int, 0, _NONNEG, "step limit (0 = none)"),
         "quiet_time": (float, 2.0e-5, _POS, "no contact for this long (and moving away) ends the run [s]"),
@@ -111,8 +175,8 @@ SCHEMA = {
         "chi": (float, 0.0, ("in [0, 1)", lambda v: 0 <= v < 1), "residual penetration chi (paper Eq. 9)"),
         "friction": (float, 0.0, _NONNEG, "Coulomb friction coefficient mu"),
         "model": (str, "radial", None, "penetration: radial (Eqs. 8-9 with n along the node-point line; "
-                  "conserves energy) | paper (Eq. 8 as printed, force along n_k; creates energy)"),
-        "range": (str, "h", None, "contact distance: h (h_ik = (h_i + h_k)/2, the paper's) | spacing "
+                  "conserves energy) or paper (Eq. 8 as printed, force along n_k; creates energy)"),
+        "range": (str, "h", None, "contact distance: h (h_ik = (h_i + h_k)/2, the paper's) or spacing "
                   "(contact.range_spacings x the local node spacing)"),
         "range_spacings": (float, 0.5, ("in (0, 2]", lambda v: 0 < v <= 2), "range = spacing: the contact "
                            "distance in local node spacings"),
@@ -142,6 +206,29 @@ SCHEMA = {
     },
 }
 TOP_KEYS = {"name": (str, "case", None, "case name"), "description": (str, "", None, "free text")}
+
+#: "table.key" -> its SolidKey: the case keys that set a parameter of the core's solid table
+SOLID_KEYS = {f"{t}.{k}": spec for t, keys in SCHEMA.items() for k, spec in keys.items()
+              if isinstance(spec, SolidKey)}
+
+#: the core's solid parameters that a case sets without a key of their own: parameter ->
+#: (the key it follows, how, its value in the resolved case c)
+SOLID_DERIVED = {"as_dp": ("target.spacing_mm", "the node spacing, in m", lambda c: c["target"]["spacing_mm"] * _MM)}
+
+#: "table.key" -> its allowed values, for the keys with a fixed set of names (the solid's
+#: switches: the core's names; the contact laws: the core's, fortran/contact/sph_contact.f90)
+CHOICES = {**{key: spec.param.choices for key, spec in SOLID_KEYS.items() if spec.param.choices},
+           "contact.model": tuple(_solid.CONTACT), "contact.range": ("h", "spacing"),
+           "target.grading": ("uniform", "graded")}
+
+
+def solid_params(c: dict) -> dict:
+    """The core's solid parameters that the resolved case c sets, by the core's names, in the
+    core's units (a switch: its number): the keys of SOLID_KEYS and SOLID_DERIVED. The rest are
+    the target material's (``SolidConfig.from_material``) or the core's defaults."""
+    out = {spec.field: spec.core_value(_get(c, key), c) for key, spec in SOLID_KEYS.items()}
+    out.update({name: value(c) for name, (_, _, value) in SOLID_DERIVED.items()})
+    return out
 
 
 def defaults() -> dict:
@@ -211,7 +298,7 @@ def resolve(data: dict) -> dict:
 
 
 def _check_choices(c: dict) -> None:
-    from .model import materials, solid
+    from .model import materials
     from .geometry import shapes
 
     shape = c["particle"]["shape"]
@@ -226,15 +313,9 @@ def _check_choices(c: dict) -> None:
     if c["target"]["material"] not in materials.target_names():
         raise CaseError(f"target.material = {c['target']['material']!r}: allowed values are "
                         f"{', '.join(materials.target_names())}")
-    # the laws' names are the core's (solid.STRENGTH, ...: fortran/solid/sph_solid_params.f90, sph_contact.f90)
-    for key, allowed in (("target.strength", tuple(solid.STRENGTH)), ("target.damage", tuple(solid.DAMAGE)),
-                         ("numerics.kernel", tuple(solid.KERNEL)),
-                         ("numerics.viscosity_switch", tuple(solid.VISC_SWITCH)),
-                         ("numerics.flow_stress_rate", tuple(solid.FLOW_RATE)),
-                         ("contact.model", tuple(solid.CONTACT)), ("contact.range", ("h", "spacing"))):
-        t, k = key.split(".")
-        if c[t][k] not in allowed:
-            raise CaseError(f"{key} = {c[t][k]!r}: allowed values are {', '.join(allowed)}")
+    for key, allowed in CHOICES.items():  # the laws' names are the core's
+        if _get(c, key) not in allowed:
+            raise CaseError(f"{key} = {_get(c, key)!r}: allowed values are {', '.join(allowed)}")
     _check_grading(c["target"])
     if c["contact"]["range"] == "h" and c["contact"]["range_spacings"] != SCHEMA["contact"]["range_spacings"][1]:
         raise CaseError(f"contact.range_spacings = {c['contact']['range_spacings']!r} applies to "
@@ -242,9 +323,7 @@ def _check_choices(c: dict) -> None:
 
 
 def _check_grading(t: dict) -> None:
-    """The graded lattice's keys: allowed values, and none set for a uniform target."""
-    if t["grading"] not in ("uniform", "graded"):
-        raise CaseError(f"target.grading = {t['grading']!r}: allowed values are uniform, graded")
+    """The graded lattice's keys: none set for a uniform target."""
     keys = ("fine_from_mm", "fine_to_mm", "fine_depth_mm", "levels", "band_layers")
     if t["grading"] == "uniform":
         for k in keys:
@@ -266,11 +345,7 @@ USED_WHEN = {
     "particle.size_mm": ("particle.shape", ("particle_A", "particle_B", "particle_C")),
     "particle.vertices_mm": ("particle.shape", ("polygon",)),
     "particle.vertices_file": ("particle.shape", ("polygon",)),
-    "numerics.art_stress_eps": ("numerics.art_stress", (True,)),
-    "target.damage_spacing_mm": ("target.damage", ("johnson-cook",)),
-    "target.damage_length_mm": ("target.damage", ("johnson-cook",)),
-    "numerics.xsph_eps": ("numerics.xsph", (True,)),
-    "numerics.flow_stress_rate": ("target.strength", ("johnson-cook",)),
+    **{key: spec.used_when for key, spec in SOLID_KEYS.items() if spec.used_when},
 }
 
 
@@ -403,27 +478,67 @@ def _as_text(value) -> str:
     return str(value).lower() if isinstance(value, bool) else str(value)
 
 
+def _cell(text: str) -> str:
+    return text.replace("|", "\\|")
+
+
 def reference(markdown: bool = True) -> str:
-    """The case-file reference: every key with its type, default and meaning."""
+    """The case-file reference: every key with its type, default, allowed values and meaning
+    (a key that sets a parameter of the core's solid table names it)."""
     lines = []
     for t, keys in SCHEMA.items():
-        lines.append(f"### [{t}]\n\n| key | type | default | allowed | meaning |\n|---|---|---|---|---|")
+        core = any(isinstance(spec, SolidKey) for spec in keys.values())  # a column for the core's names
+        head = ["key", "type", "default", "allowed", *(["core"] if core else []), "meaning"]
+        lines += [f"### [{t}]", "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         for k, (typ, dflt, check, hlp) in keys.items():
             tn = typ if isinstance(typ, str) else typ.__name__
-            hlp = hlp.replace("|", "/")
-            lines.append(f"| `{k}` | {tn} | `{dflt!r}` | {check[0] if check else ''} | {hlp} |")
+            allowed = ", ".join(CHOICES[f"{t}.{k}"]) if f"{t}.{k}" in CHOICES else check[0] if check else ""
+            cells = [f"`{k}`", tn, f"`{dflt!r}`", _cell(allowed)]
+            if core:
+                cells.append(f"`{keys[k].field}`" if isinstance(keys[k], SolidKey) else "")
+            lines.append("| " + " | ".join([*cells, _cell(hlp)]) + " |")
         lines.append("")
-    return "\n".join(lines)
+    return "\n".join(lines) + "\n"
+
+
+def solid_reference() -> str:
+    """Every parameter of the core's solid table (the &solid keys of an erosion-sph deck): its
+    kind, default and rule, and what sets it in a run of a case."""
+    by_field = {spec.field: f"`{key}`" for key, spec in SOLID_KEYS.items()}
+    by_field.update({name: f"`{key}` ({how})" for name, (key, how, _) in SOLID_DERIVED.items()})
+    lines = ["| parameter | kind | default | allowed | set by |", "|---|---|---|---|---|"]
+    for p in _solid.PARAMS:
+        if p.name in by_field:
+            source = by_field[p.name]
+        elif p.name in (*_solid.MATERIAL_KEYS, "eos", "beta_tq"):
+            source = "the target material (`target.material`)"
+        else:
+            source = "the core's default"
+        default = (f"`{int(p.default)}` ({p.choices[int(p.default) - int(p.lo)]})" if p.choices
+                   else f"`{p.default!r}`")
+        lines.append(f"| `{p.name}` | {'switch' if p.choices else p.kind.__name__} | {default} | "
+                     f"{_cell(p.words)} | {source} |")
+    return "\n".join(lines) + "\n"
 
 
 def page() -> str:
     """docs/case-file.md (``python -m erosion.case > docs/case-file.md``)."""
     return ("# Impact case files: every key\n\n"
-            "Generated by `python -m erosion.case > docs/case-file.md` from `erosion.case.SCHEMA`;\n"
+            "Generated by `python -m erosion.case > docs/case-file.md` from `erosion.case.SCHEMA`\n"
+            "and the core's solid table (`fortran/solid/sph_solid_params.f90`);\n"
             "`tests/unit/test_case.py` checks that this page matches the code.\n\n"
             "Units are SI unless the key says otherwise (`_mm`, `_deg`). Unknown keys and\n"
-            "tables are errors. Top-level keys: `name` (string), `description` (string).\n\n"
-            + reference())
+            "tables are errors. Top-level keys: `name` (string), `description` (string).\n"
+            "A key that sets a parameter of the core's solid table names it (column `core`):\n"
+            "its type, allowed values and default are the core's, unless the case's default\n"
+            "differs (`numerics.flow_stress_rate`; the core's own defaults are listed last).\n\n"
+            + reference()
+            + "## The core's solid parameters\n\n"
+            "Every parameter of the core's solid table, in its order: the `&solid` keys of an\n"
+            "`erosion-sph` deck ([deck.md](deck.md#impact-decks-mode--solid)) and the fields of\n"
+            "`erosion.model.solid.SolidConfig`, with the case key or the material that sets it in\n"
+            "a run of a case (a switch is given to the core as the number of its value).\n\n"
+            + solid_reference())
 
 
 if __name__ == "__main__":

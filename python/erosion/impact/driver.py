@@ -23,7 +23,7 @@ from ..plots import animation
 from ..io import checkpoint, files as io
 from ..geometry import polygon as geometry
 from ..model import materials, solid, stepping
-from ..case import CaseError
+from ..case import CaseError, solid_params
 from ..errors import MachineError
 from ..io.faults import machine_error
 from ..model.particle import build_polygon, read_vertices, round_corners  # noqa: F401  (erosion.impact.build_polygon)
@@ -86,17 +86,8 @@ def setup(case: dict) -> ImpactSetup:
         raise CaseError(f"target.damage_length_mm = {t['damage_length_mm']!r} (the nonlocal damage) and "
                         f"target.damage_spacing_mm = {t['damage_spacing_mm']!r} (eps_f scaled by the spacing) "
                         "exclude each other: set one of them to 0")
-    try:
-        cfg = solid.SolidConfig.from_material(t["material"], dim=2,
-                                              skf=solid.KERNEL[nu["kernel"]],
-                                              form=nu["form"], alpha=nu["alpha"], beta=nu["beta"], etq=nu["etq"],
-                                              visc_switch=solid.VISC_SWITCH[nu["viscosity_switch"]],
-                                              flow_rate=solid.FLOW_RATE[nu["flow_stress_rate"]],
-                                              art_stress=nu["art_stress"], as_eps=nu["art_stress_eps"], as_dp=d,
-                                              xsph=nu["xsph"], xsph_eps=nu["xsph_eps"],
-                                              cfl=nu["cfl"], strength=strength, damage=damage,
-                                              damage_href=t.get("damage_spacing_mm", 0.0) * MM * t["h_factor"],
-                                              damage_length=t.get("damage_length_mm", 0.0) * MM)
+    try:  # the core's parameters of the case's keys (case.SOLID_KEYS), the rest the material's
+        cfg = solid.SolidConfig.from_material(t["material"], dim=2, **solid_params(case))
     except ValueError as exc:
         raise CaseError(f"target.damage = {t['damage']!r}: {exc}") from None
     length, depth = t["length_mm"] * MM, t["depth_mm"] * MM

@@ -42,25 +42,29 @@ HIST, BODY, FRAME = Slots(HIST_NAMES), Slots(BODY_NAMES), Slots(FRAME_NAMES)
 #: the solid's parameters as the core defines them (names, kinds, defaults, rules)
 PARAMS = core.solid_params()
 PARAM_NAMES = tuple(p.name for p in PARAMS)
-_SWITCH = {p.name: p for p in PARAMS}
+#: the same by name: PARAM["cfl"].default, PARAM["flow_rate"].choices
+PARAM = {p.name: p for p in PARAMS}
 
 #: the names of the core's laws -> the numbers it takes (the case files use these names)
-KERNEL = _SWITCH["skf"].codes()          # cubic, gauss, quintic
-EOS = _SWITCH["eos"].codes()             # mie-gruneisen, linear
-STRENGTH = _SWITCH["strength"].codes()   # elastic, johnson-cook, perfectly-plastic
-DAMAGE = _SWITCH["damage"].codes()       # none, johnson-cook
-VISC_SWITCH = _SWITCH["visc_switch"].codes()  # none, balsara
-FLOW_RATE = _SWITCH["flow_rate"].codes()  # previous, implicit
+KERNEL = PARAM["skf"].codes()          # cubic, gauss, quintic
+EOS = PARAM["eos"].codes()             # mie-gruneisen, linear
+STRENGTH = PARAM["strength"].codes()   # elastic, johnson-cook, perfectly-plastic
+DAMAGE = PARAM["damage"].codes()       # none, johnson-cook
+VISC_SWITCH = PARAM["visc_switch"].codes()  # none, balsara
+FLOW_RATE = PARAM["flow_rate"].codes()  # previous, implicit
 CONTACT = {name: k + 1 for k, name in enumerate(core.names("contact"))}  # radial, paper
+
+#: the parameters SolidConfig.from_material takes from the material library (data/materials.toml;
+#: the library's names are the core's), besides eos, strength and beta_tq (its taylor_quinney)
+MATERIAL_KEYS = ("rho0", "c0", "s", "gamma0", "shear_modulus", "jc_a", "jc_b", "jc_n", "jc_c", "jc_m", "t_ref",
+                 "t_melt", "eps_rate_0", "cv", *DAMAGE_KEYS)
 
 
 class _SolidConfigMethods:
     @classmethod
     def from_material(cls, name: str, **kw) -> "SolidConfig":
         m = materials.target(name)
-        keys = {"rho0", "c0", "s", "gamma0", "shear_modulus", "jc_a", "jc_b", "jc_n", "jc_c", "jc_m", "t_ref",
-                "t_melt", "eps_rate_0", "cv", *DAMAGE_KEYS}
-        args = {k: float(m[k]) for k in keys if k in m}
+        args = {k: float(m[k]) for k in MATERIAL_KEYS if k in m}
         if kw.get("damage", 0) and not all(k in m for k in DAMAGE_KEYS):
             raise ValueError(f"target material {name!r} has no Johnson-Cook failure constants "
                              f"({', '.join(DAMAGE_KEYS)}) in the library: damage is not available for it")
