@@ -28,6 +28,12 @@ VERIFICATION = {
 }
 
 
+#: --dry-run of a graded case builds its target and counts the nodes when the uniform block at
+#: the surface spacing has at most this many (a few seconds); above, the estimate stays that
+#: block's, an upper bound
+GRADED_COUNT_LIMIT = 400_000
+
+
 def run_verification(name, out, overrides, quiet=False, figures=True):
     """Run a solid verification case; --set keys are the case function's keyword arguments."""
     import inspect
@@ -202,8 +208,8 @@ def main(argv=None) -> int:
                 from .impact.guards import check_case, describe, with_nodes
 
                 e = check_case(c, args.threads or core.threads())
-                if c["target"]["grading"] == "graded":  # within the limits as a uniform block: built, and counted
-                    from .impact.driver import setup
+                if c["target"]["grading"] == "graded" and e["nodes"] <= GRADED_COUNT_LIMIT:
+                    from .impact.driver import setup  # small enough to build in a moment: counted
 
                     e = with_nodes(e, setup(c).state.x.shape[1])
                 print(f"{c['name']} (nothing is run):\n" + describe(e))

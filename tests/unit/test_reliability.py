@@ -317,6 +317,10 @@ def test_post_of_an_intact_deck_runs(deck_run, tmp_path, capsys):
 
 
 # ---------------------------------------------------------------- resources
+#: the default case on a uniform 0.1 mm block (160 x 50 nodes), whose sizes the guards' numbers below are of
+UNIFORM = ["--set", "target.spacing_mm=0.1", "--set", "target.grading=uniform"]
+
+
 @pytest.mark.parametrize("sets, fragment, cause", [
     (["target.spacing_mm=1e-9"], "nodes), more than the limit limits.memory_gib = 4.0 GiB",
      "target.spacing_mm = 1e-09 drives it (8e+19 target nodes); with everything else as it is, "
@@ -335,7 +339,7 @@ def test_memory_guard_refuses_before_allocating(tmp_path, capsys, sets, fragment
     import resource
 
     before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    argv = ["default", "--out", str(tmp_path / "o"), "--quiet"] + [a for s in sets for a in ("--set", s)]
+    argv = ["default", "--out", str(tmp_path / "o"), "--quiet", *UNIFORM] + [a for s in sets for a in ("--set", s)]
     err = refused(capsys, argv, fragment, out=tmp_path / "o")
     assert cause in err
     assert "GiB" in err and "raise the limit" in err
@@ -343,17 +347,17 @@ def test_memory_guard_refuses_before_allocating(tmp_path, capsys, sets, fragment
 
 
 def test_memory_limit_can_be_raised_and_dry_run_prints_the_estimate(tmp_path, capsys):
-    argv = ["default", "--set", "target.spacing_mm=0.005", "--out", str(tmp_path / "o")]
+    argv = ["default", *UNIFORM, "--set", "target.spacing_mm=0.005", "--out", str(tmp_path / "o")]
     refused(capsys, argv, "more than the limit limits.memory_gib = 4.0")
     assert runmod.main([*argv, "--max-memory-gib", "8", "--dry-run"]) == 0
     out = capsys.readouterr().out
     assert "nodes: 3,200,000 (3,200 x 1,000)" in out and "limit 8 GiB" in out and "steps" in out
     assert "wall time" in out and not (tmp_path / "o").exists()
     assert runmod.main(["default", "--dry-run", "--set", "limits.memory_gib=8", "--set",
-                        "target.spacing_mm=0.005"]) == 0
-    capsys.readouterr()
+                        "target.spacing_mm=0.005"]) == 0  # graded: too large to build for a count
+    assert "3,200 x 1,000 at the surface spacing: a graded target has fewer, this is a bound" in capsys.readouterr().out
     assert runmod.main(["--dry-run"]) == 0
-    assert "nodes: 8,000 (160 x 50)" in capsys.readouterr().out
+    assert "nodes: 10,517 (graded; 32,000 on a uniform block at the surface spacing)" in capsys.readouterr().out
 
 
 def test_dry_run_of_a_graded_case_counts_the_nodes_it_builds(capsys):
@@ -396,7 +400,7 @@ def test_sweep_size_is_guarded(tmp_path, capsys):
     (["particle.vertices_file=v.csv"], "particle.vertices_file = 'v.csv' is ignored with particle.shape"),
 ])
 def test_meaningless_cases_are_refused(tmp_path, capsys, sets, fragment):
-    argv = ["default", "--out", str(tmp_path / "o"), "--quiet"] + [a for s in sets for a in ("--set", s)]
+    argv = ["default", "--out", str(tmp_path / "o"), "--quiet", *UNIFORM] + [a for s in sets for a in ("--set", s)]
     refused(capsys, argv, fragment, out=tmp_path / "o")
 
 

@@ -82,7 +82,7 @@ def estimate(c: dict, threads: int = 1) -> dict:
             "pairs": nodes * neighbours / 2, "memory_bytes": memory, "memory_limit_bytes": c["limits"]["memory_gib"]
             * 2**30, "dt": dt, "steps": steps, "time_s": nodes * steps * ns * 1e-9, "threads": threads,
             "disk_bytes": nodes * (c["output"]["frames"] + 2) * BYTES_PER_FRAME_NODE * 2,
-            "particle_size_m": size, "d": d, "c0": c0}
+            "particle_size_m": size, "d": d, "c0": c0, "graded": t["grading"] == "graded"}
 
 
 def with_nodes(e: dict, nodes: int) -> dict:
@@ -107,8 +107,12 @@ def _si(v: float, unit: str) -> str:
 
 def describe(e: dict) -> str:
     """The estimate as --dry-run prints it."""
-    lattice = (f"graded; {e['uniform_nodes']:,.0f} on a uniform block at the surface spacing"
-               if "uniform_nodes" in e else f"{e['nx']:,} x {e['ny']:,}")
+    if "uniform_nodes" in e:
+        lattice = f"graded; {e['uniform_nodes']:,.0f} on a uniform block at the surface spacing"
+    elif e.get("graded"):
+        lattice = f"{e['nx']:,} x {e['ny']:,} at the surface spacing: a graded target has fewer, this is a bound"
+    else:
+        lattice = f"{e['nx']:,} x {e['ny']:,}"
     return "\n".join([
         f"nodes: {e['nodes']:,.0f} ({lattice}); boundary points {e['boundary_points']:,.0f} "
         f"on {e['vertices']:,} vertices; neighbour pairs about {e['pairs']:,.0f}",
