@@ -193,25 +193,30 @@ def test_vertex_impacts_are_told_apart_by_the_striking_corner():
 
 
 @pytest.mark.slow
-@pytest.mark.timeout(600)  # measured 79 s on 2 cores beside other jobs; the suite's default is 300 s
-def test_default_case_strikes_with_its_tip_then_its_rear_corner(tmp_path):
+@pytest.mark.timeout(600)  # measured 137 s on one thread beside other jobs, 250 s beside three; the default is 300 s
+def test_default_case_strikes_with_its_tip_then_its_rear_corner_and_turns_backward(tmp_path):
     """The paper's validation case (section 3, Fig. 6): a primary and a secondary crater made
-    by two corners, the tip first. About 80 s.
+    by two corners, the tip first, and the particle turning backward as it leaves.
 
-    What holds in all of its eight realisations at 0.1 mm (python -m erosion.sweep default
-    --orientation 50 --realisations 8, README.md): the tip strikes first and the rear corner
-    second, and the particle loses 0.875 to 0.983 of its energy. Its sense of rotation does
-    not hold: 7 of 8 realisations turn backward (P = 0.88, Wilson interval 0.53 to 0.98),
-    and this run, the case as given, turns forward; so this test asserts none."""
+    What holds in every realisation at the case's resolution and one halving finer (graded,
+    0.05 mm: eight realisations, python -m erosion.sweep default --orientation 50
+    --realisations 8; 0.025 mm: four, python -m erosion.converge default --spacings
+    0.05,0.025 --realisations 4; docs/convergence.md): the tip strikes first and the rear
+    corner second, the particle leaves turning backward and sheds a chip (cutting-II). Its
+    energy loss lay in 0.827 to 0.907 over the eight at 0.05 mm (this run, the case as
+    given: 0.878); it falls under the halving (0.78 to 0.81 at 0.025 mm), so only this
+    resolution's range is asserted."""
     c = case.apply_set(case.load("default"), "output.gif", False)
     s, r, h = run(c, tmp_path)
     res = analysis.impact_summary(s, r.frames, h)
-    assert 0.85 < res["energy_loss"] < 1.0
+    assert 0.80 < res["energy_loss"] < 0.93
     assert res["contact_episodes"] >= 2
     first, second = res["impacts"][:2]
     assert first["vertices"] == [s.descriptors.vertex]
     assert second["vertices"] != first["vertices"]
     assert res["craters"] >= 2
+    assert res["rebound_omega"] > 0  # backward
+    assert res["mechanism"] == "cutting-II"
 
 
 def test_target_top_is_at_zero_when_depth_is_not_a_multiple_of_the_spacing():
