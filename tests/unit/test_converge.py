@@ -297,8 +297,8 @@ def test_every_level_of_a_graded_case_refines_the_zone_of_the_case_itself():
     own = setup(casemod.apply_set(base, "target.spacing_mm", 0.005))
     f = own.spacing == own.d
     assert own.state.x[0][f].max() + own.d / 2 < zone["target.fine_to_mm"] * 1e-3 - 1e-9
-    assert converge.pin_fine_zone(converge.level_cases(casemod.load("default"), [0.2, 0.1]),
-                                  casemod.load("default"), setup) is None  # a uniform target
+    uniform = casemod.apply_set(casemod.load("default"), "target.grading", "uniform")
+    assert converge.pin_fine_zone(converge.level_cases(uniform, [0.2, 0.1]), uniform, setup) is None  # a uniform target
 
 
 def test_perturbed_copies_change_only_the_speed_by_k_times_1e_12():

@@ -519,7 +519,7 @@ def figure(path, rep: dict, title: str = "") -> None:
         ch = "inf" if not math.isfinite(q["change"]) else f"{100 * q['change']:.1f}%"
         ax.set_title(f"{k}: change {ch}" + ("" if q["order"] is None else f", p = {q['order']:.2f}"), fontsize=8)
         ax.tick_params(labelsize=8)
-    fig.suptitle((title + ": " if title else "") + "each quantity against the surface spacing (finer to the right); "
+    fig.suptitle((title + ": " if title else "") + "each quantity against the surface spacing (finer to the right)\n"
                  "green band: tolerance about the finest, red dashed: Richardson extrapolation"
                  + (", x: speed perturbed by 1e-12" if any("perturbed" in lv for lv in rep["levels"]) else "")
                  + (", dots: realisations, bars: 95 % interval of the mean"
