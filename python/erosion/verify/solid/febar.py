@@ -101,22 +101,10 @@ def nodal_forces(tri: np.ndarray, bx: np.ndarray, by: np.ndarray, sxx, syy, sxy,
 
 def components(n: int, i: np.ndarray, j: np.ndarray) -> np.ndarray:
     """The connected components of the graph of n items and the links (i, j): each item's label, the
-    smallest item of its component (hooking of labels to the smaller, then pointer jumping)."""
-    lab = np.arange(n)
-    while True:
-        li, lj = lab[i], lab[j]
-        low = np.minimum(li, lj)
-        new = lab.copy()
-        np.minimum.at(new, li, low)
-        np.minimum.at(new, lj, low)
-        while True:
-            jump = new[new]
-            if np.array_equal(jump, new):
-                break
-            new = jump
-        if np.array_equal(new, lab):
-            return lab
-        lab = new
+    smallest item of its component (erosion.analysis.components.graph_components)."""
+    from ...analysis.components import graph_components
+
+    return graph_components(n, i, j)
 
 
 def separated(n: int, i: np.ndarray, j: np.ndarray, a: np.ndarray, b: np.ndarray) -> bool:
