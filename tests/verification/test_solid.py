@@ -11,9 +11,11 @@ from erosion.verify.solid import cases as verification
 def test_elastic_wave_speed_stress_and_energy(tmp_path):
     s = verification.elastic_wave(tmp_path, quiet=True)
     print({k: s[k] for k in ("wave_speed_error", "stress_error", "energy_drift_max")})
-    assert abs(s["wave_speed_error"]) < 0.02
-    assert abs(s["stress_error"]) < 0.03
-    assert s["energy_drift_max"] < 0.01
+    # measured: speed -4.64e-5 of c_L, stress 2.58e-4, energy drift 3e-16 (docs/verification.md);
+    # each bound about three times that (the energy's: round-off over the run)
+    assert abs(s["wave_speed_error"]) < 1.5e-4
+    assert abs(s["stress_error"]) < 8e-4
+    assert s["energy_drift_max"] < 1e-12
     assert (tmp_path / "elastic_wave.png").stat().st_size > 10000
     with h5py.File(tmp_path / "results.h5") as f:
         assert "history" in f and f["history/dt"].shape[0] == s["n_steps"]
@@ -94,9 +96,10 @@ def test_unknown_material_is_a_clear_error():
 
 def test_xsph_option_keeps_the_wave_right(tmp_path):
     s = verification.elastic_wave(tmp_path, quiet=True, figures=False, xsph=True, xsph_eps=0.5)
-    assert abs(s["wave_speed_error"]) < 0.02
-    assert abs(s["stress_error"]) < 0.03
-    assert s["energy_drift_max"] < 0.01
+    # measured: -4.64e-5, 2.58e-4 and 7e-16, within 4e-8 of the run without XSPH
+    assert abs(s["wave_speed_error"]) < 1.5e-4
+    assert abs(s["stress_error"]) < 8e-4
+    assert s["energy_drift_max"] < 1e-12
 
 
 def test_time_step_obeys_the_cfl_and_acceleration_limits():
