@@ -73,8 +73,8 @@ def test_case_file_reference_is_current():
     assert DOCS.read_text() == case.page()
 
 
-def test_the_readme_example_case_sets_up(tmp_path):
-    text = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+def test_the_documented_example_case_sets_up(tmp_path):
+    text = (Path(__file__).resolve().parents[2] / "docs" / "cases.md").read_text()
     start = text.index("```toml\n") + len("```toml\n")
     block = text[start:text.index("```", start)]
     (tmp_path / "readme.toml").write_text(block)
