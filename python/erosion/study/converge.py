@@ -221,10 +221,8 @@ def realised_cases(cases: list, n: int, seed: int) -> list:
     key = ensemble.key_of("converge")
     out = []
     for sc in cases:
-        nominal = {k: sc.case["impact"][k] for k in ("orientation_deg", "angle_deg", "speed")}
         for k in range(n):
-            c = casemod.apply_sets(sc.case, ensemble.perturbations(sc.case, ensemble.generator(seed, key, k)))
-            c["name"] = f"{sc.case['name']}_r{k:03d}"
+            c, nominal = ensemble.realisation(sc.case, seed, key, k)
             out.append(sweep.StudyCase(sc.case_id, f"{sc.label}_r{k:03d}", dict(sc.values), c, realisation=k,
                                        nominal=nominal))
     return out

@@ -58,6 +58,16 @@ def perturbations(case: dict, rng: np.random.Generator, orientation: bool = True
     return out
 
 
+def realisation(case: dict, seed: int, key: tuple, k: int) -> tuple:
+    """Realisation k of a resolved case: (the perturbed case, named NAME_rKKK; the nominal
+    impact values it was drawn about). What the sweep's and the refinement's realisations are."""
+    from ..case import apply_sets
+
+    out = apply_sets(case, perturbations(case, generator(seed, key, k)))
+    out["name"] = f"{case['name']}_r{k:03d}"
+    return out, {n: case["impact"][n] for n in ("orientation_deg", "angle_deg", "speed")}
+
+
 def check_unused(case: dict, where: str) -> None:
     """[ensemble] keys away from their defaults where no realisations are drawn are an error."""
     from ..case import SCHEMA, CaseError

@@ -167,9 +167,7 @@ def build_cases(base: dict, vary: dict, sets: dict | None = None, realisations: 
             continue
         key = ensemble.key_of(values)
         for k in range(realisations):
-            ck = casemod.apply_sets(c, ensemble.perturbations(c, ensemble.generator(seed, key, k)))
-            ck["name"] = f"{c['name']}_r{k:03d}"
-            nominal = {n: c["impact"][n] for n in ("orientation_deg", "angle_deg", "speed")}
+            ck, nominal = ensemble.realisation(c, seed, key, k)
             out.append(StudyCase(i, f"{label}_r{k:03d}", values, ck, realisation=k, nominal=nominal))
     return out
 
