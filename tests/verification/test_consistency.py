@@ -71,4 +71,4 @@ def test_pair_correction_reports_a_solve_that_does_not_converge():
     d, nx, ny = 10e-6, 96, 48
     free = consistency.full_support(st.x, st.h, (-nx * d / 2, nx * d / 2, -ny * d, 0.0))
     with pytest.raises(RuntimeError, match="did not converge"):
-        consistency.pair_correction(st.x, st.h, st.mass / st.rho, free, maxit=2)
+        consistency.pair_correction(st.x, st.h, st.mass / st.rho, free, maxit=2, direct=False)

@@ -98,11 +98,14 @@ ROUND_OFF = 1e-12
 
 
 def pair_correction(x: np.ndarray, h: np.ndarray, vol: np.ndarray, free: np.ndarray, skf: int = 1,
-                    tol: float = 1e-14, maxit: int = 20000, keep: np.ndarray | None = None) -> np.ndarray:
+                    tol: float = 1e-14, maxit: int = 20000, keep: np.ndarray | None = None,
+                    direct: bool = True) -> np.ndarray:
     """The node vectors c (2, n) of the module's docstring: zero outside ``free`` and ``keep``; with
     them sum_j V_j g_ij = 0 at the free nodes and is unchanged at the ``keep`` nodes (to tol relative
     to the uncorrected residual). All zero when the uncorrected residual is round-off at the free
-    nodes (|r_i| h_i < ROUND_OFF: a uniform lattice)."""
+    nodes (|r_i| h_i < ROUND_OFF: a uniform lattice). The system is solved directly (sparse LU)
+    where that meets tol, else (or with direct=False) by preconditioned conjugate gradients of at
+    most maxit iterations."""
     p = _Pairs(x, h, skf)
     n = p.n
     free = np.asarray(free, dtype=bool)
@@ -118,11 +121,41 @@ def pair_correction(x: np.ndarray, h: np.ndarray, vol: np.ndarray, free: np.ndar
     scale = np.abs(rhs).max()
     dxx, dxy, dyy = p.dx[0] ** 2, p.dx[0] * p.dx[1], p.dx[1] ** 2
 
-    def apply(c):  # sum_j V_i V_j W_ij dx dx^T (c_i - c_j), on the free nodes
-        c = c * free
-        dc = c[:, p.i] - c[:, p.j]
-        t = wv * np.stack([dxx * dc[0] + dxy * dc[1], dxy * dc[0] + dyy * dc[1]])
-        return p.to_nodes(t, -t) * free
+    # sum_j V_i V_j W_ij dx dx^T (c_i - c_j) on the free nodes, as one sparse matrix over
+    # (c_x, c_y) of all nodes (rows and columns of the other nodes zero): assembled once, so
+    # that each iteration is one compiled product (numpy's pair loop cost 6 ms per iteration
+    # at 10,000 nodes, and the solve takes some hundreds)
+    from scipy import sparse
+
+    rows, cols, vals = [], [], []
+    for ra, cb, m in ((0, 0, dxx), (0, 1, dxy), (1, 0, dxy), (1, 1, dyy)):
+        mv = wv * m
+        for ri, ci, sign in ((p.i, p.i, 1.0), (p.i, p.j, -1.0), (p.j, p.i, -1.0), (p.j, p.j, 1.0)):
+            rows.append(ra * n + ri)
+            cols.append(cb * n + ci)
+            vals.append(sign * mv)
+    mask = np.concatenate([free, free]).astype(float)
+    vals = np.concatenate(vals) * mask[np.concatenate(rows)] * mask[np.concatenate(cols)]
+    amat = sparse.csr_matrix((vals, (np.concatenate(rows), np.concatenate(cols))), shape=(2 * n, 2 * n))
+
+    def apply(c):
+        return (amat @ c.reshape(-1)).reshape(2, n)
+
+    # A direct solve on the free rows first (the matrix is symmetric positive definite there
+    # when the nodes of zero correction pin every free region); kept when it meets the
+    # tolerance, else the conjugate gradients below
+    from scipy.sparse.linalg import splu
+
+    if direct:
+        dof = np.flatnonzero(mask)
+        sol = np.zeros(2 * n)
+        try:
+            sol[dof] = splu(amat[dof][:, dof].tocsc(), permc_spec="MMD_AT_PLUS_A").solve(rhs.reshape(-1)[dof])
+        except RuntimeError:  # singular: a free region that no node of zero correction pins
+            sol[:] = np.nan
+        sol = sol.reshape(2, n)
+        if np.all(np.isfinite(sol)) and np.abs(rhs - apply(sol)).max() <= tol * np.abs(rhs).max():
+            return sol * free
 
     # Jacobi (2 x 2 block) preconditioner: the inverse of sum_j V_i V_j W_ij dx dx^T per node
     d = np.stack([np.bincount(p.i, wv * a, minlength=n) + np.bincount(p.j, wv * a, minlength=n)
