@@ -318,21 +318,44 @@ def _fmt(v):
 
 # ---------------------------------------------------------------- running
 class StudyProgress:
-    """One line for the whole study: cases done, failed, elapsed and left."""
+    """One line for the whole study: cases done, failed, elapsed and left.
 
-    def __init__(self, total: int, quiet: bool = False, stream=None):
+    With ``work`` (label -> the predicted work of each case to run, predicted_work) the
+    time left is the elapsed time over the work of the cases finished here, times the work
+    of those not finished: a finer level of a refinement, or a case of long contact, counts
+    for what it costs, not as one case. Without it, each case counts the same."""
+
+    def __init__(self, total: int, quiet: bool = False, stream=None, work: dict | None = None):
         self.total, self.quiet = total, quiet
         self.stream = stream or sys.stderr
         self.t0 = time.perf_counter()
         self.done = self.failed = self.skipped = 0
+        self.work = dict(work or {})
+        self.work_done = 0.0
+
+    def finished(self, label: str) -> None:
+        """Count the work of case ``label`` (run here) as done."""
+        self.work_done += self.work.pop(label, 0.0)
+
+    def left_s(self) -> float:
+        """The time left, in seconds (nan before the first case run here has finished)."""
+        n = self.done + self.failed
+        el = time.perf_counter() - self.t0
+        ran = n - self.skipped
+        if self.work and self.work_done > 0:
+            return el / self.work_done * sum(self.work.values())
+        if self.work_done > 0 and not self.work:
+            return 0.0
+        return (el / ran) * (self.total - n) if ran > 0 else float("nan")
 
     def update(self, label: str = "", status: str = "") -> None:
+        if label:
+            self.finished(label)
         if self.quiet:
             return
         n = self.done + self.failed
         el = time.perf_counter() - self.t0
-        ran = n - self.skipped
-        left = (el / ran) * (self.total - n) if ran > 0 else float("nan")
+        left = self.left_s()
         bar = "#" * int(round(24 * n / max(self.total, 1)))
         left_s = f"{left / 60:.1f} min" if left == left else "?"
         self.stream.write(f"sweep [{bar:<24s}] {n}/{self.total} cases ({self.failed} failed, "
@@ -419,8 +442,11 @@ def _run_study(cases, out, workers, threads, scheduler, quiet, figures, stop_aft
         _check_stop()
 
     if todo:
+        work = {sc.label: predicted_work(sc.case) for sc in todo}
+        prog.work = finite_work(work)
+        prog.t0 = time.perf_counter()  # the predictions above are not the runs' time
         if workers > 1 or scheduler:
-            todo = longest_first(todo)
+            todo = longest_first(todo, work)
         args = [(sc.case, str(out / "cases" / sc.label), threads, sc.digest) for sc in todo]
         if scheduler:
             _run_dask(scheduler, todo, args, collect, workers, threads)
@@ -489,11 +515,34 @@ def predicted_time(case: dict) -> float:
         return math.inf
 
 
-def longest_first(todo: list) -> list:
-    """The cases in the order they are handed to the workers: the longest predicted first
-    (predicted_time; ties in case order), so that a long case does not start last and run on
-    alone. Each case runs on its own, so the order changes the study's wall time, not a result."""
-    pred = [predicted_time(sc.case) for sc in todo]
+def predicted_work(case: dict, t_pred: float | None = None) -> float:
+    """The node-steps an SPH run of the case is predicted to take: the node count of the
+    target (the uniform block's, an upper bound for a graded one) times the predicted simulated
+    time (predicted_time) over the time step (impact.guards.estimate). inf where the prediction
+    fails."""
+    from ..impact import guards
+
+    t = predicted_time(case) if t_pred is None else t_pred
+    if not math.isfinite(t):
+        return math.inf
+    e = guards.estimate(case)
+    return float(e["nodes"]) * t / float(e["dt"])
+
+
+def finite_work(work: dict) -> dict:
+    """The predicted work with each case it could not predict (inf) given the largest finite
+    one (all 1 where none is finite): what the progress line weights the cases by."""
+    fin = [w for w in work.values() if math.isfinite(w)]
+    top = max(fin) if fin else 1.0
+    return {k: (w if math.isfinite(w) else top) for k, w in work.items()}
+
+
+def longest_first(todo: list, work: dict | None = None) -> list:
+    """The cases in the order they are handed to the workers: the most predicted work first
+    (predicted_work, or ``work``: label -> work; ties in case order), so that a long case does
+    not start last and run on alone. Each case runs on its own, so the order changes the
+    study's wall time, not a result."""
+    pred = [predicted_work(sc.case) if work is None else work[sc.label] for sc in todo]
     return [sc for _, _, sc in sorted(zip((-p for p in pred), range(len(todo)), todo), key=lambda t: (t[0], t[1]))]
 
 
