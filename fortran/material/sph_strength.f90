@@ -157,17 +157,22 @@ contains
   !> The left side falls and the right side rises with deps, so the root is unique; it lies in
   !> (0, (sqrt(3 J2_trial) - sigma_y(eps_p, 0, T)) / (3 G)] and is found by Newton steps kept in
   !> that bracket (a bisection where a step leaves it), until a step moves it by less than 1e-13
-  !> of the bracket or the bracket is 1e-12 of its top (at most 100 steps). Elastic
+  !> of the bracket or the bracket is 1e-12 of its top (at most 100 steps). The first step is
+  !> taken from guess where it lies inside the bracket (the previous step's increment at this
+  !> step's dt, from a node's last plastic rate: the rate changes little from step to step, and
+  !> Newton then needs about 4 steps, against about 13 from the top of the bracket), else from
+  !> the top. Elastic
   !> (deps = 0) when sqrt(3 J2_trial) <= sigma_y(eps_p, 0, T). sy: the flow stress at the
   !> solution (0 and the deviator sent to zero when molten).
   pure subroutine radial_return_rate(tau_xx, tau_yy, tau_xy, tau_zz, eps_p, temperature, dt, a, b, n, c, m, &
-                                     t_ref, t_melt, eps_rate_0, g, deps_p, sy)
+                                     t_ref, t_melt, eps_rate_0, g, deps_p, sy, guess)
     real(rk), intent(inout) :: tau_xx, tau_yy, tau_xy, tau_zz  !< trial deviator in, returned out (Pa)
     real(rk), intent(in) :: eps_p, temperature, dt             !< plastic strain, T (K), the step (s)
     real(rk), intent(in) :: a, b, n, c, m, t_ref, t_melt, eps_rate_0  !< Johnson-Cook constants
     real(rk), intent(in) :: g                                   !< shear modulus (Pa)
     real(rk), intent(out) :: deps_p, sy
-    real(rk) :: vm, y0, lo, hi, x, f, df, xn, t_star, thermal, hard, dhard, rate_f, drate_f, ep
+    real(rk), intent(in), optional :: guess                     !< a first estimate of deps_p
+    real(rk) :: vm, y0, lo, hi, x, f, df, xn, t_star, thermal, hard, dhard, rate_f, drate_f, ep, epn
     integer :: it
     deps_p = 0.0_rk
     vm = von_mises(tau_xx, tau_yy, tau_xy, tau_zz)
@@ -189,10 +194,14 @@ contains
     lo = 0.0_rk
     hi = (vm - y0)/(3.0_rk*g)
     x = hi
+    if (present(guess)) then
+      if (guess > lo .and. guess < hi) x = guess
+    end if
     do it = 1, 100
       ep = eps_p + x
-      hard = a + b*ep**n
-      dhard = b*n*ep**(n - 1.0_rk)
+      epn = ep**n
+      hard = a + b*epn
+      dhard = b*n*epn/ep
       if (x/dt > eps_rate_0) then
         rate_f = 1.0_rk + c*log(x/(dt*eps_rate_0))
         drate_f = c/x
@@ -202,6 +211,7 @@ contains
       end if
       f = vm - 3.0_rk*g*x - hard*rate_f*thermal
       df = -3.0_rk*g - (dhard*rate_f + hard*drate_f)*thermal
+      if (f == 0.0_rk) exit
       lo = merge(x, lo, f > 0.0_rk)  ! the root lies above x where f > 0, below it else
       hi = merge(hi, x, f > 0.0_rk)
       if (hi - lo <= 1.0e-12_rk*hi) exit
