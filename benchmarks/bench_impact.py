@@ -19,8 +19,11 @@ another venv with erosion installed, e.g. the previous commit's) in the same
 run, alternating the two builds measurement by measurement, and adds
 "against_median_s" and "speed_vs_against" (the other build's median time over
 this one's: > 1 is faster) to each row and "speed_vs_against" to the summary.
+--compare-rates measures instead the two flow stress rules (numerics.flow_stress_rate =
+previous and implicit) alternately on the same steps and prints "implicit_over_previous":
+what the consistent rule costs.
 Usage: python benchmarks/bench_impact.py [--spacings 0.2 0.1 0.05] [--threads 1 2]
-       [--steps 200] [--repeats 5] [--memory] [--against OTHER/bin/python]
+       [--steps 200] [--repeats 5] [--memory] [--against OTHER/bin/python] [--compare-rates]
 """
 
 from __future__ import annotations
@@ -43,6 +46,8 @@ except ImportError:  # a build from before the subpackages (--against)
     from erosion import impact, solid
 sp, steps, repeats = float(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3])
 c = case.apply_sets(case.load("default"), {"target.spacing_mm": sp, "target.grading": "uniform"})
+if len(sys.argv) > 4:
+    c = case.apply_set(c, "numerics.flow_stress_rate", sys.argv[4])
 walls = []
 for r in range(repeats):
     s = impact.setup(c)
@@ -91,7 +96,11 @@ def main(argv=None):
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--memory", action="store_true", help="add a run at 0.028 mm (~100k nodes), 2 repeats")
     ap.add_argument("--against", metavar="PYTHON", help="another build's python: measured alternately, same steps")
+    ap.add_argument("--compare-rates", action="store_true",
+                    help="measure the flow stress rules previous and implicit alternately, same steps")
     args = ap.parse_args(argv)
+    if args.compare_rates:
+        return compare_rates(args)
     rows = []
     for sp in args.spacings:
         for nt in args.threads:
@@ -155,6 +164,35 @@ def main(argv=None):
                                       "wall_s": d["wall_s"], "peak_rss_mb": d["rss_mb"],
                                       "bytes_per_particle": d["rss_mb"] * 2**20 / d["n"]}
     print(json.dumps(summary), flush=True)
+
+
+def compare_rates(args):
+    """numerics.flow_stress_rate = previous and implicit, one measurement at a time,
+    alternating, so that load changes hit both: a row per spacing and thread count with each
+    rule's median and the ratio implicit / previous (the consistent rule's cost)."""
+    rows = []
+    for sp in args.spacings:
+        for nt in args.threads:
+            env = dict(os.environ, OMP_NUM_THREADS=str(nt))
+            walls = {"previous": [], "implicit": []}
+            n = None
+            for _ in range(args.repeats):
+                for rule in walls:
+                    r = subprocess.run([sys.executable, "-c", CHILD, str(sp), str(args.steps), "1", rule],
+                                       capture_output=True, text=True, env=env, check=True)
+                    d = json.loads(r.stdout.strip().splitlines()[-1])
+                    walls[rule] += d["walls"]
+                    n = d["n"]
+            med = {rule: statistics.median(w) for rule, w in walls.items()}
+            row = {"bench": "impact-flow-stress-rate", "spacing_mm": sp, "n": n, "steps": args.steps, "threads": nt,
+                   "wall_s": {rule: [round(x, 5) for x in w] for rule, w in walls.items()}, "median_s": med,
+                   "particle_steps_per_s": {rule: n * args.steps / m for rule, m in med.items()},
+                   "implicit_over_previous": med["implicit"] / med["previous"]}
+            rows.append(row)
+            print(json.dumps(row), flush=True)
+    print(json.dumps({"bench": "impact-flow-stress-rate-summary",
+                      "implicit_over_previous": {f"{r['spacing_mm']}mm_{r['threads']}threads":
+                                                 r["implicit_over_previous"] for r in rows}}), flush=True)
 
 
 if __name__ == "__main__":

@@ -5,6 +5,7 @@
 core_sources = files(
   # base: kinds, status codes, kernels, neighbour search, block sums, parameter tables
   'base/sph_kinds.f90',
+  'base/sph_timers.f90',
   'base/sph_status.f90',
   'base/sph_kernels.f90',
   'base/sph_neighbours.f90',

@@ -27,6 +27,23 @@ subroutine api_set_threads(nthreads, ierr, errmsg)
   !$ call omp_set_num_threads(nthreads)
 end subroutine api_set_threads
 
+!> The wall time of each phase of the solid step since the last reset (sph_timers: predict,
+!> neighbours, forces, time step, contact, correct, body and checks), in seconds; with
+!> reset = 1 the totals are then set to zero.
+subroutine api_step_timers(reset, t)
+  use iso_c_binding, only: c_double
+  use sph_timers, only: timers_get, timers_reset, NTIMERS
+  implicit none
+  integer, intent(in) :: reset
+  real(c_double), intent(out) :: t(7)
+  if (NTIMERS /= 7) then
+    t = -1.0_c_double
+    return
+  end if
+  call timers_get(t)
+  if (reset /= 0) call timers_reset()
+end subroutine api_step_timers
+
 !> The Verlet skin of the cell-list neighbour lists (the solid's, and the
 !> fluid's with nnps = 2), as a fraction of max(h) (0: rebuild the list at
 !> every rate evaluation). Returns the value in force.

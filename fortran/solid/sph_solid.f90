@@ -37,6 +37,7 @@ module sph_solid
   use sph_status, only: status_t, status_set, status_ok, SPH_ERR_INPUT
   use sph_kernels, only: KERNEL_CUBIC, kernel_w_dwdr, kernel_factor, kernel_shape, kernel_support
   use sph_neighbours, only: neighbour_list_t, verlet_t, neighbours_update, skin_fraction, NNPS_CELLS
+  use sph_timers, only: timer_lap, TIMER_NEIGHBOURS
   use sph_eos, only: eos_mie_gruneisen
   use sph_strength, only: jaumann_rate, johnson_cook_flow_stress, artificial_stress
   implicit none
@@ -310,6 +311,7 @@ contains
     if (.not. status_ok(st)) return
     if (rebuilt) call blocks_setup(ws, n)
     call work_setup(ws, n, ws%nl%npairs)
+    call timer_lap(TIMER_NEIGHBOURS)
     ws%any_failed = .false.
     if (cfg%damage /= DAMAGE_NONE .and. present(dmg)) then
       ws%failed(:) = dmg >= 1.0_rk

@@ -23,6 +23,8 @@ module sph_solid_integrator
   use sph_strength, only: radial_return, radial_return_rate, plastic_heating, von_mises, johnson_cook_floor
   use sph_damage, only: jc_damage_increment
   use sph_nonlocal, only: nonlocal_damage
+  use sph_timers, only: timer_lap, TIMER_PREDICT, TIMER_FORCES, TIMER_TIME_STEP, TIMER_CONTACT, TIMER_CORRECT, &
+                        TIMER_BODY
   use sph_contact, only: body_t, contact_forces, body_check, BODY_NONE, BODY_FREE, BODY_PRESCRIBED
   use sph_records, only: NHIST, NBSTATE, body_to_state, H_TIME, H_DT, H_XC, &
                          H_CONTACTS, H_TARGET_KINETIC, H_TARGET_INTERNAL, H_REACTION_X, H_REACTION_Y, &
@@ -97,18 +99,22 @@ contains
 
     do s = 1, nsteps
       istep = istep + 1
+      call timer_lap(0)
       call solid_predict(cfg, n, itype, dt_prev, v, rho, e, tau, dv, drho, de, dtau, eps_p, eps_rate, temp, &
                          vp, rhop, ep, taup, dmg)
       vb_min = body%vc
       om_min = body%omega
       call body_predict(body, dt_prev)
+      call timer_lap(TIMER_PREDICT)
       if (dmgon) then
         call solid_rates(cfg, n, x, vp, mass, rhop, ep, taup, h, itype, dv, drho, dtau, p, c, ws, st, dmg)
       else
         call solid_rates(cfg, n, x, vp, mass, rhop, ep, taup, h, itype, dv, drho, dtau, p, c, ws, st)
       end if
+      call timer_lap(TIMER_FORCES)
       if (.not. status_ok(st)) return
       dt = solid_time_step(cfg, n, itype, vp, dv, c, h, dt_fixed, dt_max)
+      call timer_lap(TIMER_TIME_STEP)
       if (dt_prev > 0.0_rk) then
         dtbar = 0.5_rk*(dt_prev + dt)
       else
@@ -116,16 +122,19 @@ contains
       end if
       if (body%mode /= BODY_NONE) call solid_contact(body, n, x, vp, mass, c, h, itype, dt, time, ws, fnode, &
                                                      tcon, idxbuf, dv)
+      call timer_lap(TIMER_CONTACT)
       call solid_velocities(dim, n, itype, dtbar, dv, v, vbar)
       call solid_energy_rate(cfg, n, mass, vbar, de, ws)
       call solid_correct(cfg, n, nb, itype, dt, dtbar, box, ws, x, v, mass, rho, e, p, h, tau, eps_p, eps_rate, &
                          temp, drho, de, dtau, bsum, bbad, dmg)
       if (nlon) call nonlocal_damage(cfg, n, ws, eps_p, p, eps_rate, temp, tau, dmg, enl)
+      call timer_lap(TIMER_CORRECT)
       call body_advance(body, vb_min, om_min, dt, dtbar)
       time = time + dt
       dt_prev = dt
       call history_row(body, ws%reaction, bsum, time, dt, hist(:, s))
       call solid_check_state(bbad, body, istep, time, st)
+      call timer_lap(TIMER_BODY)
       if (.not. status_ok(st)) return
     end do
   end subroutine solid_advance
@@ -378,8 +387,10 @@ contains
       end if
     end if
     if (cfg%flow_rate == FLOW_RATE_IMPLICIT .and. cfg%strength == STRENGTH_JOHNSON_COOK) then
+      ! the Newton iteration starts from the increment at the node's last plastic rate
       call radial_return_rate(tau(1), tau(2), tau(3), tau(4), eps_p, temp, dtbar, cfg%jc_a, cfg%jc_b, cfg%jc_n, &
-                              cfg%jc_c, cfg%jc_m, cfg%t_ref, cfg%t_melt, cfg%eps_rate_0, cfg%shear_modulus, deps, sy)
+                              cfg%jc_c, cfg%jc_m, cfg%t_ref, cfg%t_melt, cfg%eps_rate_0, cfg%shear_modulus, deps, sy, &
+                              eps_rate*dtbar)
     else
       sy = solid_yield_stress(cfg, eps_p, eps_rate, temp)
       call radial_return(tau(1), tau(2), tau(3), tau(4), sy, cfg%shear_modulus, deps)

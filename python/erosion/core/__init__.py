@@ -147,6 +147,18 @@ def set_threads(n: int) -> None:
     check(ierr, msg)
 
 
+STEP_PHASES = ("predict", "neighbours", "forces", "time_step", "contact", "correct", "body")
+
+
+def step_timers(reset: bool = False) -> dict:
+    """Wall seconds spent in each phase of the solid step (``STEP_PHASES``) in this
+    process since the last reset: the benchmarks' breakdown of a run. ``reset``: set
+    the totals to zero after reading them. The totals are shared by every solid step
+    of the process, so steps run at the same time in threads of one process mix theirs."""
+    t = _core.api_step_timers(int(bool(reset)))
+    return {name: float(v) for name, v in zip(STEP_PHASES, t)}
+
+
 def neighbour_skin(fraction: float | None = None) -> float:
     """The Verlet skin of the cell-list pair lists (the solid's, and the fluid's with
     nnps = 2) as a fraction of max(h) (default 0.1); with an argument, set it first
