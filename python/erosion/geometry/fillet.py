@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from .polygon import GeometryError, Polygon
+from .section import GeometryError, Polygon
 
 __all__ = ["tangent_lengths", "max_radius", "fillet"]
 

@@ -41,7 +41,7 @@ import math
 
 import numpy as np
 
-from .polygon import GeometryError, Polygon
+from .section import GeometryError, Polygon
 
 __all__ = [
     "square",
