@@ -264,10 +264,11 @@ def test_impact_with_damage_writes_the_damage_and_keeps_the_energy_balance(tmp_p
     assert 0 <= summary["chip_mass"] <= summary["removed_mass"]
     # what the particle lost is in the target: the body and the removed material
     lost = (summary["particle_energy_initial_per_thickness"] - summary["particle_energy_final_per_thickness"])
-    assert summary["target_energy_gain_per_thickness"] == pytest.approx(lost, rel=0.05)
+    # measured 1.0 % (docs/verification.md, Measured errors): 3x that
+    assert summary["target_energy_gain_per_thickness"] == pytest.approx(lost, rel=0.03)
     split = (summary["body_energy_gain"] + summary["removed_energy_gain"]) / summary["thickness"]
     e_t = h["target_kinetic"] + h["target_internal"]
-    assert split == pytest.approx(e_t[-1] - e_t[0], rel=0.02)
+    assert split == pytest.approx(e_t[-1] - e_t[0], rel=1e-12)  # the same sum split in two: measured 1e-16
     with h5py.File(tmp_path / "results.h5") as f:
         last = sorted(f["frames"])[-1]
         np.testing.assert_array_equal(f["frames"][last]["damage"][:], s.state.damage)

@@ -58,7 +58,7 @@ def test_the_notched_bar_necks_and_breaks_in_its_notch_and_keeps_its_energy():
     res = febar.run_fe_bar(8, probe_times=(1.0e-5,), until="separation", fields=True)
     e = res["energy"]
     balance = (e["kinetic"] + e["internal"]) - (e["kinetic0"] + e["work"])
-    assert abs(balance) < 0.01 * e["work"]
+    assert abs(balance) < 0.0035 * e["work"]  # measured 0.12 % at NX = 8 (docs/verification.md): 3x
     assert res["failed"] and "fracture" in res
     # the first failure near the notch's section (within two element rows of it)
     assert abs(res["failed_y0"]) < 2 * 0.5e-3 / 8 + 1e-12
@@ -108,7 +108,9 @@ def test_a_plain_bar_stretches_in_plane_strain_tension_on_the_flow_stress():
     assert f["eps_p"][sec].min() > 0.03
     assert np.median(f["rate"][sec]) > 1.0e3  # yielding at this step, not every other one
     syy, sxx, szz = (tau[1] - p)[sec].mean(), (tau[0] - p)[sec].mean(), (tau[3] - p)[sec].mean()
-    assert abs(sxx) < 0.01 * syy
+    # measured: sxx 0.23 % of syy, szz 0.62 % off syy / 2, syy 0.23 % off 2 / sqrt(3) of the mean von
+    # Mises stress (docs/verification.md, Measured errors); the bounds 3x those
+    assert abs(sxx) < 0.007 * syy
     assert szz == pytest.approx(0.5 * syy, rel=0.02)
-    assert syy == pytest.approx(2.0 / np.sqrt(3.0) * vm[sec].mean(), rel=0.02)
+    assert syy == pytest.approx(2.0 / np.sqrt(3.0) * vm[sec].mean(), rel=0.007)
     assert res["section_strain"] > 0.05

@@ -241,7 +241,7 @@ def test_uniform_prestress_stays_uniform_on_the_uniform_lattice():
 def test_uniform_prestress_stays_uniform_across_the_level_jumps():
     """With the pair correction (erosion.model.consistency) the graded block keeps the pre-stress to
     round-off (measured 1e-13, as the uniform lattice); without it the pressure deviates by 0.25 p0."""
-    assert _patch_test(graded=True) < 1e-3
+    assert _patch_test(graded=True) < 3e-13  # measured 1.0e-13 (docs/model.md, Graded target): 3x that
     assert _patch_test(graded=True, correct=False) > 0.1  # the jumps do push without the correction
 
 
@@ -287,7 +287,7 @@ def _graded_study(spacing):
 
 def test_graded_impact_energy_balance(tmp_path):
     """The study case (particle B, theta_i = 30 deg) on the graded target at 10 um: what the
-    particle loses the target gains (kinetic + internal), within 5 %."""
+    particle loses the target gains (kinetic + internal), within 0.25 %."""
     c = _graded_study(0.01)
     s = impact.setup(c)
     r = impact.ImpactRun(s, tmp_path, quiet=True).run()
@@ -296,7 +296,7 @@ def test_graded_impact_energy_balance(tmp_path):
     e_t = h["target_kinetic"] + h["target_internal"]
     lost, gained = e_b[0] - e_b[-1], e_t[-1] - e_t[0]
     assert lost > 0.5 * e_b[0]  # the particle does lose most of its energy
-    assert gained == pytest.approx(lost, rel=0.05)
+    assert gained == pytest.approx(lost, rel=2.5e-3)  # measured 8.0e-4 (docs/verification.md, Measured errors): 3x
 
 
 def test_graded_impact_is_the_same_on_one_and_two_threads(tmp_path, monkeypatch):
@@ -322,7 +322,7 @@ def test_graded_impact_is_the_same_on_one_and_two_threads(tmp_path, monkeypatch)
 def test_contact_range_tied_to_the_spacing(tmp_path):
     """contact.range = spacing (0.5 local spacings): at 10 um the particle's corner now reaches below
     the original surface (with the paper's h_ik it stays 1.6 um above, measured), and the radial
-    contact still conserves energy: what the particle loses the target gains, within 5 %."""
+    contact still conserves energy: what the particle loses the target gains, within 3 %."""
     c = casemod.apply_set(_graded_study(0.01), "contact.range", "spacing")
     s = impact.setup(c)
     assert s.body.range == pytest.approx(0.5 / 1.2)
@@ -334,7 +334,8 @@ def test_contact_range_tied_to_the_spacing(tmp_path):
     assert y.min() < -0.5 * s.d
     e_b = 0.5 * s.mass * (h["vx"] ** 2 + h["vy"] ** 2) + 0.5 * s.inertia * h["omega"] ** 2
     e_t = h["target_kinetic"] + h["target_internal"]
-    assert e_t[-1] - e_t[0] == pytest.approx(e_b[0] - e_b[-1], rel=0.05)
+    # measured 0.95 % (docs/verification.md, Measured errors): 3x that
+    assert e_t[-1] - e_t[0] == pytest.approx(e_b[0] - e_b[-1], rel=0.03)
     with pytest.raises(casemod.CaseError, match="contact.range_spacings"):
         casemod.apply_set(_graded_study(0.01), "contact.range_spacings", 0.4)
 

@@ -61,13 +61,15 @@ def test_momentum_energy_and_penetration(tmp_path):
     # what the particle loses the target gains, with what the fixed layers took
     scale = m * c["impact"]["speed"]
     print("momentum change: body", p_body, "target", p_target, "fixed layers", p_wall)
-    np.testing.assert_allclose(p_body + p_target + p_wall, 0.0, atol=0.02 * scale)
+    # measured 1.5e-5 of m V (docs/verification.md, Measured errors): 3x that
+    np.testing.assert_allclose(p_body + p_target + p_wall, 0.0, atol=5e-5 * scale)
     # energy: what the particle loses is the target's kinetic + internal energy gain
     e_b = 0.5 * m * (h["vx"] ** 2 + h["vy"] ** 2) + 0.5 * s.inertia * h["omega"] ** 2
     e_t = h["target_kinetic"] + h["target_internal"]
     lost = e_b[0] - e_b[-1]
     gained = e_t[-1] - e_t[0]
-    assert gained == pytest.approx(lost, rel=0.05)
+    # measured 0.61 % (docs/verification.md, Measured errors; 0.1-0.5 % in docs/model.md): 3x that
+    assert gained == pytest.approx(lost, rel=0.02)
     # chi = 0: the contact lets no node sink more than half a spacing into the contact range
     assert h["max_penetration"].max() < 0.5 * s.d
 
