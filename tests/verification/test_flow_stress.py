@@ -58,11 +58,11 @@ def test_the_default_flow_stress_carries_the_rate_factor_at_every_step():
     # once yielding, every node yields at every step: its plastic rate never drops to 0
     assert (rates[first:] > 0).all()
     # at the flow stress of its own rate and the step's end temperature (measured within 2.8e-7
-    # from step 100 on, the first yielding step being 66)
-    np.testing.assert_allclose(vm[100:], y[100:], rtol=1e-6)
+    # from step 100 on, the first yielding step being 66; docs/model.md, The flow-stress rate): 3x that
+    np.testing.assert_allclose(vm[100:], y[100:], rtol=8.5e-7)
     # and the plastic rate settles near the applied one (short of it by the elastic part of the
     # hardening, about 3 % at a strain of 1e-2), so that the rate factor is that of 1e4 /s:
-    # measured within 8e-4
+    # measured within 8e-4 (docs/verification.md, the flow stress's row); the bound 2.5x that
     assert first < 150
     factor = 1 + cfg.jc_c * np.log(rates[after] / cfg.eps_rate_0)
     np.testing.assert_allclose(factor, 1 + cfg.jc_c * np.log(RATE / cfg.eps_rate_0), rtol=2e-3)

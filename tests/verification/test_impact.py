@@ -38,14 +38,15 @@ def test_symmetric_normal_impact_corner_down(tmp_path):
     c = small_case(**{"impact.angle_deg": 90.0, "impact.orientation_deg": 0.0, "impact.speed": 60.0})
     s, r, h = run(c, tmp_path)
     assert np.any(h["contacts"] > 0)
-    # no rotation: the torque stays at round-off level compared with force x arm
+    # no rotation: the torque stays at round-off level compared with force x arm (measured 1.2e-12,
+    # docs/verification.md, Measured errors; the bound 4x that)
     arm = 0.5e-3
-    assert np.abs(h["torque"]).max() < 1e-6 * np.abs(h["fy"]).max() * arm
+    assert np.abs(h["torque"]).max() < 5e-12 * np.abs(h["fy"]).max() * arm
     assert abs(s.body.omega) < 1e-8 * 60.0 / 1.0e-3  # round-off against V / side
     _, _, f, _ = r.frames[-1]
     body = analysis.main_body(f["x"], f["itype"], s.d)
     xc, ys = analysis.crater_profile(f["x"], body, s.d, -3e-3 + 1e-9, 3e-3 - 1e-9)
-    np.testing.assert_allclose(ys, ys[::-1], atol=0.02 * s.d)
+    np.testing.assert_allclose(ys, ys[::-1], atol=5e-14 * s.d)  # measured 1.8e-14 d (docs/verification.md): 3x
     assert np.nanmin(ys) < -0.5 * s.d
 
 
