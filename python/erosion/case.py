@@ -192,6 +192,10 @@ def _tables() -> None:
             "skip_flight": (bool, False, None, "start the SPH steps when the particle is one node spacing "
                             "above the contact range: its free flight down from impact.gap_mm is done exactly "
                             "(the target at rest does not change); the same run, fewer steps (docs/model.md)"),
+            "skip_return_flight": (bool, False, None, "after a contact, when the particle's free flight will "
+                                   "bring it back within reach of the target, fly it there exactly (the target, "
+                                   "quiet for quiet_time, waits) instead of stepping the target meanwhile "
+                                   "(docs/model.md)"),
         },
         "contact": {
             "chi": (float, 0.0, ("in [0, 1)", lambda v: 0 <= v < 1), "residual penetration chi (paper Eq. 9)"),

@@ -13,7 +13,8 @@ def _graded_case(steps):
     c = casemod.load("study")
     for k, v in {"particle.shape": "particle_B", "particle.material": "sic", "impact.orientation_deg": 30.0,
                  "target.length_mm": 1.4, "target.depth_mm": 0.3, "target.spacing_mm": 0.02,
-                 "numerics.max_steps": steps, "output.gif": False, "numerics.skip_flight": False}.items():
+                 "numerics.max_steps": steps, "output.gif": False, "numerics.skip_flight": False,
+                 "numerics.skip_return_flight": False}.items():
         c = casemod.apply_set(c, k, v)
     return c
 

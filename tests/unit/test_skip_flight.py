@@ -94,3 +94,53 @@ def test_a_graded_target_at_rest_does_not_change_in_the_flight_it_skips():
     for k, a in before.items():
         assert np.array_equal(getattr(st, k), a), k
     assert np.all(st.dv == 0) and np.all(st.drho == 0) and np.all(st.de == 0) and np.all(st.dtau == 0)
+
+
+def _reach(s):
+    """The driver's free-flight reach of every moving node: (roof, profile)."""
+    from erosion.impact import flight
+
+    st = s.state
+    m = st.itype > 0
+    reach = s.body.range * 0.5 * (st.h[m] + s.h) + 0.5 * s.d
+    x0 = float((st.x[0][m] - reach).min())
+    nb = int(np.ceil((float((st.x[0][m] + reach).max()) - x0) / s.d)) + 1
+    return float((st.x[1][m] + reach).max()), (x0, s.d, flight.reach_profile(st.x[0][m], st.x[1][m], reach, x0, s.d,
+                                                                             nb))
+
+
+def test_a_flight_coming_back_is_skipped_to_just_before_its_touch_and_the_target_waits(tmp_path):
+    """numerics.skip_return_flight: a particle in free flight that will come back within reach
+    of the target is moved along its straight line, with the clock, to two sampling intervals
+    before the first sampled touch; no node moves, and the particle is still clear there."""
+    from erosion.impact import flight
+
+    s = driver.setup(case.apply_set(_study(False), "numerics.skip_return_flight", True))
+    run = driver.ImpactRun(s, tmp_path, quiet=True)
+    b, st = s.body.state, s.state
+    st.clock[2] = 1e-9  # the last step's size, as after some steps
+    b[B.vx], b[B.vy], b[B.omega] = 10.0, -20.0, 2.0e4  # drifting along and down, spinning
+    before = {k: getattr(st, k).copy() for k in ("x", "v", "tau")}
+    pose0, t0 = b[[B.xc, B.yc, B.theta]].copy(), st.time
+    run._outline = flight.outline_points(s.polygon.vertices, 2.0 * s.d)
+    roof, profile = _reach(s)
+    touch = flight.first_touch(run._outline, *b[[B.xc, B.yc, B.theta, B.vx, B.vy, B.omega]], roof, profile)
+    assert touch is not None and touch[0] > 2 * touch[1] > 0.0
+    run._skip_return_flight()
+    assert len(run.skipped_flight) == 1
+    t_skip = st.time - t0
+    assert t_skip == pytest.approx(touch[0] - 2 * touch[1], rel=1e-12)
+    assert np.allclose(b[[B.xc, B.yc, B.theta]], pose0 + t_skip * np.array([10.0, -20.0, 2.0e4]), rtol=1e-14, atol=0)
+    for k, a in before.items():
+        assert np.array_equal(getattr(st, k), a), k
+    # still clear where the SPH steps go on, and within reach two sampling intervals later
+    after = flight.first_touch(run._outline, *b[[B.xc, B.yc, B.theta, B.vx, B.vy, B.omega]], roof, profile)
+    assert after is not None and 0.0 < after[0] <= 2 * touch[1] + 2 * after[1]
+    run._skip_return_flight()  # too little left to skip
+    assert len(run.skipped_flight) == 1
+
+
+def test_a_deck_refuses_the_skipped_return_flight(tmp_path):
+    c = case.apply_set(_study(False), "numerics.skip_return_flight", True)
+    with pytest.raises(CaseError, match="numerics.skip_return_flight"):
+        driver.write_deck(c, tmp_path)

@@ -213,6 +213,10 @@ class Interrupted(Exception):
     pass
 
 
+#: numerics.skip_return_flight skips a free flight only where it saves at least this many steps
+MIN_SKIP_STEPS = 200
+
+
 class ImpactRun:
     """Runs an ImpactSetup to its end, with frames, checkpoints and signals."""
 
@@ -221,12 +225,15 @@ class ImpactRun:
         self.hist: list[np.ndarray] = []
         self.frames = io.FrameStore(self.frames_dir)  # on disk: a run keeps one frame's fields in memory
         self.wall = 0.0
+        # wall seconds per phase of this process's share of the run (docs/results.md#timing)
+        self.timing: dict[str, float] = {}
         self.stop_reason = ""
         self._signal = None
         self.interrupt_after_steps = None  # testing: act as if SIGTERM arrived after this step
         self._main = None  # the target's connected body, cached by the stop check (checkpointed)
         self._outline = None  # the particle's outline in pieces, for the stop check
         self.checkpoint_step = None  # the step of the last checkpoint written or read
+        self.skipped_flight: list = []  # numerics.skip_return_flight: (from time, duration) of each skip
         # the animation's frames over the contact (not in results.h5)
         self.anim = animation.ContactFrames(self.out / "anim.partial") if s.case["output"]["gif"] else None
 
@@ -245,7 +252,8 @@ class ImpactRun:
         meta = {"erosion_version": __version__, "case": self.s.case, "wall": float(self.wall),
                 "frame_steps": [int(a) for a, _, _ in fm], "frame_times": [float(t) for _, t, _ in fm],
                 "frame_sha256": self.frames.digests(), "has_main": self._main is not None,
-                "anim": self.anim.meta() if self.anim is not None else None}
+                "anim": self.anim.meta() if self.anim is not None else None,
+                "skipped_flight": [[float(a), float(d)] for a, d in self.skipped_flight]}
         hist = np.concatenate(self.hist, axis=0) if self.hist else np.zeros((0, len(solid.HIST_NAMES)))
         arrays = {**{f"state.{k}": a for k, a in st.arrays().items()}, "body": self.s.body.state,
                   "hist": hist, "frame_body": np.array([b for *_, b in fm]).reshape(len(fm), self.s.body.state.size)}
@@ -289,6 +297,12 @@ class ImpactRun:
         self.s.body.state[...] = arrays["body"]
         self.hist, self.wall, self.frames = [hist], meta["wall"], frames
         self._main = arrays["main"] if meta["has_main"] else None
+        skipped = meta.get("skipped_flight", [])
+        if not (isinstance(skipped, list) and all(isinstance(x, list) and len(x) == 2
+                                                 and all(isinstance(v, (int, float)) for v in x) for x in skipped)):
+            raise CaseError(f"{path}: checkpoint field 'skipped_flight' is not a list of [time, duration]; "
+                            "run without --resume")
+        self.skipped_flight = [(float(a), float(d)) for a, d in skipped]
         self.checkpoint_step = int(st.step)
 
     def kept(self) -> str:
@@ -352,11 +366,42 @@ class ImpactRun:
         profile = (x0, s.d, flight.reach_profile(xm, ym, reach, x0, s.d, nb))
         if self._outline is None:
             self._outline = flight.outline_points(s.polygon.vertices, 2.0 * s.d)
-        if not flight.touches_in_flight(self._outline, b[B.xc], b[B.yc], b[B.theta], b[B.vx], b[B.vy], b[B.omega],
-                                        roof, profile):
+        touch = flight.first_touch(self._outline, b[B.xc], b[B.yc], b[B.theta], b[B.vx], b[B.vy], b[B.omega],
+                                   roof, profile)
+        if touch is None:
             self.stop_reason = "the particle left the target and cannot touch it again in free flight"
             return True
+        if s.case["numerics"]["skip_return_flight"]:
+            self._skip_return_flight()
         return False
+
+    def _skip_return_flight(self) -> None:
+        """numerics.skip_return_flight: the particle, in free flight after a contact, will come back
+        within reach of the target: move it along its flight (straight line, constant spin) to
+        two sampling intervals before the first sampled time at which any node (chips included)
+        can be within its reach, and the clock with it, instead of stepping the target meanwhile.
+        The target, quiet for numerics.quiet_time already, waits as it is. Done only where that
+        skips at least MIN_SKIP_STEPS steps of the last step size."""
+        s, st = self.s, self.s.state
+        b, B = s.body.state, solid.BODY
+        movable = st.itype > 0
+        reach = s.body.range * 0.5 * (st.h[movable] + s.h) + 0.5 * s.d
+        xm, ym = st.x[0][movable], st.x[1][movable]
+        x0 = float((xm - reach).min())
+        nb = int(np.ceil((float((xm + reach).max()) - x0) / s.d)) + 1
+        profile = (x0, s.d, flight.reach_profile(xm, ym, reach, x0, s.d, nb))
+        touch = flight.first_touch(self._outline, b[B.xc], b[B.yc], b[B.theta], b[B.vx], b[B.vy], b[B.omega],
+                                   float((ym + reach).max()), profile)
+        if touch is None:
+            return
+        t_skip = touch[0] - 2.0 * touch[1]
+        if t_skip < MIN_SKIP_STEPS * float(st.clock[2]):
+            return
+        b[B.xc] += b[B.vx] * t_skip
+        b[B.yc] += b[B.vy] * t_skip
+        b[B.theta] += b[B.omega] * t_skip
+        st.clock[1] += t_skip
+        self.skipped_flight.append((float(st.clock[1]) - t_skip, t_skip))
 
     def run(self, resume: bool = False) -> "ImpactRun":
         s, st = self.s, self.s.state
@@ -390,15 +435,29 @@ class ImpactRun:
         last_ckpt = time.perf_counter()
         chunk = 50
 
+        steps0 = core.step_timers()
+        t_between = 0.0
+
         def advance(k):
+            nonlocal t_between
+            t1 = time.perf_counter()
             try:
-                return solid.advance(s.cfg, st, k, body=s.body, box=s.box)
+                h = solid.advance(s.cfg, st, k, body=s.body, box=s.box)
+                self.timing["step"] = self.timing.get("step", 0.0) + time.perf_counter() - t1
+                return h
             except core.CoreError:
                 self.wall = time.perf_counter() - t0
                 self.save_checkpoint()
                 raise
 
-        def after(h) -> bool:  # between chunks: frames, progress, the stop test, signals, checkpoints
+        def after(h) -> bool:
+            t1 = time.perf_counter()
+            try:
+                return between(h)
+            finally:
+                self.timing["between_chunks"] = self.timing.get("between_chunks", 0.0) + time.perf_counter() - t1
+
+        def between(h) -> bool:  # between chunks: frames, progress, the stop test, signals, checkpoints
             nonlocal next_frame, last_ckpt
             self.hist.append(h)
             if self.anim is not None:
@@ -436,6 +495,10 @@ class ImpactRun:
                 signal.signal(sig, hnd)
         if self.frames[-1][0] != st.step:
             self._store()
+        steps1 = core.step_timers()
+        for name, v in steps1.items():
+            key = "step_" + name
+            self.timing[key] = self.timing.get(key, 0.0) + v - steps0[name]
         self.wall = time.perf_counter() - t0
         prog.close(st.step, st.time)
         return self
@@ -444,8 +507,11 @@ class ImpactRun:
 def write_results(run: ImpactRun) -> dict:
     """results.h5 (+ .xdmf), summary.json and figures of a finished run."""
     s, out = run.s, run.out
+    t1 = time.perf_counter()
     hist = run.history()
     res = analysis.impact_summary(s, run.frames, hist)
+    run.timing["analysis"] = time.perf_counter() - t1
+    t1 = time.perf_counter()
     w = io.ResultsWriter(out / "results.h5", s.case["name"], s.case)
     try:
         for step, t, fields, _ in run.frames:
@@ -469,17 +535,24 @@ def write_results(run: ImpactRun) -> dict:
                "model": "sph", "n_particles": int(s.state.n),
                "n_steps": int(s.state.step), "t_start": s.t_start, "t_end": s.state.time, "wall_time_s": run.wall,
                "threads": core.threads(), "stop_reason": run.stop_reason,
-               "particle_steps_per_s": s.state.n * s.state.step / run.wall if run.wall > 0 else None}
+               "particle_steps_per_s": s.state.n * s.state.step / run.wall if run.wall > 0 else None,
+               "skipped_flight_s": float(sum(d for _, d in run.skipped_flight)),
+               "skipped_flights": len(run.skipped_flight)}
     summary.update(res)
+    summary["timing"] = run.timing
+    run.timing["output"] = time.perf_counter() - t1
     io.write_json(out / "summary.json", summary)
     if s.case["output"]["gif"] is not None:
         from ..plots import impact as plots
 
+        t1 = time.perf_counter()
         plots.impact_figures(out, s, run.frames, hist, prof, summary, gif=s.case["output"]["gif"], anim=run.anim)
         if s.cfg.damage:
             from ..plots.chip import chip_figure
 
             chip_figure(out / "chip.png", s, run.frames, summary)
+        run.timing["figures"] = time.perf_counter() - t1
+        io.write_json(out / "summary.json", summary)  # again, with the figures' time
     if run.checkpoint_path.exists():
         run.checkpoint_path.unlink()
     if isinstance(run.frames, io.FrameStore):
@@ -492,8 +565,10 @@ def write_results(run: ImpactRun) -> dict:
 def run_impact(case: dict, out, quiet: bool = False, resume: bool = False, threads: int | None = None) -> dict:
     if threads is not None:
         core.set_threads(threads)
+    t1 = time.perf_counter()
     s = setup(case)
     r = ImpactRun(s, out, quiet=quiet)
+    r.timing["setup"] = time.perf_counter() - t1
     try:
         r.run(resume=resume)
         return write_results(r)
@@ -523,6 +598,9 @@ def write_deck(case: dict, deck_dir) -> Path:
     if case["numerics"]["skip_flight"]:
         raise CaseError("--deck: numerics.skip_flight = true is not supported by erosion-sph decks (the program "
                         "starts at t = 0); set it false (the same run, with the flight stepped)")
+    if case["numerics"]["skip_return_flight"]:
+        raise CaseError("--deck: numerics.skip_return_flight = true is not supported by erosion-sph decks (the "
+                        "program steps every flight); set it false")
     s = setup(case)
     d = Path(deck_dir)
     d.mkdir(parents=True, exist_ok=True)
@@ -642,7 +720,7 @@ def case_from_json(path) -> dict:
 
 #: summary.json keys that belong to the run itself, not to the measures: remeasure keeps them
 RUN_KEYS = ("case", "erosion_version", "model", "n_particles", "n_steps", "t_start", "t_end", "wall_time_s",
-            "threads", "stop_reason", "particle_steps_per_s")
+            "threads", "stop_reason", "particle_steps_per_s", "timing", "skipped_flight_s", "skipped_flights")
 
 
 def remeasure(folder, figures: bool = True) -> dict:

@@ -81,7 +81,16 @@ def outline_points(vertices: np.ndarray, piece: float) -> np.ndarray:
 def touches_in_flight(outline: np.ndarray, xc: float, yc: float, theta: float, vx: float, vy: float, omega: float,
                       roof: float, profile=None) -> bool:
     """True when the outline (body frame, closed: see :func:`outline_points`), flying freely from the
-    given state, can come within reach of the target.
+    given state, can come within reach of the target (:func:`first_touch` is not None)."""
+    return first_touch(outline, xc, yc, theta, vx, vy, omega, roof, profile) is not None
+
+
+def first_touch(outline: np.ndarray, xc: float, yc: float, theta: float, vx: float, vy: float, omega: float,
+                roof: float, profile=None):
+    """(t, dt) where the outline (body frame, closed: see :func:`outline_points`), flying freely from
+    the given state, can come within reach of the target: t the first sampled time (from now) at
+    which it can, dt the sampling interval (the touch may come up to dt before t); None where it
+    never can. (0.0, 0.0) where the flight cannot be followed to an end (see below): it may touch now.
 
     roof: the highest reach of the target (y + contact distance of its highest node).
     profile: (x0, width, heights) of :func:`reach_profile`, for the column test; None: the roof alone.
@@ -102,7 +111,7 @@ def touches_in_flight(outline: np.ndarray, xc: float, yc: float, theta: float, v
         else:
             horizons.append(max(0.0, (xc + radius - x0) / -vx))
     if not horizons:
-        return True
+        return (0.0, 0.0)
     horizon = min(horizons)
     travel = 0.0 if profile is None else horizon * float(np.hypot(vx, vy)) / (0.5 * profile[1])
     nsamp = int(min(20000, max(200, horizon * abs(omega) / 0.02, travel)))
@@ -111,25 +120,31 @@ def touches_in_flight(outline: np.ndarray, xc: float, yc: float, theta: float, v
     # the sampled times in blocks, so that a fast spin over a long flight (up to 20,000 times
     # a few hundred outline points) never holds more than about a million points at once
     block = max(1, 1_000_000 // len(outline))
+    step = float(tt[1] - tt[0]) if nsamp > 1 else 0.0
     for k in range(0, nsamp, block):
-        if _block_touches(outline, tt[k:k + block], xc, yc, theta, vx, vy, omega, roof, profile, table):
-            return True
-    return False
+        i = _block_touches(outline, tt[k:k + block], xc, yc, theta, vx, vy, omega, roof, profile, table)
+        if i >= 0:
+            return (float(tt[k + i]), step)
+    return None
 
 
-def _block_touches(outline, tt, xc, yc, theta, vx, vy, omega, roof, profile, table) -> bool:
+def _block_touches(outline, tt, xc, yc, theta, vx, vy, omega, roof, profile, table) -> int:
+    """The index in tt of the first sampled time at which a piece of the outline is within reach
+    (-1: none)."""
     ang = theta + omega * tt
     c, s = np.cos(ang)[:, None], np.sin(ang)[:, None]
     py = yc + vy * tt[:, None] + s * outline[None, :, 0] + c * outline[None, :, 1]
-    if float(py.min()) > roof:
-        return False
+    low = py.min(axis=1)
+    if float(low.min()) > roof:
+        return -1
     if profile is None:
-        return True
+        return int(np.argmax(low <= roof))
     px = xc + vx * tt[:, None] + c * outline[None, :, 0] - s * outline[None, :, 1]
     x0, width, heights = profile
     # the pieces (consecutive outline points) that dip below the roof at some sampled time
     lowy = np.minimum(py[:, :-1], py[:, 1:])
     cand = lowy <= roof
+    rows = np.nonzero(cand)[0]  # the sampled time of each candidate piece
     xa, xb = px[:, :-1][cand], px[:, 1:][cand]
     lo = np.floor((np.minimum(xa, xb) - x0) / width).astype(np.int64)
     hi = np.floor((np.maximum(xa, xb) - x0) / width).astype(np.int64)
@@ -137,5 +152,6 @@ def _block_touches(outline, tt, xc, yc, theta, vx, vy, omega, roof, profile, tab
     inside = (hi >= 0) & (lo <= n - 1)  # pieces beyond both ends of the target touch nothing
     lo, hi = np.clip(lo[inside], 0, n - 1), np.clip(hi[inside], 0, n - 1)
     if lo.size == 0:
-        return False
-    return bool(np.any(lowy[cand][inside] <= table(lo, hi)))
+        return -1
+    hit = lowy[cand][inside] <= table(lo, hi)
+    return int(rows[inside][hit].min()) if np.any(hit) else -1
