@@ -17,5 +17,8 @@ if get_option('native')
 endif
 
 subdir('fortran')
+# the checks that are no part of the product: their package and extension (after the core, whose
+# library and f2py set-up they use)
+subdir('verification')
 
 install_subdir('python/erosion', install_dir: py.get_install_dir())

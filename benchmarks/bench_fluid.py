@@ -35,7 +35,7 @@ BOOK_DIRECT_25600 = 837.0
 CHILD = r"""
 import json, resource, sys, time
 from erosion import core
-from erosion.verify.book import cases as bookcases, fluid
+from erosion.book import cases as bookcases, fluid
 bench, scale, nnps, steps, repeats = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4]), int(sys.argv[5])
 walls = []
 for _ in range(repeats):

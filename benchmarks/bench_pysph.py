@@ -13,7 +13,7 @@ asks the PySPH example itself (``Rings.create_particles``) for positions,
 velocities, masses and h, and feeds exactly those to erosion, with the same
 options switched on (art_stress, xsph, form 2 = sigma/rho^2 sums as in
 PySPH's MomentumEquationWithStress, linear EOS with PySPH's c0, G, dt_fixed).
-The project's own set-up (``erosion.verify.solid.cases.ring_positions``, which
+The project's own set-up (``erosion.solidcases.cases.ring_positions``, which
 keeps r = r_out and the grid end point) gives 17,584 particles at this dx;
 that count is printed too, but it is not the one that is timed.
 
@@ -143,7 +143,7 @@ import json, sys, time
 import numpy as np
 from erosion import core
 from erosion.model import solid
-from erosion.verify.solid import cases as verification
+from erosion.solidcases import cases as verification
 npz, steps, skin = sys.argv[1], int(sys.argv[2]), sys.argv[3]
 p = json.loads(sys.argv[4])
 core.set_threads(1)

@@ -1,6 +1,6 @@
 """Time per step of the total-Lagrangian SPH bar by its three backends, side by side in one run.
 
-The bar is erosion.verify.solid.tlsph's plain bar (no notches, the middle band
+The bar is erosion_verification.tlsph's plain bar (no notches, the middle band
 30 K warmer, smooth "mapped" lattice) at the spacing ``--spacing-mm``, run for
 ``--steps`` steps from rest, by the backends "fused" (each step two calls of the
 core, sph_tlsph's tl_step_forces and tl_step_update; at 1 thread and at
@@ -26,7 +26,7 @@ import statistics
 import time
 
 from erosion.model import materials
-from erosion.verify.solid import tlsph
+from erosion_verification import tlsph
 
 
 def one(d_mm: float, steps: int, backend: str, threads: int) -> dict:

@@ -1,5 +1,6 @@
 # The Fortran core: one static library, the f2py extension erosion._core, and
-# the standalone program erosion-sph, all from the same sources.
+# the standalone program erosion-sph, all from the same sources (the checks'
+# extension erosion_verification._core links the same library: verification/).
 # One folder per layer; a module uses only modules of its own folder or of the
 # folders above it in this list (docs/architecture.md).
 core_sources = files(
@@ -21,7 +22,6 @@ core_sources = files(
   'solid/sph_solid_params.f90',
   'solid/sph_records.f90',
   'solid/sph_nonlocal.f90',
-  'solid/sph_tlsph.f90',
   'solid/sph_solid_integrator.f90',
   # book: the Liu & Liu fluid reproduction
   'book/sph_fluid.f90',
@@ -44,19 +44,16 @@ incdir_f2py = run_command(py,
 f2py_dep = declare_dependency(compile_args: ['-I' + incdir_f2py])
 fortranobject_c = incdir_f2py / 'fortranobject.c'
 
+# The extension erosion._core: f2py's wrappers of the one file it sees, linked with the core
+# library. The checks' extension (verification/meson.build) is made with the same command and
+# keywords.
+f2py_command = [py, '-m', 'numpy.f2py', '@INPUT@', '-m', '_core', '--lower', '--build-dir', '@OUTDIR@']
+f2py_extension_kwargs = {'dependencies': [numpy_dep, f2py_dep, omp], 'link_language': 'fortran', 'install': true}
 api_source = files('api/erosion_api.f90')
-core_f2py = custom_target('_core_f2py',
-  input: api_source,
-  output: ['_coremodule.c', '_core-f2pywrappers.f'],
-  command: [py, '-m', 'numpy.f2py', '@INPUT@', '-m', '_core', '--lower', '--build-dir', '@OUTDIR@'])
-
-py.extension_module('_core',
-  [api_source, core_f2py, fortranobject_c],
-  link_with: core_lib,
-  dependencies: [numpy_dep, f2py_dep, omp],
-  link_language: 'fortran',
-  subdir: 'erosion',
-  install: true)
+core_f2py = custom_target('_core_f2py', input: api_source, output: ['_coremodule.c', '_core-f2pywrappers.f'],
+  command: f2py_command)
+py.extension_module('_core', [api_source, core_f2py, fortranobject_c], link_with: core_lib, subdir: 'erosion',
+  kwargs: f2py_extension_kwargs)
 
 # The program uses F2018's `error stop ..., quiet=` for a clean exit status.
 app_fflags = fc.get_supported_arguments('-std=f2018', '-Wall', '-fimplicit-none', '-O2', '-fno-backtrace')

@@ -38,7 +38,7 @@ def run_verification(name, out, overrides, quiet=False, figures=True):
     """Run a solid verification case; --set keys are the case function's keyword arguments."""
     import inspect
 
-    from .verify.solid import cases as verification
+    from .solidcases import cases as verification
     from .errors import CaseError
 
     fn = getattr(verification, VERIFICATION[name][0])
@@ -56,7 +56,7 @@ def run_verification(name, out, overrides, quiet=False, figures=True):
 
 def _book_cases():
     """The Liu & Liu book's fluid cases: loaded only by the commands that name or list them."""
-    from .verify.book.cases import CASES
+    from .book.cases import CASES
 
     return CASES
 
@@ -244,7 +244,7 @@ def main(argv=None) -> int:
             return 0
         if name not in _book_cases():
             raise _unknown_case(name)
-        from .verify.book.fluidrun import run_case, write_deck
+        from .book.fluidrun import run_case, write_deck
 
         if args.deck:
             path = write_deck(name, args.deck, args.max_steps, overrides)

@@ -8,7 +8,7 @@ can print (8 significant digits), are held to half the last printed digit.
 import numpy as np
 import pytest
 
-from erosion.verify.book import cases as bookcases, fluid, parity
+from erosion.book import cases as bookcases, fluid, parity
 from erosion.io import files as io
 
 pytestmark = pytest.mark.reference
@@ -27,7 +27,7 @@ def test_book_case_matches_reference(liuliu, name, steps, sub):
 @pytest.mark.parametrize("name,sub", [("shocktube-book", "shocktube"), ("shearcavity-book", "shearcavity")])
 def test_initial_files_are_the_books(tmp_path, liuliu, name, sub):
     """The set-up writes ini_*.dat identical to the book's, byte for byte."""
-    from erosion.verify.book.fluidrun import write_initial
+    from erosion.book.fluidrun import write_initial
 
     write_initial(bookcases.CASES[name](), tmp_path)
     for f in ("ini_xv.dat", "ini_state.dat", "ini_other.dat"):
@@ -35,7 +35,7 @@ def test_initial_files_are_the_books(tmp_path, liuliu, name, sub):
 
 
 def test_virtual_particle_files_are_the_books(tmp_path, liuliu):
-    from erosion.verify.book.fluidrun import run_case
+    from erosion.book.fluidrun import run_case
 
     run_case("shearcavity-book", tmp_path, max_steps=500, quiet=True, figures=False)
     ref = io.read_book_files(liuliu / "shearcavity", "_vp")
@@ -46,7 +46,7 @@ def test_virtual_particle_files_are_the_books(tmp_path, liuliu):
 
 def test_shocktube_book_errors_match_the_books(liuliu):
     """Our -book shock tube has the book's errors against the exact solution."""
-    from erosion.verify.book.fluidrun import shock_tube_errors
+    from erosion.book.fluidrun import shock_tube_errors
 
     case = parity.run_reference("shocktube-book", 40)
     e = shock_tube_errors(case.state.x[0], case.state.rho, case.state.v[0], case.state.p, case.state.time)

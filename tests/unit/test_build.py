@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from erosion import __version__, core
-from erosion.verify.book import cases as bookcases, fluid
-from erosion.verify.book.fluidrun import write_deck
+from erosion.book import cases as bookcases, fluid
+from erosion.book.fluidrun import write_deck
 
 
 def _py(code, **env):
@@ -177,3 +177,12 @@ def test_cli_bad_case_file_is_one_clear_error(tmp_path):
                            capture_output=True, text=True)
         assert r.returncode == 2, (args, r.stderr)
         assert r.stderr.startswith("error: ") and "Traceback" not in r.stderr
+
+
+def test_the_products_core_holds_no_total_lagrangian_step():
+    """The total-Lagrangian SPH step is the checks' own (erosion_verification._core, linked with the
+    same core library), not the product's: erosion._core has no api_tl_* routine."""
+    from erosion_verification import fcore
+
+    assert not [n for n in dir(core.extension()) if n.startswith("api_tl")]
+    assert {"api_tl_pairs", "api_tl_step_forces", "api_tl_step_update"} <= set(dir(fcore.extension()))

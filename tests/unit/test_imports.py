@@ -1,12 +1,14 @@
 """Imports point one way: no module of python/erosion imports, directly or through
-others, a module that imports it back, at the top or inside a function; and the
-folders are layers (docs/architecture.md): a module imports only from its own folder
-or from the ones below it."""
+others, a module that imports it back, at the top or inside a function; the folders
+are layers (docs/architecture.md): a module imports only from its own folder or from
+the ones below it; and the product never imports the separate package of the checks,
+erosion_verification (verification/), which imports erosion."""
 
 import ast
 from pathlib import Path
 
 PKG = Path(__file__).resolve().parents[2] / "python" / "erosion"
+VERIFICATION = PKG.parents[1] / "verification" / "erosion_verification"
 
 
 def _graph() -> dict:
@@ -92,40 +94,86 @@ def _reachable(graph: dict, start: str) -> set:
     return seen
 
 
-def test_production_modules_do_not_import_the_verification_cases():
-    """No production module reaches ``verify/``: only the command line ``run`` does (and
-    the API that gathers it), to run a verification case by name."""
+def _verification_imports(path: Path) -> list:
+    """The lines of a module that import erosion_verification: an import statement, at the top or in
+    a function, or a call of importlib.import_module / __import__ with a name of that package."""
+    found = []
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        names = []
+        if isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and not node.level:
+            names = [node.module or ""]
+        elif isinstance(node, ast.Call) and node.args and isinstance(node.args[0], ast.Constant):
+            fn = node.func
+            fname = fn.attr if isinstance(fn, ast.Attribute) else getattr(fn, "id", "")
+            if fname in ("import_module", "__import__") and isinstance(node.args[0].value, str):
+                names = [node.args[0].value]
+        if any(n.split(".")[0] == "erosion_verification" for n in names):
+            found.append(node.lineno)
+    return found
+
+
+def test_the_verification_import_finder_finds_each_form(tmp_path):
+    f = tmp_path / "m.py"
+    f.write_text("import os\nimport erosion_verification.tlsph\ndef g():\n    from erosion_verification import febar\n"
+                 "    importlib.import_module('erosion_verification.neck')\n")
+    assert _verification_imports(f) == [2, 4, 5]
+
+
+def test_no_module_of_erosion_imports_the_verification_package():
+    """erosion_verification imports erosion, never the other way: no module of the product names
+    it in an import, at the top or inside a function."""
+    assert (VERIFICATION / "tlsph.py").is_file()  # the checks are where this test says
+    assert any(_verification_imports(p) == [] for p in VERIFICATION.glob("*.py"))
+    bad = {str(p.relative_to(PKG)): lines for p in sorted(PKG.rglob("*.py")) if (lines := _verification_imports(p))}
+    assert not bad, f"modules of erosion that import erosion_verification: {bad}"
+    # and the checks do use the product (the direction the imports go)
+    text = (VERIFICATION / "tlsph.py").read_text(encoding="utf-8")
+    assert "from erosion import core" in text
+
+
+def test_only_the_command_line_reaches_the_check_cases():
+    """The command line's check cases (``solidcases``: elastic-wave, rings, punch) and the book's
+    fluid cases (``book``) are reached only by ``run`` (and the API that gathers it), which runs
+    them by name; no other module of the product imports them."""
     graph = _graph()
-    assert "verify.solid.cases" in _reachable(graph, "run")  # the check can fail
+    reach = _reachable(graph, "run")
+    assert "solidcases.cases" in reach and "book.cases" in reach  # the check can fail
     for m in graph:
-        if m.split(".")[0] not in ("verify", "run", "api", "__init__"):
-            assert not {w for w in _reachable(graph, m) if w.startswith("verify")}, m
+        if m.split(".")[0] not in ("book", "solidcases", "run", "api", "__init__"):
+            assert not {w for w in _reachable(graph, m) if w.split(".")[0] in ("book", "solidcases")}, m
 
 
 #: the product path in a fresh process: its modules, a rigid-plastic curve through the API and a rigid-plastic
-#: run from the command line; then --list, which names the book's cases; prints the verification modules
-#: loaded after each
+#: run from the command line; then --list, which names the book's cases; then the checks' package itself.
+#: Prints, after each, the modules loaded of the checks' package (erosion_verification) and of the command
+#: line's check cases (erosion.book, erosion.solidcases)
 _PRODUCT = """
 import json, sys
-import erosion, erosion.run, erosion.sweep, erosion.curve
+import erosion, erosion.run, erosion.sweep, erosion.curve, erosion.converge
 out = sys.argv[1]
-loaded = lambda: sorted(m for m in sys.modules if m.startswith("erosion.verify"))
-seen = {"imports": loaded()}
+checks = lambda: sorted(m for m in sys.modules if m.split(".")[0] == "erosion_verification")
+cases = lambda: sorted(m for m in sys.modules if m.split(".")[:2] in (["erosion", "book"], ["erosion", "solidcases"]))
+seen = {"imports": [checks(), cases()]}
 c = erosion.curve("study", particles=["B"], angles=[90], orientations=1, model="rigid-plastic", out=out + "/curve",
                   workers=1, figures=False, progress=False)
 assert len(c.rows) == 1 and c.rows[0]["n"] == 1 and c.rows[0]["n_failed"] == 0
 assert erosion.run.main(["default", "--model", "rigid-plastic", "--out", out + "/run", "--quiet", "--no-figures"]) == 0
-seen["runs"] = loaded()
+seen["runs"] = [checks(), cases()]
 assert erosion.run.main(["--list"]) == 0
-seen["list"] = loaded()
+seen["list"] = [checks(), cases()]
+import erosion_verification.tlsph
+seen["checks"] = [checks(), cases()]
 print(json.dumps(seen))
 """
 
 
 def test_the_product_path_loads_no_verification_code(tmp_path):
     """Importing erosion's public modules and running the product (an erosion curve, a run from the
-    command line) loads nothing of erosion.verify; the commands that need it (--list, which names the
-    book's cases) load it then."""
+    command line) loads no module of erosion_verification, nor the command line's check cases; --list,
+    which names the book's cases, loads those, and still nothing of erosion_verification. The last
+    import shows that the check sees the package's modules when they load."""
     import json
     import subprocess
     import sys
@@ -134,13 +182,14 @@ def test_the_product_path_loads_no_verification_code(tmp_path):
                        timeout=240, cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     seen = json.loads(r.stdout.splitlines()[-1])
-    assert seen["imports"] == [] and seen["runs"] == []
-    assert "erosion.verify.book.cases" in seen["list"]  # the check sees a verification module when one loads
+    assert seen["imports"] == [[], []] and seen["runs"] == [[], []]
+    assert seen["list"][0] == [] and "erosion.book.cases" in seen["list"][1]
+    assert "erosion_verification.tlsph" in seen["checks"][0] and "erosion_verification.febar" in seen["checks"][0]
 
 
 #: the package's layers, lowest first: a folder (subpackage) or a top-level module
 PY_LAYERS = ("errors", "callmodule", "core", "sets", "io", "geometry", "model", "case", "analysis", "plots",
-             "results", "impact", "rigidplastic", "study", "verify", "run", "sweep", "converge", "curve", "remeasure",
+             "results", "impact", "rigidplastic", "study", "book", "solidcases", "run", "sweep", "converge", "curve", "remeasure",
              "api",
              "__init__")
 
@@ -169,8 +218,14 @@ def test_python_modules_import_only_their_own_or_lower_layers():
 
 # ---------------------------------------------------------------- the Fortran core's folders
 FORTRAN = PKG.parents[1] / "fortran"
-#: the core's folders, lowest first: a module may use modules of its own folder or of lower ones
-LAYERS = ("base", "material", "contact", "solid", "book", "rigidplastic", "api", "app", "tests")
+#: the core's folders, lowest first: a module may use modules of its own folder or of lower ones; the last,
+#: the checks' Fortran (verification/fortran, erosion_verification._core), sits above them all: it uses the
+#: core and nothing of the core uses it
+LAYERS = ("base", "material", "contact", "solid", "book", "rigidplastic", "api", "app", "tests", "verification")
+
+
+def _folder(layer: str) -> Path:
+    return FORTRAN.parent / "verification" / "fortran" if layer == "verification" else FORTRAN / layer
 
 
 def test_fortran_modules_use_only_their_own_or_lower_folders():
@@ -178,15 +233,15 @@ def test_fortran_modules_use_only_their_own_or_lower_folders():
 
     where, uses = {}, {}
     for layer in LAYERS:
-        for f in sorted((FORTRAN / layer).glob("*.f90")):
+        for f in sorted(_folder(layer).glob("*.f90")):
             text = f.read_text(encoding="utf-8").lower()
             for m in re.findall(r"^\s*module\s+(\w+)\s*$", text, flags=re.M):
                 where[m] = layer
             uses[f] = (layer, set(re.findall(r"^\s*use\s+(sph_\w+)", text, flags=re.M)))
     stray = sorted(p.name for p in FORTRAN.glob("*.f90"))
     assert not stray, f"Fortran files outside the layer folders: {stray}"
-    assert len(uses) > 15 and "sph_kinds" in where
-    bad = [f"{f.relative_to(FORTRAN)} ({layer}) uses {m} ({where[m]})"
+    assert len(uses) > 15 and "sph_kinds" in where and where.get("sph_tlsph") == "verification"
+    bad = [f"{f.relative_to(FORTRAN.parent)} ({layer}) uses {m} ({where[m]})"
            for f, (layer, ms) in uses.items() for m in sorted(ms)
            if m in where and LAYERS.index(where[m]) > LAYERS.index(layer)]
     unknown = sorted({m for _, ms in uses.values() for m in ms} - set(where))

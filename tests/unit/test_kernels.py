@@ -93,7 +93,7 @@ def test_fluid_pair_kernel_equals_the_kernel_module(dim):
     sph_kernels: the summation density and the continuity rate of one step of
     scattered particles with varying h, against sums over core.neighbour_pairs
     with core.kernel (including pairs near q = 1 and q = 2)."""
-    from erosion.verify.book import fluid
+    from erosion.book import fluid
 
     rng = np.random.default_rng(dim)
     n = {1: 200, 2: 300, 3: 300}[dim]

@@ -66,7 +66,7 @@ def test_verlet_skin_does_not_change_the_fluid(case):
     bit for bit: the extra pairs add zeros to every kernel sum, and the wall force
     (which does not use the kernel) skips them; "cavity-wide-wall" has a wall-force
     range beyond the kernel support, where the extra pairs would otherwise count."""
-    from erosion.verify.book import cases as bookcases, fluid
+    from erosion.book import cases as bookcases, fluid
 
     def run(skin):
         core.neighbour_skin(skin)

@@ -172,7 +172,7 @@ def test_the_core_checks_the_contact_switches_and_constants(field, value, messag
 
 
 def test_every_parameter_of_the_fluid_table_is_a_field_of_fluid_config_and_back():
-    from erosion.verify.book import fluid
+    from erosion.book import fluid
 
     params = core.params("fluid")
     fields = {f.name: f for f in dataclasses.fields(fluid.FluidConfig)}
@@ -197,7 +197,7 @@ def test_an_erosion_sph_fluid_deck_is_read_by_name(tmp_path, erosion_sph):
     comments, an empty group; an unknown key or a bad value is an error naming it."""
     import subprocess
 
-    from erosion.verify.book.fluidrun import write_deck
+    from erosion.book.fluidrun import write_deck
 
     deck = write_deck("shocktube-book", tmp_path / "deck", max_steps=2)
     text = deck.read_text()

@@ -495,7 +495,7 @@ def test_erosion_sph_checks_every_namelist_value(deck_run, tmp_path, erosion_sph
 
 # ---------------------------------------------------------------- messages
 def test_unknown_case_lists_every_built_in_case(tmp_path, capsys):
-    from erosion.verify.book.cases import CASES
+    from erosion.book.cases import CASES
 
     err = refused(capsys, ["nosuchcase", "--out", str(tmp_path / "o")], "unknown case 'nosuchcase'")
     for name in (*case.builtin(), *CASES, *runmod.VERIFICATION):

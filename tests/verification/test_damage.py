@@ -119,7 +119,7 @@ def test_a_material_without_failure_constants_refuses_damage(monkeypatch):
 @pytest.fixture(scope="module")
 def bar():
     from erosion import core
-    from erosion.verify.solid import tensile
+    from erosion_verification import tensile
 
     n0 = core.threads()
     core.set_threads(1)  # 1320 nodes: a second thread gains little and suffers on a busy machine
@@ -159,7 +159,7 @@ def test_section_strain_at_failure_is_eps_f_at_the_measured_triaxiality(bar):
 @pytest.fixture(scope="module")
 def notched_bar():
     from erosion import core
-    from erosion.verify.solid import tensile
+    from erosion_verification import tensile
 
     n0 = core.threads()
     core.set_threads(1)
@@ -195,7 +195,7 @@ def test_a_notched_bar_necks_and_fails_in_its_notch(notched_bar):
 @pytest.fixture(scope="module")
 def nonlocal_bar():
     from erosion import core
-    from erosion.verify.solid import tensile
+    from erosion_verification import tensile
 
     n0 = core.threads()
     core.set_threads(1)
@@ -355,7 +355,7 @@ def test_the_damage_spacing_key():
                    "finite-element bar with the same law carries a von Mises stress of 242 MPa against 291 MPa "
                    "with the step's total strain rate (docs/damage.md, the bar in finite elements)")
 def test_the_plastic_rate_of_a_steadily_stretched_bar_does_not_alternate_with_zero():
-    from erosion.verify.solid import tensile
+    from erosion_verification import tensile
 
     cfg = solid.SolidConfig.from_material("ofhc-copper", damage=1, art_stress=True, as_dp=1e-4, as_eps=1.0, delta=0.1,
                                           flow_rate=solid.FLOW_RATE["previous"])
@@ -368,7 +368,7 @@ def test_the_plastic_rate_of_a_steadily_stretched_bar_does_not_alternate_with_ze
 
 def test_with_the_implicit_flow_stress_rate_a_stretched_bar_yields_at_every_step_on_its_surface():
     # numerics.flow_stress_rate = "implicit": the return solved with the rate of its own increment
-    from erosion.verify.solid import tensile
+    from erosion_verification import tensile
 
     cfg = solid.SolidConfig.from_material("ofhc-copper", damage=1, art_stress=True, as_dp=1e-4, as_eps=1.0, delta=0.1,
                                           flow_rate=solid.FLOW_RATE["implicit"])

@@ -1,11 +1,11 @@
-"""The finite-element notched bar (erosion.verify.solid.febar), the second discretisation of the
+"""The finite-element notched bar (erosion_verification.febar), the second discretisation of the
 tensile check of docs/damage.md: its element passes the patch tests, its bar keeps the energy
 balance, and it necks and breaks in the notch."""
 
 import numpy as np
 import pytest
 
-from erosion.verify.solid import febar
+from erosion_verification import febar
 
 
 @pytest.fixture(scope="module")

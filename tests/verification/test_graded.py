@@ -6,7 +6,7 @@ import pytest
 from erosion import case as casemod
 from erosion.impact import driver as impact
 from erosion.model import lattice, solid
-from erosion.verify.solid import planewave
+from erosion_verification import planewave
 
 CFG = solid.SolidConfig.from_material("ofhc-copper")
 
@@ -178,7 +178,7 @@ def crossing(request):
 
 @pytest.mark.slow
 def test_plane_wave_crosses_a_level_jump_with_its_amplitude(crossing):
-    """The jump's own transmission (erosion.verify.solid.planewave.transmission): a cos^2 pulse 80 d
+    """The jump's own transmission (erosion_verification.planewave.transmission): a cos^2 pulse 80 d
     long (40 coarse spacings) and one 40 d long (20), the viscosity as used (alpha = beta = 1); the
     peak 5, 10 and 20 coarse spacings under the jump over the peak 10 d over it, divided by what the
     uniform fine lattice does to the pulse from there to the jump and the uniform coarse lattice from
@@ -195,7 +195,7 @@ def test_plane_wave_crosses_a_level_jump_with_its_amplitude(crossing):
     (the first version of this test compared these raw peaks, read 0.949 at 31 d and was a strict
     xfail), 0.9874 for 80 d; without viscosity 1.0275 and 1.0040 (the uniform coarse lattice over the
     fine one there: 1.0141 and 1.0006, its own dispersion). docs/model.md (Graded target) has the
-    table; `python -m erosion.verify.solid.planewave` reproduces it."""
+    table; `python -m erosion_verification.planewave` reproduces it."""
     geo, pr = crossing
     d = 10e-6
     assert planewave.at(pr["fine"], -geo.jump * d) > 0.09  # the pulse reaches the jump

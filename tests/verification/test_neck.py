@@ -1,13 +1,13 @@
 """The notched bar's neck before any failure, SPH against the finite elements
-(erosion.verify.solid.neck, docs/damage.md): the artificial stress with the bar's epsilon of 1.0
+(erosion_verification.neck, docs/damage.md): the artificial stress with the bar's epsilon of 1.0
 holds the SPH neck back, and 0.5 halves the lag at 0.025 mm; the SPH notch's surface does not
 strain as the continuum's does at any epsilon (a physics check that fails, kept). The
-total-Lagrangian SPH (erosion.verify.solid.tlsph) on the same particles approaches the continuum's
+total-Lagrangian SPH (erosion_verification.tlsph) on the same particles approaches the continuum's
 neck from below, with its profile, and fails its first particle near the continuum's time."""
 
 import pytest
 
-from erosion.verify.solid import neck, tensile, tlsph
+from erosion_verification import neck, tensile, tlsph
 
 
 #: the limit of a test that may carry the set-up of `runs` (measured 58 s on 2 cores beside other jobs;

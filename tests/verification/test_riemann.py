@@ -1,4 +1,4 @@
-"""Tests for the exact Riemann solver ``erosion.verify.book.riemann``.
+"""Tests for the exact Riemann solver ``erosion.book.riemann``.
 
 Reference values: Liu & Liu SPH shock tube, and Toro, "Riemann Solvers and
 Numerical Methods for Fluid Dynamics", Tables 4.2 and 4.3.
@@ -7,7 +7,7 @@ Numerical Methods for Fluid Dynamics", Tables 4.2 and 4.3.
 import numpy as np
 import pytest
 
-from erosion.verify.book import riemann
+from erosion.book import riemann
 
 GAMMA = 1.4
 LIU = (1.0, 0.0, 1.0, 0.25, 0.0, 0.1795)

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from erosion.verify.book import cases as bookcases, fluid
-from erosion.verify.book.fluidrun import shock_tube_errors
+from erosion.book import cases as bookcases, fluid
+from erosion.book.fluidrun import shock_tube_errors
 
 BOOK = {"rho": 0.016, "v": 0.022, "p": 0.019}
 
@@ -60,7 +60,7 @@ def test_symmetry_terms_of_a_homologous_expansion(nsym):
     rho = (1 - s) e^-s for nsym = 1, and (e^-s - nsym e^(-nsym s))/(1 - nsym) otherwise.
     The implementation must follow the book's scheme to its time-discretisation error.
     """
-    from erosion.verify.book.fluid import FluidConfig, FluidState
+    from erosion.book.fluid import FluidConfig, FluidState
 
     n, dx, a = 400, 0.0025, 0.5
     r0 = 1.0 + dx * (np.arange(n) + 0.5)
@@ -84,7 +84,7 @@ def test_symmetry_terms_of_a_homologous_expansion(nsym):
 
 
 def test_symmetry_needs_one_dimension():
-    from erosion.verify.book.fluid import FluidConfig
+    from erosion.book.fluid import FluidConfig
 
     with pytest.raises(ValueError, match="nsym = 1: the symmetry terms need dim = 1"):
         FluidConfig(dim=2, nsym=1).validate()

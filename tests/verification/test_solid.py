@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from erosion.model import solid
-from erosion.verify.solid import cases as verification
+from erosion.solidcases import cases as verification
 
 
 def test_elastic_wave_speed_stress_and_energy(tmp_path):

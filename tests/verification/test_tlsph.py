@@ -1,4 +1,4 @@
-"""The total-Lagrangian SPH of the notched bar (erosion.verify.solid.tlsph, docs/damage.md): its
+"""The total-Lagrangian SPH of the notched bar (erosion_verification.tlsph, docs/damage.md): its
 pairs, its deformation gradient exact for affine motions, its forces the gradient of a stored
 energy, its hourglass control zero on affine motions and restoring on a particle mode, the core's
 pair sums equal to the numpy ones, the bar's energy balance, and its crack: the pairs cut across
@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from erosion import core
-from erosion.verify.solid import febar, tlsph
+from erosion_verification import fcore, febar, tlsph
 
 
 def _body(nx=9, ny=7, d=1.0e-3, h_factor=1.5, jitter=0.0, backend="fortran", seed=1):
@@ -113,9 +113,9 @@ def test_the_core_names_a_bad_pair_index_and_a_bad_sum():
     body, _, _ = _body()
     a = body._f
     with pytest.raises(core.CoreError, match="1..n"):
-        core.tl_pairs(1, a["pi"] * 0, a["pj"], a["dX"], a["g"], a["vol"], a["x"], a["b"], a["coef"])
+        fcore.tl_pairs(1, a["pi"] * 0, a["pj"], a["dX"], a["g"], a["vol"], a["x"], a["b"], a["coef"])
     with pytest.raises(core.CoreError, match="which must be"):
-        core.tl_pairs(4, a["pi"], a["pj"], a["dX"], a["g"], a["vol"], a["x"], a["b"], a["coef"])
+        fcore.tl_pairs(4, a["pi"], a["pj"], a["dX"], a["g"], a["vol"], a["x"], a["b"], a["coef"])
     with pytest.raises(ValueError, match="backend"):
         _body(backend="c")
 
@@ -146,14 +146,14 @@ def _fused_call_args(body):
 def test_the_cores_fused_step_names_a_bad_list():
     body, _, _ = _body()
     fa, args = _fused_call_args(body)
-    fint, fhg, energy = core.tl_step_forces(*args)
+    fint, fhg, energy = fcore.tl_step_forces(*args)
     assert np.abs(fint).max() == 0 and np.abs(fhg).max() == 0 and energy == 0  # at rest, unstressed
     args[3] = fa["pairs"][3] * 0
     with pytest.raises(core.CoreError, match="names no pair"):
-        core.tl_step_forces(*args)
+        fcore.tl_step_forces(*args)
     args[3], args[2] = fa["pairs"][3], fa["pairs"][2][::-1].copy()
     with pytest.raises(core.CoreError, match="list by particle"):
-        core.tl_step_forces(*args)
+        fcore.tl_step_forces(*args)
     with pytest.raises(ValueError, match="backend 'c'"):
         tlsph.run_tl_bar(1.0e-4, backend="c")
 

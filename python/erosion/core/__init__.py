@@ -188,58 +188,6 @@ def neighbour_pairs(x, h, kappa: float, method: str = "cells"):
     raise CoreError(ERR_SIZE, "neighbour search: pair capacity kept growing")
 
 
-def tl_pairs(which: int, pi, pj, dq, g, vol, x, bmat, coef, u=None):
-    """The pair sums of a total-Lagrangian SPH body (erosion.verify.solid.tlsph; the core's
-    sph_tlsph): pi, pj the pairs (1-based int32, each once), the (2, npairs) and (2, n) arrays in
-    Fortran order (f2py copies any other). which 1: the (2, 2, n) gradient sum of the field x; 2: the (2, n)
-    forces of bmat (2, 2, n); 3: the (2, n) hourglass penalty on the field u (default x) with
-    gradients bmat, at positions x, dq the reference separations, coef the pair coefficients, and
-    sum coef delta^2 / 2. Returns (out, f, work)."""
-    out, f, work, ierr, msg = _core.api_tl_pairs(int(which), pi, pj, dq, g, vol, x, x if u is None else u, bmat,
-                                                 coef)
-    check(ierr, msg)
-    return out, f, float(work)
-
-
-
-def tl_step_forces(pi, pj, ptr, ent, g, vol, dx0, x, v, fmat, fdot, linv, tau, p, q, cstiff, cdamp, damped: bool,
-                   work: dict):
-    """The fused total-Lagrangian step's first half (the core's sph_tlsph.tl_step_forces;
-    erosion.verify.solid.tlsph): the (2, n) internal forces of the stresses (tau (n, 4), p, q) at
-    the deformation gradients fmat (2, 2, n), and the (2, n) hourglass control, with the
-    stiffness's energy. ptr, ent: the pairs by particle (erosion.verify.solid.tlsph.pairs_by_particle);
-    work: tl_step_work's arrays. Returns (fint, fhg, energy)."""
-    fint, fhg, energy, ierr, msg = _core.api_tl_step_forces(pi, pj, ptr, ent, g, vol, dx0, x, v, fmat, fdot, linv,
-                                                            tau, p, q, cstiff, cdamp, int(bool(damped)),
-                                                            *work["forces"])
-    check(ierr, msg)
-    return fint, fhg, float(energy)
-
-
-def tl_step_update(pi, pj, ptr, ent, g, vol, v, linv, dt: float, spacing: float, mat, rate_law: int, damage: bool,
-                   state: dict, work: dict) -> bool:
-    """The fused step's second half (sph_tlsph.tl_step_update): dF/dt, the material update and F
-    to the step's end, in place on the arrays of state (fmat, fdot, tau (n, 4), p, q, e, eps_p,
-    rate, temp, dmg, failed (int32), w_eta, w_rate, w_temp, rho, c2: float64 and Fortran
-    ordered, or the core refuses them); work: tl_step_work's arrays. Returns whether a particle not
-    failed is inverted."""
-    s = state
-    inverted, ierr, msg = _core.api_tl_step_update(pi, pj, ptr, ent, g, vol, v, linv, float(dt), float(spacing), mat,
-                                                   int(rate_law), int(bool(damage)), s["fmat"], s["fdot"], s["tau"],
-                                                   s["p"], s["q"], s["e"], s["eps_p"], s["rate"], s["temp"], s["dmg"],
-                                                   s["failed"], s["w_eta"], s["w_rate"], s["w_temp"], s["rho"],
-                                                   s["c2"], *work["update"])
-    check(ierr, msg)
-    return bool(inverted)
-
-
-def tl_step_work(n: int, npairs: int) -> dict:
-    """The work arrays of the fused step for n particles and npairs pairs, to keep from step to step."""
-    z = lambda *shape: np.zeros(shape, order="F")  # noqa: E731
-    return {"forces": (z(2, 2, n), z(2, npairs), z(2, npairs), z(npairs)),
-            "update": (z(2, 2, n), z(n), z(n), z(n))}
-
-
 def config_class(name: str, which: str, dim: int, methods: type, module: str, doc: str) -> type:
     """The configuration dataclass of the core's table ``which``: ``dim`` (default ``dim``;
     the core takes it from the arrays) and one field per parameter, with its kind and

@@ -1,7 +1,7 @@
 """The one driver loop of the solid runs: steps in chunks to an end time or a step limit.
 
 ``ImpactRun.run`` (impact/driver.py), ``SolidRun.run`` (solidrun.py) and the tensile
-bar's ``run_bar`` (verify/solid/tensile.py) all step with :func:`advance_in_chunks`;
+bar's ``run_bar`` (erosion_verification.tensile, outside this package) all step with :func:`advance_in_chunks`;
 what they do between chunks (frames, progress, checkpoints, signals, the plastic
 history, their own stop tests) is the ``after`` hook.
 """

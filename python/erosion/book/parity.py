@@ -1,6 +1,6 @@
 """Comparison with the reference output of the Liu & Liu book's code.
 
-``python -m erosion.verify.book.parity [REFERENCE_DIR]`` (default: reference/liuliu in the
+``python -m erosion.book.parity [REFERENCE_DIR]`` (default: reference/liuliu in the
 folder named by $EROSION_SHARED) runs the ``-book`` cases and
 prints the largest deviation of every field, relative to the field's range
 in the reference (the reference carries 8 significant digits: deviations
@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from . import cases as bookcases, fluid
-from ...io import files as io
+from ..io import files as io
 
 FIELDS = ("x", "v", "mass", "rho", "p", "u", "h")
 
@@ -55,7 +55,7 @@ def main(argv=None) -> int:
     import os
 
     if not argv and "EROSION_SHARED" not in os.environ:
-        print("usage: python -m erosion.verify.book.parity REFERENCE_DIR (the book code's output: shocktube/, shearcavity/), "
+        print("usage: python -m erosion.book.parity REFERENCE_DIR (the book code's output: shocktube/, shearcavity/), "
               "or set EROSION_SHARED to the folder that holds reference/liuliu", file=sys.stderr)
         return 2
     ref_root = Path(argv[0]) if argv else Path(os.environ["EROSION_SHARED"]) / "reference" / "liuliu"

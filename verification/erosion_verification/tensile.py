@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...model import solid, stepping
+from erosion.model import solid, stepping
 
 
 def bar_state(cfg: solid.SolidConfig, width: float, length: float, d: float, grip_rows: int, notch_rows: int,
@@ -236,7 +236,7 @@ def run_bar(d: float = 0.05e-3, width: float = 1.0e-3, length: float = 3.0e-3, s
     return res
 
 
-if __name__ == "__main__":  # python -m erosion.verify.solid.tensile [d_mm [JSON of run_bar's keywords]]
+if __name__ == "__main__":  # python -m erosion_verification.tensile [d_mm [JSON of run_bar's keywords]]
     import json
     import sys
 

@@ -8,13 +8,13 @@ from pathlib import Path
 
 import numpy as np
 
-from ... import __version__, core
-from ...io import files as io
-from ...case import CaseError  # one error type for every bad case, key or value
+from .. import __version__, core
+from ..io import files as io
+from ..case import CaseError  # one error type for every bad case, key or value
 from .cases import CASES, BookCase
 from .fluid import FluidConfig, advance
-from ...io.progress import Progress
-from ...sets import parse_value  # noqa: F401  (erosion.fluidrun.parse_value)
+from ..io.progress import Progress
+from ..sets import parse_value  # noqa: F401  (erosion.fluidrun.parse_value)
 
 
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ... import core
+from .. import core
 
 #: the fluid's parameters as the core defines them (names, kinds, defaults, rules)
 PARAMS = core.params("fluid")

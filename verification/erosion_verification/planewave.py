@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...model import lattice, solid
+from erosion.model import lattice, solid
 
 HALF_COLUMN = 6.0  # the probes' column: |x| < 6 d
 WINDOW = 0.3  # each row's peak is read within +-WINDOW pulse lengths of its arrival at c_L
@@ -178,13 +178,13 @@ def crossing(pulse: int, below: int = 20, alpha: float = 1.0, beta: float = 1.0,
 
 
 def main(argv=None) -> int:
-    """python -m erosion.verify.solid.planewave [--pulses 40,80,120] [--viscosity 1,0]: one line per
+    """python -m erosion_verification.planewave [--pulses 40,80,120] [--viscosity 1,0]: one line per
     pulse and viscosity (alpha = beta): the graded run's peak over the uniform fine run's 5, 10 and 15
     coarse spacings under the jump, the uniform coarse run's over the fine run's at 15, and the jump's
     own transmission (``transmission``, from 10 d over the jump) at 5, 10 and 20 coarse spacings under it."""
     import argparse
 
-    ap = argparse.ArgumentParser(prog="python -m erosion.verify.solid.planewave", description=main.__doc__)
+    ap = argparse.ArgumentParser(prog="python -m erosion_verification.planewave", description=main.__doc__)
     ap.add_argument("--pulses", default="40,80,120", help="pulse lengths, fine spacings d (comma-separated)")
     ap.add_argument("--viscosity", default="1,0", help="alpha = beta of the artificial viscosity (comma-separated)")
     a = ap.parse_args(argv)

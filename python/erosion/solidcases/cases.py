@@ -10,11 +10,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ... import __version__, core
-from ...io import files as io
-from ...model import solid
-from ...model.lattice import target_block  # noqa: F401  (erosion.verification.target_block)
-from ...model.solidrun import SolidRun
+from .. import __version__, core
+from ..io import files as io
+from ..model import solid
+from ..model.lattice import target_block  # noqa: F401  (erosion.verification.target_block)
+from ..model.solidrun import SolidRun
 
 
 def _override(cfg: solid.SolidConfig, over: dict) -> solid.SolidConfig:
@@ -149,7 +149,7 @@ def rings(out, dx: float = 1.0e-3, art_stress: bool = True, t_end: float = 4.0e-
     p1 = np.sum(st.mass * st.v, axis=1)
     left = np.arange(n) < na
     # Whole rings: every particle keeps a neighbour within 1.5 dx (no fragments).
-    from ...analysis.measures import connected_components
+    from ..analysis.measures import connected_components
 
     lab = connected_components(st.x, 1.6 * dx)
     ncomp = len(set(lab))
@@ -189,7 +189,7 @@ def rings(out, dx: float = 1.0e-3, art_stress: bool = True, t_end: float = 4.0e-
 def rectangle_body(width: float, height: float, spacing: float, h: float, y_bottom: float,
                    speed: float, density: float = 7850.0) -> solid.Body:
     """A rigid rectangle (flat punch) with boundary points along its outline, moving down."""
-    from ...geometry import polygon as geometry
+    from ..geometry import polygon as geometry
 
     verts = np.array([[-width / 2, 0.0], [width / 2, 0.0], [width / 2, height], [-width / 2, height]])
     poly = geometry.Polygon.from_vertices(verts)

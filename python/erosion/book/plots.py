@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...plots.common import _save, plt
+from ..plots.common import _save, plt
 
 
 def shock_tube(path, st, title: str):

@@ -1,4 +1,4 @@
-!> Pair sums of a total-Lagrangian SPH body (erosion.verify.solid.tlsph): the
+!> Pair sums of a total-Lagrangian SPH body (erosion_verification.tlsph): the
 !> particles' neighbours and kernel gradients are those of the reference
 !> configuration, fixed for the run, so each sum is one pass over a fixed
 !> half pair list (i, j), adding to both ends. The loops are serial, in the
@@ -97,7 +97,7 @@ contains
     end do
   end subroutine tl_hourglass
 
-  !> The first half of one step of the bar (erosion.verify.solid.tlsph, backend "fused"): the
+  !> The first half of one step of the bar (erosion_verification.tlsph, backend "fused"): the
   !> internal forces fint of the particles' stresses (deviator tau(i, 1:4) = xx, yy, xy, zz,
   !> pressure p and bulk viscosity q) at deformation gradients fmat, through P = J sigma F^-T
   !> and B = P L^-T (linv = L^-1), and the hourglass control fhg: the stiffness cstiff on the
@@ -194,7 +194,7 @@ contains
   !> the Johnson-Cook damage and failure (a failed particle: no deviator, p >= 0), the heating, the
   !> bulk viscosity on the length spacing sqrt|det F|, and the plastic-history weights of the
   !> triaxiality, rate and temperature. c2: the bulk sound speed squared. The same law, step for
-  !> step, as erosion.verify.solid.febar.MaterialPoints. Threaded over the particles (the
+  !> step, as erosion_verification.febar.MaterialPoints. Threaded over the particles (the
   !> gradient sum over each particle's entries of the list ptr, ent, in its order): the same on
   !> every thread count. lv, deps, sy, jac: the caller's work arrays.
   subroutine tl_step_update(n, npairs, pi, pj, ptr, ent, g, vol, v, linv, dt, spacing, mat, rate_law, damage, &

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...plots.common import _save, plt, target_field  # noqa: F401  (cases.py draws the punch with it)
+from ..plots.common import _save, plt, target_field  # noqa: F401  (cases.py draws the punch with it)
 
 
 def elastic_wave(path, run, length: float, plateau: float, c_l: float):

@@ -1,11 +1,11 @@
 """The notched bar's neck before any failure: SPH against finite elements.
 
-The notched copper bar of docs/damage.md (erosion.verify.solid.tensile with
+The notched copper bar of docs/damage.md (erosion_verification.tensile with
 notch_radius = 0.25 mm, no warm seed) is pulled to a time before its first
 failure (10 us by default; the finite elements fail at 12.0 to 12.5 us), once
 by the SPH core at each spacing and artificial-stress epsilon asked for, once
-by the finite elements of erosion.verify.solid.febar at each mesh asked for,
-and once by the total-Lagrangian SPH of erosion.verify.solid.tlsph at each
+by the finite elements of erosion_verification.febar at each mesh asked for,
+and once by the total-Lagrangian SPH of erosion_verification.tlsph at each
 spacing asked for (on the SPH bar's particles). For each run the plastic
 strain across the notch's section is reported:
 
@@ -21,7 +21,7 @@ strain across the notch's section is reported:
   (SPH: the mean of the two rows' values, each as tensile.section_width gives
   it).
 
-``python -m erosion.verify.solid.neck [--spacings 0.05,0.025] [--as-eps 1.0,0.5]
+``python -m erosion_verification.neck [--spacings 0.05,0.025] [--as-eps 1.0,0.5]
 [--fe 16] [--tlsph 0.05,0.025] [--alpha 0.01] [--time 1e-5] [--out DIR]`` writes ``neck.json`` and, with
 matplotlib, ``neck.png`` (each run's eps_p near the notch) into DIR, and
 prints one line a run.
@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ...model import solid, stepping
+from erosion.model import solid, stepping
 from . import febar, tensile, tlsph
 
 NOTCH_RADIUS = 2.5e-4
@@ -105,7 +105,7 @@ def figure(path, runs: list, vmax: float = 0.8) -> None:
     """Each run's eps_p within 0.6 mm of the notch's section, side by side (runs with "fields")."""
     from matplotlib.tri import Triangulation
 
-    from ...plots.common import _save, plt
+    from erosion.plots.common import _save, plt
 
     ncol = min(len(runs), 4)
     nrow = -(-len(runs) // ncol)
@@ -141,7 +141,7 @@ def _floats(s: str) -> list:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m erosion.verify.solid.neck", description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(prog="python -m erosion_verification.neck", description=__doc__.split("\n\n")[0])
     ap.add_argument("--spacings", default="0.05,0.025", help="SPH spacings in mm, comma separated")
     ap.add_argument("--as-eps", default="1.0,0.5", help="artificial-stress epsilons, comma separated")
     ap.add_argument("--fe", default="16", help="finite-element meshes (elements across the ligament); '' for none")
@@ -187,7 +187,7 @@ def main(argv=None) -> int:
               f"largest {r['max_zone']['value']:.3f}; section strain {r['section_strain']:.3f} "
               f"({r['wall_s']:.0f} s)", flush=True)
     if a.out:
-        from ...io.files import write_json
+        from erosion.io.files import write_json
 
         out = Path(a.out)
         out.mkdir(parents=True, exist_ok=True)

@@ -12,7 +12,7 @@ Meth. Eng. 52 (2001) 1203-1220; Belytschko, Guo, Liu & Xiao, IJNME 48 (2000)
 pattern, which this module controls by a pair penalty in the manner of
 Ganzenmueller (Comput. Methods Appl. Mech. Eng. 286 (2015) 87-106,
 arXiv:1410.7221). This module is written for the comparison with the
-finite elements of erosion.verify.solid.febar, on the SPH bar's own particles
+finite elements of erosion_verification.febar, on the SPH bar's own particles
 (the lattice with the notches cut out in steps) or on that lattice mapped onto
 the bar as the finite elements' mesh is (notch = "mapped": smooth notches),
 with the same material law (febar.MaterialPoints: the core's Jaumann rate,
@@ -84,7 +84,7 @@ line):
   0.096 by a crack, det L_i = 0.053, doubled its velocity's swing each step
   until it failed at 600 m/s, measured at 0.05 mm.)
 
-``python -m erosion.verify.solid.tlsph D_MM [JSON of run_tl_bar's keywords [PNG]]``: the report as
+``python -m erosion_verification.tlsph D_MM [JSON of run_tl_bar's keywords [PNG]]``: the report as
 JSON, and with PNG the end state drawn there (figure).
 """
 
@@ -95,9 +95,9 @@ import time as _time
 
 import numpy as np
 
-from ... import core
-from ...model import materials, solid
-from . import febar, tensile
+from erosion import core
+from erosion.model import materials, solid
+from . import febar, fcore, tensile
 
 NOTCH_RADIUS = 2.5e-4
 WIDTH, LENGTH = 1.0e-3, 3.0e-3
@@ -239,7 +239,7 @@ class TLBody:
         """sum_j V_j (q_j - q_i) (x) g_ij for a field q (2, n): (n, 2, 2)."""
         if self.backend == "fortran":
             a = self._f
-            out, _, _ = core.tl_pairs(1, a["pi"], a["pj"], a["dX"], a["g"], a["vol"], np.asfortranarray(q), a["b"],
+            out, _, _ = fcore.tl_pairs(1, a["pi"], a["pj"], a["dX"], a["g"], a["vol"], np.asfortranarray(q), a["b"],
                                       a["coef"])
             return out.transpose(2, 0, 1)
         dq = q[:, self.j] - q[:, self.i]
@@ -260,7 +260,7 @@ class TLBody:
         b = piola @ self.linv_t
         if self.backend == "fortran":
             a = self._f
-            return core.tl_pairs(2, a["pi"], a["pj"], a["dX"], a["g"], a["vol"], a["x"], _fortran22(b), a["coef"])[1]
+            return fcore.tl_pairs(2, a["pi"], a["pj"], a["dX"], a["g"], a["vol"], a["x"], _fortran22(b), a["coef"])[1]
         bi, bj = b[self.i], b[self.j]
         g = self.g
         fp = np.stack([(bi[:, a, 0] + bj[:, a, 0]) * g[0] + (bi[:, a, 1] + bj[:, a, 1]) * g[1] for a in range(2)])
@@ -281,7 +281,7 @@ class TLBody:
     def _penalty(self, x, u, G, c):
         if self.backend == "fortran":
             a = self._f
-            _, f, energy = core.tl_pairs(3, a["pi"], a["pj"], a["dX"], a["g"], a["vol"], np.asfortranarray(x),
+            _, f, energy = fcore.tl_pairs(3, a["pi"], a["pj"], a["dX"], a["g"], a["vol"], np.asfortranarray(x),
                                          _fortran22(G), np.asfortranarray(c), u=np.asfortranarray(u))
             return f, energy
         dx = x[:, self.j] - x[:, self.i]
@@ -332,7 +332,7 @@ def run_tl_bar(d: float = 5.0e-5, max_time: float = 1.0e-5, h_factor: float = 1.
     loose particle is debris, and its drift is not the section's (at 0.05 mm it would add 0.24 to
     the plain bar's section strain at the separation).
     Returns "neck", the plastic strain across the notch's section at the end (the readings of
-    erosion.verify.solid.neck), "probes", the same at each of probe_times (s) that the run reaches
+    erosion_verification.neck), "probes", the same at each of probe_times (s) that the run reaches
     (the steps end on them), "first_failure" (if any: its time, the section through the failed
     particle's material row, its strain from the width, the history averages of the triaxiality,
     rate and temperature there, eps_f and the ratio), "energy" (the grips' work against the
@@ -453,7 +453,7 @@ def _run_tl_bar(d, max_time, h_factor, alpha, beta, cfl, speed, notch_radius, gr
         cl = np.sqrt(c2 + 4.0 * m["shear_modulus"] / (3.0 * rho))
         dt = min(cfl * d / (float(cl.max()) * np.sqrt(1.0 + alpha)), (probes[0] if probes else max_time) - t)
         if fused:
-            fint, fhg, hg_energy = core.tl_step_forces(*fa["pairs"], fa["dX"], x, v, fs["fmat"], fs["fdot"],
+            fint, fhg, hg_energy = fcore.tl_step_forces(*fa["pairs"], fa["dX"], x, v, fs["fmat"], fs["fdot"],
                                                        fa["linv"], fs["tau"], mp.p, mp.q, fa["stiff"], fa["damp"],
                                                        damp > 0, fa["work"])
         else:
@@ -474,7 +474,7 @@ def _run_tl_bar(d, max_time, h_factor, alpha, beta, cfl, speed, notch_radius, gr
         t += dt
         step += 1
         if fused:  # the same update as below, in the core
-            inverted = core.tl_step_update(*fa["pairs"], v, fa["linv"], dt, d, mat, _RATE_LAWS[rate_law], damage,
+            inverted = fcore.tl_step_update(*fa["pairs"], v, fa["linv"], dt, d, mat, _RATE_LAWS[rate_law], damage,
                                            fs, fa["work"])
             mp.failed = fs["failed"] != 0
             if inverted:
@@ -565,7 +565,7 @@ def _fused_args(body: TLBody, stiffness: float, damping: float) -> dict:
              f["vol"])  # the core's (pi, pj, ptr, ent, g, vol)
     return dict(pairs=pairs, dX=np.asfortranarray(f["dX"][:, o]), linv=_fortran22(body.linv),
                 stiff=np.asfortranarray(stiffness * geo[o]), damp=np.asfortranarray(damping * (body.r0 * geo)[o]),
-                work=core.tl_step_work(body.n, body.i.size))
+                work=fcore.tl_step_work(body.n, body.i.size))
 
 
 def pairs_by_particle(n: int, i: np.ndarray, j: np.ndarray):
@@ -580,7 +580,7 @@ def pairs_by_particle(n: int, i: np.ndarray, j: np.ndarray):
 
 
 def _neck(x, X, mp, row, rows, bins, t, step) -> dict:
-    """The readings of erosion.verify.solid.neck for the material rows `rows` (the notch's section)."""
+    """The readings of erosion_verification.neck for the material rows `rows` (the notch's section)."""
     sec = np.isin(row, rows)
     strains = [2.0 / np.sqrt(3.0) * np.log(tensile.section_width(X, row == r) / tensile.section_width(x, row == r))
                for r in rows]
@@ -659,7 +659,7 @@ def figure(path, runs: list, zoom: float = 0.4, vmax: float = 1.5) -> None:
     """Each run's end state (runs of run_tl_bar with fields) within zoom (mm) of its middle, side by
     side: the attached particles coloured by eps_p, those cut loose (failed or poorly supported)
     in grey."""
-    from ...plots.common import _save, plt
+    from erosion.plots.common import _save, plt
 
     fig, axs = plt.subplots(1, len(runs), figsize=(3.6 * len(runs) + 1.0, 4.0), squeeze=False)
     im = None
@@ -684,7 +684,7 @@ def figure(path, runs: list, zoom: float = 0.4, vmax: float = 1.5) -> None:
     _save(fig, path)
 
 
-if __name__ == "__main__":  # python -m erosion.verify.solid.tlsph [D_MM [JSON of run_tl_bar's keywords [PNG]]]
+if __name__ == "__main__":  # python -m erosion_verification.tlsph [D_MM [JSON of run_tl_bar's keywords [PNG]]]
     import json
     import sys
 

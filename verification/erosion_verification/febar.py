@@ -1,6 +1,6 @@
 """A second discretisation of the tensile bar: explicit finite elements, no SPH.
 
-The notched bar of docs/damage.md (erosion.verify.solid.tensile with
+The notched bar of docs/damage.md (erosion_verification.tensile with
 notch_radius), solved by a small updated-Lagrangian finite-element code written
 for this comparison, with the same material law as the SPH core and nothing
 else in common:
@@ -38,7 +38,7 @@ eps_f there, and the ratio; at the first failed triangle, at the fracture
 separation (no chain of intact triangles, joined at their nodes, left from
 grip to grip).
 
-``python -m erosion.verify.solid.febar NX [JSON of run_fe_bar's keywords]``: NX
+``python -m erosion_verification.febar NX [JSON of run_fe_bar's keywords]``: NX
 elements across the bar (and so across the ligament).
 """
 
@@ -46,7 +46,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...model import materials
+from erosion.model import materials
 
 Q1, Q2 = 1.5, 0.06
 
@@ -102,7 +102,7 @@ def nodal_forces(tri: np.ndarray, bx: np.ndarray, by: np.ndarray, sxx, syy, sxy,
 def components(n: int, i: np.ndarray, j: np.ndarray) -> np.ndarray:
     """The connected components of the graph of n items and the links (i, j): each item's label, the
     smallest item of its component (erosion.analysis.components.graph_components)."""
-    from ...analysis.components import graph_components
+    from erosion.analysis.components import graph_components
 
     return graph_components(n, i, j)
 
@@ -177,7 +177,7 @@ def _return_at_own_rate(m: dict, vm, eps_p, temp, dt, g):
 
 class MaterialPoints:
     """The core's material law at n points (the triangles here, the particles of
-    erosion.verify.solid.tlsph): the deviatoric stress tau (xx, yy, xy, zz), pressure p, bulk
+    erosion_verification.tlsph): the deviatoric stress tau (xx, yy, xy, zz), pressure p, bulk
     viscosity q, specific internal energy e, plastic strain eps_p and its rate, temperature, damage
     and the failed flags, and the plastic-history weights of the triaxiality, rate and temperature
     (w_eta, w_rate, w_temp: sums of each times the plastic increments). One step is stress_step
@@ -432,7 +432,7 @@ def run_fe_bar(nx: int = 16, ny: int | None = None, width: float = 1.0e-3, lengt
     return res
 
 
-if __name__ == "__main__":  # python -m erosion.verify.solid.febar [NX [JSON of run_fe_bar's keywords]]
+if __name__ == "__main__":  # python -m erosion_verification.febar [NX [JSON of run_fe_bar's keywords]]
     import json
     import sys
 

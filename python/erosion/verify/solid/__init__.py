@@ -1,2 +1,0 @@
-"""The solid's verification cases (elastic wave, colliding rings, flat punch), the
-Johnson-Cook tensile bar, and their figures."""
