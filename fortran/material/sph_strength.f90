@@ -11,8 +11,16 @@ module sph_strength
   implicit none
   private
   public :: johnson_cook_flow_stress, johnson_cook_floor, jaumann_rate, radial_return, von_mises
-  public :: radial_return_rate
+  public :: radial_return_rate, jc_return
   public :: plastic_heating, artificial_stress
+  public :: JC_NCONST, JC_RATE_GIVEN, JC_RATE_OWN
+
+  !> The Johnson-Cook constants of jc_return, in this order: A, B, n, C, m, T_ref, T_melt and the
+  !> reference strain rate.
+  integer, parameter :: JC_NCONST = 8
+  !> The strain rate of jc_return's flow stress: the rate the caller gives (the previous step's
+  !> plastic rate, or the deviatoric strain rate), or the rate of the step's own plastic increment.
+  integer, parameter :: JC_RATE_GIVEN = 0, JC_RATE_OWN = 1
 
 contains
 
@@ -220,6 +228,31 @@ contains
     tau_xy = tau_xy*sy/vm
     tau_zz = tau_zz*sy/vm
   end subroutine radial_return_rate
+
+  !> The Johnson-Cook material point: the trial deviator (xx, yy, xy, zz) returned to the
+  !> Johnson-Cook surface at the plastic strain eps_p and the temperature, with the flow stress's
+  !> strain-rate factor by the rule `law`: JC_RATE_GIVEN, at the strain rate `rate` (the flow stress
+  !> johnson_cook_flow_stress, floored at 0, and the radial return, radial_return); JC_RATE_OWN, at
+  !> the rate of the step's own increment over dt (radial_return_rate; `rate` is not used). jc: the
+  !> JC_NCONST constants; g: the shear modulus. deps: the plastic strain increment; sy: the flow
+  !> stress returned to (>= 0; the plastic heating's). Every solver of the project returns its
+  !> Johnson-Cook points here: the SPH solid (predictor and corrector), the total-Lagrangian bar of
+  !> the checks and, through erosion_verification._core, their finite-element bar.
+  pure subroutine jc_return(tau_xx, tau_yy, tau_xy, tau_zz, eps_p, rate, temperature, dt, g, jc, law, deps, sy)
+    real(rk), intent(inout) :: tau_xx, tau_yy, tau_xy, tau_zz  !< trial deviator in, returned out (Pa)
+    real(rk), intent(in) :: eps_p, rate, temperature, dt       !< plastic strain, its rate (1/s), T (K), the step (s)
+    real(rk), intent(in) :: g, jc(JC_NCONST)                    !< shear modulus (Pa), the Johnson-Cook constants
+    integer, intent(in) :: law                                  !< JC_RATE_GIVEN or JC_RATE_OWN
+    real(rk), intent(out) :: deps, sy
+    if (law == JC_RATE_OWN) then
+      call radial_return_rate(tau_xx, tau_yy, tau_xy, tau_zz, eps_p, temperature, dt, jc(1), jc(2), jc(3), jc(4), &
+                              jc(5), jc(6), jc(7), jc(8), g, deps, sy)
+    else
+      sy = max(johnson_cook_flow_stress(eps_p, rate, temperature, jc(1), jc(2), jc(3), jc(4), jc(5), jc(6), jc(7), &
+                                        jc(8)), 0.0_rk)
+      call radial_return(tau_xx, tau_yy, tau_xy, tau_zz, sy, g, deps)
+    end if
+  end subroutine jc_return
 
   !> Temperature rise from plastic work (Taylor-Quinney; paper section 2):
   !>   dT = beta_tq sigma_y deps_p / (rho c_v),  beta_tq ~ 0.9 for metals.

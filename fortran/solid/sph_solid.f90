@@ -38,7 +38,7 @@ module sph_solid
   use sph_kernels, only: KERNEL_CUBIC, kernel_w_dwdr, kernel_factor, kernel_shape, kernel_support
   use sph_neighbours, only: neighbour_list_t, verlet_t, neighbours_update, skin_fraction, NNPS_CELLS
   use sph_eos, only: eos_mie_gruneisen
-  use sph_strength, only: jaumann_rate, johnson_cook_flow_stress, artificial_stress
+  use sph_strength, only: jaumann_rate, artificial_stress
   implicit none
   private
   public :: solid_config_t, solid_work_t, solid_check, solid_rates, solid_energy_rate, solid_yield_stress, &
@@ -157,14 +157,12 @@ contains
       'solid: damage_length > 0 (the nonlocal damage) and damage_href > 0 (eps_f scaled by h) exclude each other')
   end subroutine solid_check
 
-  !> Current flow stress of one particle.
-  pure elemental real(rk) function solid_yield_stress(cfg, eps_p, eps_rate, temp) result(sy)
+  !> Current flow stress of one particle, for the strength laws other than Johnson-Cook's (a
+  !> Johnson-Cook node returns through the material point sph_strength's jc_return, which
+  !> evaluates its flow stress: strength_return in sph_solid_integrator).
+  pure real(rk) function solid_yield_stress(cfg) result(sy)
     type(solid_config_t), intent(in) :: cfg
-    real(rk), intent(in) :: eps_p, eps_rate, temp
     select case (cfg%strength)
-    case (STRENGTH_JOHNSON_COOK)
-      sy = johnson_cook_flow_stress(eps_p, eps_rate, temp, cfg%jc_a, cfg%jc_b, cfg%jc_n, cfg%jc_c, cfg%jc_m, &
-                                    cfg%t_ref, cfg%t_melt, cfg%eps_rate_0)
     case (STRENGTH_PERFECT)
       sy = cfg%jc_a
     case default

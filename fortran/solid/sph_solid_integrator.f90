@@ -20,7 +20,8 @@ module sph_solid_integrator
   use sph_status, only: status_t, status_set, status_ok, SPH_ERR_INPUT, SPH_ERR_NONFINITE, SPH_ERR_RUNAWAY
   use sph_solid, only: solid_config_t, solid_work_t, solid_check, solid_rates, solid_energy_rate, solid_yield_stress, &
                        STRENGTH_ELASTIC, STRENGTH_JOHNSON_COOK, DAMAGE_NONE, FLOW_RATE_IMPLICIT
-  use sph_strength, only: radial_return, radial_return_rate, plastic_heating, von_mises, johnson_cook_floor
+  use sph_strength, only: radial_return, jc_return, plastic_heating, von_mises, johnson_cook_floor, JC_RATE_GIVEN, &
+                          JC_RATE_OWN
   use sph_damage, only: jc_damage_increment
   use sph_nonlocal, only: nonlocal_damage
   use sph_contact, only: body_t, contact_forces, body_check, BODY_NONE, BODY_FREE, BODY_PRESCRIBED
@@ -183,8 +184,7 @@ contains
         end if
         if (cfg%strength /= STRENGTH_ELASTIC) then
           if (.not. surely_elastic(cfg, taup(:, i), temp(i))) then
-            sy = solid_yield_stress(cfg, eps_p(i), eps_rate(i), temp(i))
-            call radial_return(taup(1, i), taup(2, i), taup(3, i), taup(4, i), sy, cfg%shear_modulus, deps)
+            call strength_return(cfg, JC_RATE_GIVEN, half, taup(:, i), eps_p(i), eps_rate(i), temp(i), deps, sy)
           end if
         end if
       else
@@ -377,13 +377,8 @@ contains
         return
       end if
     end if
-    if (cfg%flow_rate == FLOW_RATE_IMPLICIT .and. cfg%strength == STRENGTH_JOHNSON_COOK) then
-      call radial_return_rate(tau(1), tau(2), tau(3), tau(4), eps_p, temp, dtbar, cfg%jc_a, cfg%jc_b, cfg%jc_n, &
-                              cfg%jc_c, cfg%jc_m, cfg%t_ref, cfg%t_melt, cfg%eps_rate_0, cfg%shear_modulus, deps, sy)
-    else
-      sy = solid_yield_stress(cfg, eps_p, eps_rate, temp)
-      call radial_return(tau(1), tau(2), tau(3), tau(4), sy, cfg%shear_modulus, deps)
-    end if
+    call strength_return(cfg, merge(JC_RATE_OWN, JC_RATE_GIVEN, cfg%flow_rate == FLOW_RATE_IMPLICIT), dtbar, tau, &
+                         eps_p, eps_rate, temp, deps, sy)
     eps_p = eps_p + deps
     eps_rate = deps/dtbar
     if (present(dmg)) then
@@ -399,6 +394,26 @@ contains
     end if
     temp = temp + plastic_heating(sy, deps, rho, cfg%cv, cfg%beta_tq)
   end subroutine plastic_correct
+
+  !> The return of one node's deviator tau to its strength's surface: a Johnson-Cook node through
+  !> the material point jc_return (at the flow stress's rate rule `law`, over the step dt), a
+  !> perfectly plastic one to jc_a (solid_yield_stress) by the radial return. deps: the plastic
+  !> strain increment; sy: the flow stress returned to.
+  pure subroutine strength_return(cfg, law, dt, tau, eps_p, eps_rate, temp, deps, sy)
+    type(solid_config_t), intent(in) :: cfg
+    integer, intent(in) :: law
+    real(rk), intent(in) :: dt, eps_p, eps_rate, temp
+    real(rk), intent(inout) :: tau(4)
+    real(rk), intent(out) :: deps, sy
+    if (cfg%strength == STRENGTH_JOHNSON_COOK) then
+      call jc_return(tau(1), tau(2), tau(3), tau(4), eps_p, eps_rate, temp, dt, cfg%shear_modulus, &
+                     [cfg%jc_a, cfg%jc_b, cfg%jc_n, cfg%jc_c, cfg%jc_m, cfg%t_ref, cfg%t_melt, cfg%eps_rate_0], law, &
+                     deps, sy)
+    else
+      sy = solid_yield_stress(cfg)
+      call radial_return(tau(1), tau(2), tau(3), tau(4), sy, cfg%shear_modulus, deps)
+    end if
+  end subroutine strength_return
 
   !> The body's update: the free body's velocity to t_{n+1/2} from the contact force, the
   !> prescribed body's kept, the pose to t_{n+1}.

@@ -10,7 +10,8 @@ program test_material_laws
   use sph_eos, only: eos_ideal_gas, eos_ideal_gas_book, eos_art_water_book, &
                      eos_weakly_compressible, eos_mie_gruneisen, mg_c2_floor_fraction
   use sph_strength, only: johnson_cook_flow_stress, johnson_cook_floor, jaumann_rate, radial_return, von_mises, &
-                          plastic_heating, artificial_stress, radial_return_rate
+                          plastic_heating, artificial_stress, radial_return_rate, jc_return, JC_RATE_GIVEN, &
+                          JC_RATE_OWN
   use sph_damage, only: jc_failure_strain, jc_damage_increment
   implicit none
 
@@ -40,6 +41,7 @@ program test_material_laws
   call test_rigid_spin()
   call test_radial_return_melt()
   call test_return_at_own_rate()
+  call test_jc_material_point()
   call test_artificial_stress()
   call test_damage_points()
 
@@ -486,6 +488,64 @@ contains
     call check('own_rate_elastic_deps', deps, 0.0_rk, 0.0_rk, 0.0_rk)
     call check('own_rate_elastic_tau', tau(1), 1.0e7_rk, 0.0_rk, 0.0_rk)
   end subroutine test_return_at_own_rate
+
+  !> The Johnson-Cook material point (jc_return) on trial states elastic, yielding at a low and
+  !> a high rate, hot and molten: with JC_RATE_GIVEN the flow stress at the given rate (floored
+  !> at 0) and the radial return, with JC_RATE_OWN the return at the increment's own rate, bit
+  !> for bit; the returned deviator on the surface it names (sqrt(3 J2) = sy), the increment
+  !> (sqrt(3 J2_trial) - sy) / 3G, and an elastic state left alone.
+  subroutine test_jc_material_point()
+    real(rk), parameter :: dt = 1.0e-9_rk
+    real(rk) :: jc(8), trial(4, 4), temps(4), rates(4), tau(4), ref(4), deps, sy, deps_r, sy_r, vm0
+    integer :: k, law, nbad, noff
+    character(len=8) :: tag
+    jc = [jc_a, jc_b, jc_n, jc_c, jc_m, t_ref, t_melt, rate0]
+    trial(:, 1) = [1.0e7_rk, -1.0e7_rk, 0.0_rk, 0.0_rk]          ! elastic
+    trial(:, 2) = [80.0e6_rk, -20.0e6_rk, 40.0e6_rk, -60.0e6_rk]   ! yielding
+    trial(:, 3) = [300.0e6_rk, -250.0e6_rk, 90.0e6_rk, -50.0e6_rk] ! yielding far out
+    trial(:, 4) = trial(:, 2)
+    temps = [t_ref, t_ref, 800.0_rk, t_melt + 10.0_rk]              ! the last molten
+    rates = [0.0_rk, 1.0e4_rk, 0.5_rk, 1.0e3_rk]
+    nbad = 0
+    noff = 0
+    do law = JC_RATE_GIVEN, JC_RATE_OWN
+      do k = 1, 4
+        tau = trial(:, k)
+        vm0 = von_mises(tau(1), tau(2), tau(3), tau(4))
+        call jc_return(tau(1), tau(2), tau(3), tau(4), 0.05_rk, rates(k), temps(k), dt, shear_g, jc, law, deps, sy)
+        ref = trial(:, k)
+        if (law == JC_RATE_GIVEN) then
+          sy_r = max(johnson_cook_flow_stress(0.05_rk, rates(k), temps(k), jc_a, jc_b, jc_n, jc_c, jc_m, t_ref, &
+                                              t_melt, rate0), 0.0_rk)
+          call radial_return(ref(1), ref(2), ref(3), ref(4), sy_r, shear_g, deps_r)
+        else
+          call radial_return_rate(ref(1), ref(2), ref(3), ref(4), 0.05_rk, temps(k), dt, jc_a, jc_b, jc_n, jc_c, &
+                                  jc_m, t_ref, t_melt, rate0, shear_g, deps_r, sy_r)
+        end if
+        if (any(tau /= ref) .or. deps /= deps_r .or. sy /= sy_r) nbad = nbad + 1
+        if (deps > 0.0_rk) then
+          if (abs(von_mises(tau(1), tau(2), tau(3), tau(4)) - sy) > 1.0e-12_rk*vm0) noff = noff + 1
+          if (abs(deps - (vm0 - sy)/(3.0_rk*shear_g)) > 1.0e-12_rk*deps) noff = noff + 1
+        end if
+        if (.not. sy >= 0.0_rk) noff = noff + 1
+      end do
+      write (tag, '(i0)') law
+      tau = trial(:, 1)
+      call jc_return(tau(1), tau(2), tau(3), tau(4), 0.05_rk, 0.0_rk, t_ref, dt, shear_g, jc, law, deps, sy)
+      call check('jc_point_elastic_deps_law'//trim(tag), deps, 0.0_rk, 0.0_rk, 0.0_rk)
+      call check('jc_point_elastic_tau_law'//trim(tag), tau(1), trial(1, 1), 0.0_rk, 0.0_rk)
+    end do
+    call check('jc_point_is_the_two_returns_bitwise', real(nbad, rk), 0.0_rk, 0.0_rk, 0.0_rk)
+    call check('jc_point_on_its_surface', real(noff, rk), 0.0_rk, 0.0_rk, 0.0_rk)
+    ! molten: the deviator goes to zero at either rule
+    do law = JC_RATE_GIVEN, JC_RATE_OWN
+      tau = trial(:, 4)
+      call jc_return(tau(1), tau(2), tau(3), tau(4), 0.05_rk, 1.0e3_rk, temps(4), dt, shear_g, jc, law, deps, sy)
+      write (tag, '(i0)') law
+      call check('jc_point_molten_tau_law'//trim(tag), maxval(abs(tau)), 0.0_rk, 0.0_rk, 0.0_rk)
+      call check('jc_point_molten_sy_law'//trim(tag), sy, 0.0_rk, 0.0_rk, 0.0_rk)
+    end do
+  end subroutine test_jc_material_point
 
   subroutine test_radial_return_melt()
     real(rk), parameter :: vm_trial = 2.0e6_rk*sqrt(5100.0_rk)  ! 142.8 MPa > Y

@@ -112,3 +112,47 @@ def test_a_plain_bar_stretches_in_plane_strain_tension_on_the_flow_stress():
     assert szz == pytest.approx(0.5 * syy, rel=0.02)
     assert syy == pytest.approx(2.0 / np.sqrt(3.0) * vm[sec].mean(), rel=0.02)
     assert res["section_strain"] > 0.05
+
+
+def test_the_bars_material_point_is_the_products_compiled_one():
+    """MaterialPoints returns its stresses and adds its damage through the product's Johnson-Cook
+    routines (erosion_verification._core over fortran/material): the return at a given rate is the
+    Johnson-Cook flow stress and the radial return, the return at the increment's own rate lands on
+    the surface of that rate, the damage increment is deps / eps_f with no damage below a
+    triaxiality of -1/3, and a bad rule is refused by the core."""
+    from erosion import core
+    from erosion.model import materials
+    from erosion_verification import fcore
+
+    m = {k: float(v) for k, v in materials.target("ofhc-copper").items() if isinstance(v, (int, float))}
+    jc, g, dt = fcore.jc_constants(m), m["shear_modulus"], 1.0e-9
+    tau = np.asfortranarray(np.array([[80e6, -20e6, 40e6, -60e6], [1e7, -1e7, 0.0, 0.0],
+                                      [300e6, -250e6, 90e6, -50e6]]).T)
+    eps_p, rate, temp = np.array([0.0, 0.0, 0.2]), np.array([1e3, 0.0, 0.5]), np.array([298.0, 298.0, 800.0])
+
+    def flow(ep, r, t):
+        ts = np.clip((t - m["t_ref"]) / (m["t_melt"] - m["t_ref"]), 0.0, 1.0)
+        return ((m["jc_a"] + m["jc_b"] * ep ** m["jc_n"]) * (1 + m["jc_c"] * np.log(np.maximum(r / m["eps_rate_0"], 1)))
+                * (1 - ts ** m["jc_m"]))
+
+    vm = lambda t: np.sqrt(1.5 * (t[0] ** 2 + t[1] ** 2 + t[3] ** 2) + 3.0 * t[2] ** 2)  # noqa: E731
+    out, deps, sy = fcore.jc_return(fcore.JC_RATE_GIVEN, jc, g, dt, eps_p, rate, temp, tau)
+    y = flow(eps_p, rate, temp)
+    assert np.allclose(sy, y, rtol=1e-13, atol=0)
+    yielding = vm(tau) > y
+    assert list(yielding) == [True, False, True]
+    assert np.allclose(deps, np.where(yielding, (vm(tau) - y) / (3 * g), 0.0), rtol=1e-12, atol=0)
+    assert np.allclose(vm(out), np.where(yielding, y, vm(tau)), rtol=1e-12, atol=0)
+    out, deps, sy = fcore.jc_return(fcore.JC_RATE_OWN, jc, g, dt, eps_p, rate, temp, tau)
+    k = deps > 0
+    assert list(k) == [True, False, True]
+    assert np.allclose(vm(tau)[k] - 3 * g * deps[k], flow(eps_p[k] + deps[k], deps[k] / dt, temp[k]), rtol=1e-12)
+    with pytest.raises(core.CoreError, match="law must be"):
+        fcore.jc_return(2, jc, g, dt, eps_p, rate, temp, tau)
+    dc = fcore.jc_damage_constants(m)
+    p = np.array([-1e8, 2e8, 0.0])  # triaxialities 1, -2 (below the cut-off), 0 at sigma_eq 1e8
+    dd, eps_f = fcore.jc_damage(dc, np.full(3, 0.01), p, np.full(3, 1e8), np.full(3, 1e3), np.full(3, 298.0))
+    eta = -p / 1e8
+    ef = ((m["jc_d1"] + m["jc_d2"] * np.exp(m["jc_d3"] * eta)) * (1 + m["jc_d4"] * np.log(1e3 / m["eps_rate_0"])))
+    assert dd[1] == 0.0 and np.allclose(dd[[0, 2]], 0.01 / ef[[0, 2]], rtol=1e-13)
+    assert np.allclose(eps_f[[0, 2]], ef[[0, 2]], rtol=1e-13) and eps_f[1] > 1e300

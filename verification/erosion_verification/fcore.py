@@ -76,3 +76,42 @@ def tl_step_work(n: int, npairs: int) -> dict:
             "update": (z(2, 2, n), z(n), z(n), z(n))}
 
 
+
+
+#: the rules of jc_return's flow-stress rate (sph_strength's JC_RATE_GIVEN, JC_RATE_OWN)
+JC_RATE_GIVEN, JC_RATE_OWN = 0, 1
+
+
+def jc_constants(m: dict) -> np.ndarray:
+    """The Johnson-Cook constants of jc_return from a material's dict (erosion.model.materials)."""
+    return np.array([m[k] for k in ("jc_a", "jc_b", "jc_n", "jc_c", "jc_m", "t_ref", "t_melt", "eps_rate_0")],
+                    dtype=float)
+
+
+def jc_damage_constants(m: dict) -> np.ndarray:
+    """The Johnson-Cook damage constants of jc_damage: D1..D5, T_ref, T_melt, the reference rate."""
+    return np.array([m[k] for k in ("jc_d1", "jc_d2", "jc_d3", "jc_d4", "jc_d5", "t_ref", "t_melt", "eps_rate_0")],
+                    dtype=float)
+
+
+def jc_return(law: int, jc, g: float, dt: float, eps_p, rate, temp, tau):
+    """The product's Johnson-Cook material point (fortran/material/sph_strength.f90, jc_return) at n
+    points: the trial deviators tau (4, n) returned at the plastic strains eps_p, the rates `rate`
+    (law JC_RATE_GIVEN) or each increment's own over dt (JC_RATE_OWN), the temperatures temp.
+    Returns the returned deviators (4, n), the plastic increments and the flow stresses returned to."""
+    out, deps, sy, ierr, msg = extension().api_jc_return(int(law), jc, float(g), float(dt), eps_p, rate, temp, tau)
+    check(ierr, msg)
+    return out, deps, sy
+
+
+def jc_damage(dc, deps, p, sigma_eq, rate, temp, triax=None):
+    """The product's Johnson-Cook damage (fortran/material/sph_damage.f90) at n points: the damage
+    increments of the plastic increments deps at the pressures p and von Mises stresses sigma_eq,
+    and the failure strains at the triaxialities triax (default -p / sigma_eq, 0 where sigma_eq is
+    0), each at the plastic rates and temperatures. Returns (increments, failure strains)."""
+    deps, p, sigma_eq, rate, temp = (np.atleast_1d(np.asarray(a, dtype=float)) for a in (deps, p, sigma_eq, rate, temp))
+    if triax is None:
+        triax = np.where(sigma_eq > 0, -p / np.where(sigma_eq > 0, sigma_eq, 1.0), 0.0)
+    dd, eps_f = extension().api_jc_damage(dc, deps, p, sigma_eq, np.atleast_1d(np.asarray(triax, dtype=float)),
+                                          rate, temp)
+    return dd, eps_f

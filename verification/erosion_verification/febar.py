@@ -20,7 +20,10 @@ else in common:
   Mie-Grueneisen pressure from the density and the specific internal energy,
   and the Johnson-Cook damage at this step's pressure (no damage below the
   triaxiality -1/3; a failed triangle keeps no deviatoric stress and no
-  tension), all as in fortran/material and fortran/solid;
+  tension); the return and the damage are the product's own compiled
+  routines (fortran/material: jc_return, jc_damage_increment), called
+  through erosion_verification._core, the rest a numpy transcription of
+  fortran/material and fortran/solid;
 * a bulk viscosity in compression only (q = rho l (Q1 l tr D^2 - Q2 c tr D),
   Q1 = 1.5, Q2 = 0.06, l = sqrt(area), the usual explicit-code values), and no
   artificial stress, density diffusion or XSPH: none is needed here.
@@ -47,6 +50,8 @@ from __future__ import annotations
 import numpy as np
 
 from erosion.model import materials
+
+from . import fcore
 
 Q1, Q2 = 1.5, 0.06
 
@@ -113,17 +118,15 @@ def separated(n: int, i: np.ndarray, j: np.ndarray, a: np.ndarray, b: np.ndarray
     return not np.intersect1d(lab[a], lab[b]).size
 
 
-def _failure_strain(m: dict, eta, rate, temp):
-    t_star = np.clip((temp - m["t_ref"]) / (m["t_melt"] - m["t_ref"]), 0.0, 1.0)
-    eps_f = ((m["jc_d1"] + m["jc_d2"] * np.exp(m["jc_d3"] * eta))
-             * (1.0 + m["jc_d4"] * np.log(np.maximum(rate / m["eps_rate_0"], 1.0))) * (1.0 + m["jc_d5"] * t_star))
-    return np.maximum(eps_f, 1.0e-6)
-
-
-def _flow_stress(m: dict, eps_p, rate, temp):
-    t_star = np.clip((temp - m["t_ref"]) / (m["t_melt"] - m["t_ref"]), 0.0, 1.0)
-    hard = m["jc_a"] + m["jc_b"] * np.where(eps_p > 0, np.maximum(eps_p, 0.0), 0.0) ** m["jc_n"]
-    return hard * (1.0 + m["jc_c"] * np.log(np.maximum(rate / m["eps_rate_0"], 1.0))) * (1.0 - t_star ** m["jc_m"])
+def failure_strain(m: dict, eta, rate, temp) -> np.ndarray:
+    """The product's Johnson-Cook failure strain (sph_damage's jc_failure_strain, through
+    erosion_verification._core) at the triaxialities eta, plastic rates and temperatures; nan where
+    eta is nan (a history average before any plastic strain)."""
+    eta = np.atleast_1d(np.asarray(eta, dtype=float))
+    z = np.zeros_like(eta)
+    _, eps_f = fcore.jc_damage(fcore.jc_damage_constants(m), z, z, z, np.broadcast_to(rate, eta.shape),
+                               np.broadcast_to(temp, eta.shape), triax=np.where(np.isnan(eta), 0.0, eta))
+    return np.where(np.isnan(eta), np.nan, eps_f)
 
 
 def _pressure(m: dict, rho, e):
@@ -141,40 +144,6 @@ def _pressure(m: dict, rho, e):
     return p, c2
 
 
-def _return_at_own_rate(m: dict, vm, eps_p, temp, dt, g):
-    """deps solving vm - 3 G deps = sigma_y(eps_p + deps, deps / dt, T) where vm exceeds the static
-    flow stress (else 0), by Newton steps kept in the bracket (0, (vm - sigma_y(eps_p, 0, T)) / 3G]:
-    the core's radial_return_rate (fortran/material/sph_strength.f90), for all triangles at once.
-    Returns deps and where the triangle yields (molten ones too: deps = vm / 3G, the deviator to 0)."""
-    y0 = _flow_stress(m, eps_p, np.zeros_like(vm), temp)
-    yielding = (vm > y0) & (y0 > 0)
-    lo = np.zeros_like(vm)
-    hi = np.where(yielding, (vm - y0) / (3.0 * g), 0.0)
-    x = hi.copy()
-    t_star = np.clip((temp - m["t_ref"]) / (m["t_melt"] - m["t_ref"]), 0.0, 1.0)
-    thermal = 1.0 - t_star ** m["jc_m"]
-    for _ in range(100):
-        ep = eps_p + x
-        hard = m["jc_a"] + m["jc_b"] * np.where(ep > 0, ep, 1.0) ** m["jc_n"] * (ep > 0)
-        dhard = m["jc_b"] * m["jc_n"] * np.where(ep > 0, ep, 1.0) ** (m["jc_n"] - 1.0) * (ep > 0)
-        fast = x / dt > m["eps_rate_0"]
-        rate_f = np.where(fast, 1.0 + m["jc_c"] * np.log(np.where(fast, x / (dt * m["eps_rate_0"]), 1.0)), 1.0)
-        drate_f = np.where(fast, m["jc_c"] / np.where(fast, x, 1.0), 0.0)
-        f = vm - 3.0 * g * x - hard * rate_f * thermal
-        df = -3.0 * g - (dhard * rate_f + hard * drate_f) * thermal
-        lo = np.where(yielding & (f > 0), x, lo)
-        hi = np.where(yielding & (f <= 0), x, hi)
-        xn = x - f / np.where(df != 0, df, -1.0)
-        xn = np.where((xn > lo) & (xn < hi), xn, 0.5 * (lo + hi))
-        done = np.abs(xn - x) <= 1e-13 * hi
-        x = np.where(yielding, xn, 0.0)
-        if np.all(done | ~yielding):
-            break
-    molten = (y0 <= 0) & (vm > 0)  # the deviator goes to zero, as in the core
-    x = np.where(molten, vm / (3.0 * g), x)
-    return x, yielding | molten
-
-
 class MaterialPoints:
     """The core's material law at n points (the triangles here, the particles of
     erosion_verification.tlsph): the deviatoric stress tau (xx, yy, xy, zz), pressure p, bulk
@@ -188,6 +157,7 @@ class MaterialPoints:
         if rate_law not in ("plastic", "implicit", "total"):
             raise ValueError(f"rate_law {rate_law!r}: 'plastic', 'implicit' or 'total'")
         self.m, self.rate_law, self.damage = m, rate_law, damage
+        self.jc, self.dc = fcore.jc_constants(m), fcore.jc_damage_constants(m)
         self.tau = np.zeros((4, n))
         self.p, self.q, self.e = np.zeros(n), np.zeros(n), np.zeros(n)
         self.eps_p, self.rate = np.zeros(n), np.zeros(n)
@@ -221,16 +191,10 @@ class MaterialPoints:
             flow_rate = np.sqrt(2.0 / 3.0 * ((l11 - tr3) ** 2 + (l22 - tr3) ** 2 + tr3**2 + 2.0 * d12**2))
         else:
             flow_rate = self.rate
-        vm = self.von_mises()
-        if self.rate_law == "implicit":
-            deps, yielding = _return_at_own_rate(m, vm, self.eps_p, self.temp, dt, m["shear_modulus"])
-            sy = np.where(yielding, vm - 3.0 * m["shear_modulus"] * deps, vm)
-        else:
-            sy = np.maximum(_flow_stress(m, self.eps_p, flow_rate, self.temp), 0.0)
-            yielding = vm > sy
-            deps = np.where(yielding, (vm - sy) / (3.0 * m["shear_modulus"]), 0.0)
-        factor = np.where(yielding, sy / np.where(yielding, vm, 1.0), 1.0)
-        tau *= factor
+        # the return of the product's Johnson-Cook material point (sph_strength's jc_return)
+        law = fcore.JC_RATE_OWN if self.rate_law == "implicit" else fcore.JC_RATE_GIVEN
+        tau[...], deps, sy = fcore.jc_return(law, self.jc, m["shear_modulus"], dt, self.eps_p, flow_rate, self.temp,
+                                             tau)
         deps[self.failed] = 0.0
         tau[:, self.failed] = 0.0
         self.eps_p += deps
@@ -249,8 +213,7 @@ class MaterialPoints:
         vm_r = self.von_mises()
         eta = np.where(vm_r > 0, -p / np.where(vm_r > 0, vm_r, 1.0), 0.0)
         if self.damage:
-            dd = np.where((deps > 0) & (vm_r > 0) & (eta >= -1.0 / 3.0),
-                          deps / _failure_strain(m, eta, self.rate, self.temp), 0.0)
+            dd, _ = fcore.jc_damage(self.dc, deps, p, vm_r, self.rate, self.temp)  # the product's sph_damage
             self.dmg += dd
             new = ~self.failed & (self.dmg >= 1.0)
             if np.any(new):
@@ -345,7 +308,7 @@ def run_fe_bar(nx: int = 16, ny: int | None = None, width: float = 1.0e-3, lengt
         wsum = mp.eps_p[beside].sum()
         eta_k, rate_k, temp_k = (float(w[beside].sum() / wsum) if wsum > 0 else float("nan")
                                  for w in (mp.w_eta, mp.w_rate, mp.w_temp))
-        eps_f = float(_failure_strain(m, eta_k, rate_k, temp_k))
+        eps_f = float(failure_strain(m, eta_k, rate_k, temp_k)[0])
         return dict(y0=float(x_ref[1][ends[0]] - 0.5 * length), section_strain=strain,
                     section_eps_p_mean=float(mp.eps_p[beside].mean()), triaxiality=eta_k,
                     plastic_rate=rate_k, temperature=temp_k, eps_f=eps_f, ratio=strain / eps_f)

@@ -16,8 +16,8 @@ finite elements of erosion_verification.febar, on the SPH bar's own particles
 (the lattice with the notches cut out in steps) or on that lattice mapped onto
 the bar as the finite elements' mesh is (notch = "mapped": smooth notches),
 with the same material law (febar.MaterialPoints: the core's Jaumann rate,
-Johnson-Cook flow stress and radial return, Taylor-Quinney heating,
-Mie-Grueneisen pressure and Johnson-Cook damage):
+the product's compiled Johnson-Cook return and damage, Taylor-Quinney
+heating, Mie-Grueneisen pressure):
 
 * reference positions X and volumes V = d^2 (with smooth notches, the row's
   width over its particles, times d), the cubic-spline kernel of
@@ -341,7 +341,7 @@ def run_tl_bar(d: float = 5.0e-5, max_time: float = 1.0e-5, h_factor: float = 1.
     many kelvin warmer (the SPH bar's seed of a neck, for the bar without notches, notch_radius =
     0); warm_width without warm_k is an error. backend: "fused" (the default: each step is two
     calls of the core, sph_tlsph's tl_step_forces and tl_step_update), "fortran" (the core's pair
-    sums, the material law febar.MaterialPoints in numpy) or "numpy"; all three are the same
+    sums, the material law febar.MaterialPoints: numpy around the product's Johnson-Cook point) or "numpy"; all three are the same
     scheme and law, and agree to round-off (tests/verification/test_tlsph.py). threads: the core's
     threads for this run (default: as they are; the fused step gives the same result on any number).
     progress > 0: a line on stderr every that many seconds (the time, step, grip force and its
@@ -636,7 +636,7 @@ def _rows_report(mp, m, x, X, row, rows) -> dict:
     wsum = mp.eps_p[sec].sum()
     eta, rate, temp = (float(w[sec].sum() / wsum) if wsum > 0 else float("nan")
                        for w in (mp.w_eta, mp.w_rate, mp.w_temp))
-    eps_f = float(febar._failure_strain(m, eta, rate, temp))
+    eps_f = float(febar.failure_strain(m, eta, rate, temp)[0])
     return dict(section_nodes=int(sec.sum()), section_strain=strain, section_eps_p_mean=float(mp.eps_p[sec].mean()),
                 section_failed=int(mp.failed[sec].sum()), triaxiality=eta, plastic_rate=rate, temperature=temp,
                 eps_f=eps_f, ratio=strain / eps_f)

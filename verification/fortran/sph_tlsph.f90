@@ -6,7 +6,7 @@
 module sph_tlsph
   use sph_kinds, only: rk
   use sph_eos, only: eos_mie_gruneisen
-  use sph_strength, only: johnson_cook_flow_stress, von_mises, radial_return_rate
+  use sph_strength, only: von_mises, jc_return, JC_RATE_GIVEN, JC_RATE_OWN
   use sph_damage, only: jc_damage_increment
   implicit none
   private
@@ -208,13 +208,13 @@ contains
     integer, intent(inout) :: failed(n)
     integer, intent(out) :: inverted
     real(rk), intent(inout) :: lv(2, 2, n), deps(n), sy(n), jac(n)
-    real(rk) :: h(2, 2), hinv(2, 2), det, gm, l11, l22, d12, w12, tr, tr3, vm, flow_rate, yl, pn, c, vmr, eta, lch
+    real(rk) :: h(2, 2), hinv(2, 2), det, gm, l11, l22, d12, w12, tr, tr3, flow_rate, pn, c, vmr, eta, lch
     real(rk) :: s(2, 2), dq(2)
     integer :: i, l, k, j, inv
     gm = mat(5)
     inv = 0
-    !$omp parallel default(shared) private(i, l, k, j, s, dq, h, hinv, det, l11, l22, d12, w12, tr, tr3, vm, &
-    !$omp   flow_rate, yl, pn, c, vmr, eta, lch)
+    !$omp parallel default(shared) private(i, l, k, j, s, dq, h, hinv, det, l11, l22, d12, w12, tr, tr3, &
+    !$omp   flow_rate, pn, c, vmr, eta, lch)
     !$omp do schedule(static) reduction(max: inv)
     do i = 1, n
       ! the gradient sum of v at i, over i's entries of the list in its order (tl_gradient_sum's terms)
@@ -247,25 +247,14 @@ contains
       tau(i, 2) = tau(i, 2) + dt*h(2, 2)
       tau(i, 3) = tau(i, 3) + dt*h(1, 2)
       tau(i, 4) = tau(i, 4) + dt*(-2.0_rk*gm*tr3)
-      if (rate_law == TL_RATE_IMPLICIT) then
-        call radial_return_rate(tau(i, 1), tau(i, 2), tau(i, 3), tau(i, 4), eps_p(i), temp(i), dt, mat(6), mat(7), &
-                                mat(8), mat(9), mat(10), mat(11), mat(12), mat(13), gm, deps(i), sy(i))
+      ! the Johnson-Cook return of the product's material point (sph_strength's jc_return)
+      if (rate_law == TL_RATE_TOTAL) then
+        flow_rate = sqrt(2.0_rk/3.0_rk*((l11 - tr3)**2 + (l22 - tr3)**2 + tr3**2 + 2.0_rk*d12**2))
       else
-        if (rate_law == TL_RATE_TOTAL) then
-          flow_rate = sqrt(2.0_rk/3.0_rk*((l11 - tr3)**2 + (l22 - tr3)**2 + tr3**2 + 2.0_rk*d12**2))
-        else
-          flow_rate = rate(i)
-        end if
-        vm = von_mises(tau(i, 1), tau(i, 2), tau(i, 3), tau(i, 4))
-        yl = max(johnson_cook_flow_stress(eps_p(i), flow_rate, temp(i), mat(6), mat(7), mat(8), mat(9), mat(10), &
-                                          mat(11), mat(12), mat(13)), 0.0_rk)
-        sy(i) = yl
-        deps(i) = 0.0_rk
-        if (vm > yl) then
-          deps(i) = (vm - yl)/(3.0_rk*gm)
-          tau(i, :) = tau(i, :)*(yl/vm)
-        end if
+        flow_rate = rate(i)
       end if
+      call jc_return(tau(i, 1), tau(i, 2), tau(i, 3), tau(i, 4), eps_p(i), flow_rate, temp(i), dt, gm, mat(6:13), &
+                     merge(JC_RATE_OWN, JC_RATE_GIVEN, rate_law == TL_RATE_IMPLICIT), deps(i), sy(i))
       if (failed(i) /= 0) then
         deps(i) = 0.0_rk
         tau(i, :) = 0.0_rk

@@ -155,3 +155,56 @@ subroutine tl_check_pair_indices(n, npairs, pi, pj, ierr, errmsg)
     errmsg = 'tl pairs: pair indices must be in 1..n'
   end if
 end subroutine tl_check_pair_indices
+
+!> The product's Johnson-Cook material point (sph_strength's jc_return) at n points, for the
+!> finite-element bar of erosion_verification.febar: the trial deviators tau_in (xx, yy, xy, zz)
+!> returned to the surface at the plastic strains eps_p and temperatures temp, the flow stress's
+!> strain rate by the rule law (0: the rates `rate`; 1: each step's own increment over dt). jc:
+!> A, B, n, C, m, T_ref, T_melt, the reference rate; g: the shear modulus. Out: the returned
+!> deviators tau, the plastic strain increments deps and the flow stresses sy returned to.
+subroutine api_jc_return(n, law, jc, g, dt, eps_p, rate, temp, tau_in, tau, deps, sy, ierr, errmsg)
+  use iso_c_binding, only: c_double
+  use sph_strength, only: jc_return, JC_RATE_GIVEN, JC_RATE_OWN
+  implicit none
+  integer, intent(in) :: n, law
+  real(c_double), intent(in) :: jc(8), g, dt, eps_p(n), rate(n), temp(n), tau_in(4, n)
+  real(c_double), intent(out) :: tau(4, n), deps(n), sy(n)
+  integer, intent(out) :: ierr
+  character(len=512), intent(out) :: errmsg
+  integer :: i
+  ierr = 0
+  errmsg = ''
+  tau = tau_in
+  deps = 0.0_c_double
+  sy = 0.0_c_double
+  if (law /= JC_RATE_GIVEN .and. law /= JC_RATE_OWN) then
+    ierr = 1
+    errmsg = 'jc return: law must be 0 (the rate given) or 1 (the rate of the increment)'
+    return
+  end if
+  if (.not. (dt > 0.0_c_double .and. g > 0.0_c_double)) then
+    ierr = 1
+    errmsg = 'jc return: dt and g must be > 0'
+    return
+  end if
+  do i = 1, n
+    call jc_return(tau(1, i), tau(2, i), tau(3, i), tau(4, i), eps_p(i), rate(i), temp(i), dt, g, jc, law, &
+                   deps(i), sy(i))
+  end do
+end subroutine api_jc_return
+
+!> The product's Johnson-Cook damage (sph_damage) at n points: the increments dd of the plastic
+!> increments deps at the pressures p, von Mises stresses sigma_eq, plastic rates and temperatures
+!> (jc_damage_increment), and the failure strains eps_f at the triaxialities triax, the same rates
+!> and temperatures (jc_failure_strain; huge() below the cut-off). dc: D1..D5, T_ref, T_melt, the
+!> reference rate.
+subroutine api_jc_damage(n, dc, deps, p, sigma_eq, triax, rate, temp, dd, eps_f)
+  use iso_c_binding, only: c_double
+  use sph_damage, only: jc_damage_increment, jc_failure_strain
+  implicit none
+  integer, intent(in) :: n
+  real(c_double), intent(in) :: dc(8), deps(n), p(n), sigma_eq(n), triax(n), rate(n), temp(n)
+  real(c_double), intent(out) :: dd(n), eps_f(n)
+  dd = jc_damage_increment(deps, p, sigma_eq, rate, temp, dc(1), dc(2), dc(3), dc(4), dc(5), dc(6), dc(7), dc(8))
+  eps_f = jc_failure_strain(triax, rate, temp, dc(1), dc(2), dc(3), dc(4), dc(5), dc(6), dc(7), dc(8))
+end subroutine api_jc_damage
