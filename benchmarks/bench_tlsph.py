@@ -4,7 +4,7 @@ The bar is erosion_verification.tlsph's plain bar (no notches, the middle band
 30 K warmer, smooth "mapped" lattice) at the spacing ``--spacing-mm``, run for
 ``--steps`` steps from rest, by the backends "fused" (each step two calls of the
 core, sph_tlsph's tl_step_forces and tl_step_update; at 1 thread and at
-``--threads``), "fortran" (the core's pair sums, the material law in numpy)
+``--threads``), "fortran" (the compiled pair sums, the material law febar.MaterialPoints)
 and "numpy" (``--no-numpy`` leaves it out). The variants take turns,
 ``--repeats`` times. Each run prints one JSON line {"bench": "tlsph",
 "backend", "threads", "spacing_mm", "particles", "pairs", "steps", "wall_s",
