@@ -42,6 +42,7 @@ program test_material_laws
   call test_radial_return_melt()
   call test_return_at_own_rate()
   call test_jc_material_point()
+  call test_return_rate_first_estimate()
   call test_artificial_stress()
   call test_damage_points()
 
@@ -520,7 +521,7 @@ contains
           call radial_return(ref(1), ref(2), ref(3), ref(4), sy_r, shear_g, deps_r)
         else
           call radial_return_rate(ref(1), ref(2), ref(3), ref(4), 0.05_rk, temps(k), dt, jc_a, jc_b, jc_n, jc_c, &
-                                  jc_m, t_ref, t_melt, rate0, shear_g, deps_r, sy_r)
+                                  jc_m, t_ref, t_melt, rate0, shear_g, deps_r, sy_r, rates(k)*dt)
         end if
         if (any(tau /= ref) .or. deps /= deps_r .or. sy /= sy_r) nbad = nbad + 1
         if (deps > 0.0_rk) then
@@ -546,6 +547,32 @@ contains
       call check('jc_point_molten_sy_law'//trim(tag), sy, 0.0_rk, 0.0_rk, 0.0_rk)
     end do
   end subroutine test_jc_material_point
+
+  !> The own-rate return's first estimate changes the path of its Newton iteration, not its
+  !> root: from no estimate (the bracket's top), from estimates at 0.1x, 1x and 10x the root and
+  !> from one outside the bracket, the increment agrees to 1e-12 (the iteration stops within
+  !> 1e-13 of the bracket) at trial stresses 1 %, 30 % and 3x above the rate-free flow stress.
+  subroutine test_return_rate_first_estimate()
+    real(rk), parameter :: dt = 2.0e-9_rk
+    real(rk) :: tau(4), deps0, deps, sy, y0, over(3), guesses(4), worst
+    integer :: k, g
+    over = [1.01_rk, 1.3_rk, 3.0_rk]
+    worst = 0.0_rk
+    do k = 1, 3
+      y0 = johnson_cook_flow_stress(0.05_rk, 0.0_rk, 400.0_rk, jc_a, jc_b, jc_n, jc_c, jc_m, t_ref, t_melt, rate0)
+      tau = [2.0_rk, -1.0_rk, 0.0_rk, -1.0_rk]*over(k)*y0/3.0_rk  ! von Mises over(k) * y0
+      call radial_return_rate(tau(1), tau(2), tau(3), tau(4), 0.05_rk, 400.0_rk, dt, jc_a, jc_b, jc_n, jc_c, jc_m, &
+                              t_ref, t_melt, rate0, shear_g, deps0, sy)
+      guesses = [0.1_rk*deps0, deps0, 10.0_rk*deps0, -1.0_rk]
+      do g = 1, 4
+        tau = [2.0_rk, -1.0_rk, 0.0_rk, -1.0_rk]*over(k)*y0/3.0_rk
+        call radial_return_rate(tau(1), tau(2), tau(3), tau(4), 0.05_rk, 400.0_rk, dt, jc_a, jc_b, jc_n, jc_c, &
+                                jc_m, t_ref, t_melt, rate0, shear_g, deps, sy, guesses(g))
+        worst = max(worst, abs(deps - deps0)/deps0)
+      end do
+    end do
+    call check_le('return_rate_first_estimate_same_root', worst, 1.0e-12_rk)
+  end subroutine test_return_rate_first_estimate
 
   subroutine test_radial_return_melt()
     real(rk), parameter :: vm_trial = 2.0e6_rk*sqrt(5100.0_rk)  ! 142.8 MPa > Y
