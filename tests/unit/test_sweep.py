@@ -264,3 +264,59 @@ def test_the_time_left_of_a_two_level_refinement_counts_the_work_of_each_level()
 def test_a_case_whose_work_cannot_be_predicted_counts_as_the_largest():
     assert sweep.finite_work({"a": 1.0, "b": float("inf"), "c": 3.0}) == {"a": 1.0, "b": 3.0, "c": 3.0}
     assert sweep.finite_work({"a": float("inf")}) == {"a": 1.0}
+
+
+def test_a_dask_cluster_started_by_its_own_commands_runs_the_cases(tmp_path):
+    """The several-machines path on one machine: `dask scheduler` and `dask worker` started as
+    commands (as on a cluster, docs/sweep.md), the sweep given the scheduler's tcp:// address;
+    the results are those of the local pool, and a second sweep resumes from the run folders."""
+    pytest.importorskip("dask.distributed")
+    import socket
+    import subprocess
+    import sys
+    import time
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    address = f"tcp://127.0.0.1:{port}"
+    py = [sys.executable, "-m", "distributed.cli.dask_scheduler"]
+    sched = subprocess.Popen(py + ["--host", "127.0.0.1", "--port", str(port), "--dashboard-address", ":0"],
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    worker = None
+    try:
+        worker = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", address, "--nworkers", "1",
+                                   "--nthreads", "1", "--no-dashboard"],
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        from dask.distributed import Client
+
+        deadline = time.time() + 60
+        while True:  # until the worker has joined
+            try:
+                with Client(address, timeout=5) as c:
+                    if c.scheduler_info()["workers"]:
+                        break
+            except OSError:
+                pass
+            assert time.time() < deadline, "the dask worker did not join its scheduler in 60 s"
+            time.sleep(0.5)
+        cases = sweep.build_cases(tiny_base(), {"impact.orientation_deg": [0, 90]})
+        remote = sweep.run_study(cases, tmp_path / "remote", scheduler=address, quiet=True, figures=False)
+        local = sweep.run_study(cases, tmp_path / "local", workers=1, quiet=True, figures=False)
+        assert [r["status"] for r in remote] == ["done", "done"]
+        for a, b in zip(local, remote):
+            for k in ("rebound_speed", "rebound_omega", "energy_loss", "crater_depth", "mechanism"):
+                assert a[k] == b[k]
+        stamps = [os.stat(tmp_path / "remote" / "cases" / sc.label / "summary.json").st_mtime_ns for sc in cases]
+        again = sweep.run_study(cases, tmp_path / "remote", scheduler=address, quiet=True, figures=False)
+        assert [r["rebound_speed"] for r in again] == [r["rebound_speed"] for r in remote]
+        assert [os.stat(tmp_path / "remote" / "cases" / sc.label / "summary.json").st_mtime_ns
+                for sc in cases] == stamps  # kept, not run again
+    finally:
+        for p in (worker, sched):
+            if p is not None:
+                p.terminate()
+                try:
+                    p.wait(timeout=20)
+                except subprocess.TimeoutExpired:
+                    p.kill()
