@@ -225,7 +225,7 @@ class ImpactRun:
         self.hist: list[np.ndarray] = []
         self.frames = io.FrameStore(self.frames_dir)  # on disk: a run keeps one frame's fields in memory
         self.wall = 0.0
-        # wall seconds per phase of this process's share of the run (docs/results.md#timing)
+        # wall seconds per phase of this process's share of the run (docs/performance.md#timing-of-a-run)
         self.timing: dict[str, float] = {}
         self.stop_reason = ""
         self._signal = None
