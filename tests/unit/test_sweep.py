@@ -235,19 +235,20 @@ def test_a_checkpoint_left_for_another_case_of_the_label_is_dropped(tmp_path):
 
 
 def test_the_time_left_of_a_two_level_refinement_counts_the_work_of_each_level():
-    """A halving has about 4 x the nodes and 2 x the steps: the fine level's two cases are
-    predicted at about 8 x the coarse's work each (the rigid-plastic model's simulated time is
-    the same at both spacings), and once the coarse cases have taken T the time left is
-    about 8 T, not the T that counting cases would give."""
+    """A halving has 4 x the nodes and 2 x the steps per simulated time: the fine level's two
+    cases weigh 8 x the coarse's each, and once the coarse cases have taken T the time left is
+    about 8 T, not the T that counting cases would give. The order (predicted_work) puts the
+    fine cases first."""
     from erosion.study import converge
 
     base = case.apply_set(tiny_base(), "target.grading", "uniform")
     coarse, fine = converge.level_cases(base, [0.05, 0.025])
     runs = converge.realised_cases([coarse, fine], 2, 0)
-    work = {sc.label: sweep.predicted_work(sc.case) for sc in runs}
+    work = {sc.label: sweep.work_rate(sc.case) for sc in runs}
+    assert all(sc.label.startswith(fine.label) for sc in sweep.longest_first(runs)[:2])
     by_level = {lv.label: [w for k, w in work.items() if k.startswith(lv.label)] for lv in (coarse, fine)}
     ratio = np.mean(by_level[fine.label]) / np.mean(by_level[coarse.label])
-    assert 7.0 < ratio < 9.0  # 4 x the nodes of the uniform block, 2 x the steps
+    assert ratio == pytest.approx(8.0, rel=0.02)  # 4 x the nodes of the uniform block, 2 x the steps
     prog = sweep.StudyProgress(len(runs), quiet=True, work=work)
     prog.t0 -= 10.0  # the two coarse cases took 10 s
     for sc in runs:
@@ -259,11 +260,6 @@ def test_the_time_left_of_a_two_level_refinement_counts_the_work_of_each_level()
     counted.t0 -= 10.0
     counted.done = 2
     assert counted.left_s() == pytest.approx(10.0, rel=0.05)  # what counting cases says
-
-
-def test_a_case_whose_work_cannot_be_predicted_counts_as_the_largest():
-    assert sweep.finite_work({"a": 1.0, "b": float("inf"), "c": 3.0}) == {"a": 1.0, "b": 3.0, "c": 3.0}
-    assert sweep.finite_work({"a": float("inf")}) == {"a": 1.0}
 
 
 def test_a_dask_cluster_started_by_its_own_commands_runs_the_cases(tmp_path):

@@ -46,10 +46,10 @@ from .worker import finished, run_one  # noqa: F401
 class StudyProgress:
     """One line for the whole study: cases done, failed, elapsed and left.
 
-    With ``work`` (label -> the predicted work of each case to run, predicted_work) the
-    time left is the elapsed time over the work of the cases finished here, times the work
-    of those not finished: a finer level of a refinement, or a case of long contact, counts
-    for what it costs, not as one case. Without it, each case counts the same."""
+    With ``work`` (label -> the work of each case to run per unit of simulated time,
+    work_rate) the time left is the elapsed time over the work of the cases finished here,
+    times the work of those not finished: a case of a finer level of a refinement counts for
+    what it costs (8 x for a halving), not as one case. Without it, each case counts the same."""
 
     def __init__(self, total: int, quiet: bool = False, stream=None, work: dict | None = None):
         self.total, self.quiet = total, quiet
@@ -165,8 +165,11 @@ def _run_study(cases, out, workers, threads, scheduler, quiet, figures, stop_aft
         _check_stop()
 
     if todo:
+        # the order by the predicted node-steps; the time left by the work per simulated time
+        # alone: the rigid-plastic model's simulated time ranks the cases, but it is no measure of
+        # an SPH run's (it follows the flight further, and at times 30 x further than its median)
         work = {sc.label: predicted_work(sc.case) for sc in todo}
-        prog.work = finite_work(work)
+        prog.work = {sc.label: work_rate(sc.case) for sc in todo}
         prog.t0 = time.perf_counter()  # the predictions above are not the runs' time
         if workers > 1 or scheduler:
             todo = longest_first(todo, work)
@@ -209,26 +212,23 @@ def predicted_time(case: dict) -> float:
         return math.inf
 
 
-def predicted_work(case: dict, t_pred: float | None = None) -> float:
-    """The node-steps an SPH run of the case is predicted to take: the node count of the
-    target (the uniform block's, an upper bound for a graded one) times the predicted simulated
-    time (predicted_time) over the time step (impact.guards.estimate). inf where the prediction
-    fails."""
+def work_rate(case: dict) -> float:
+    """The node-steps per second of simulated time of an SPH run of the case: the node count of
+    the target (the uniform block's, an upper bound for a graded one) over its time step
+    (impact.guards.estimate)."""
     from ..impact import guards
 
+    e = guards.estimate(case)
+    return float(e["nodes"]) / float(e["dt"])
+
+
+def predicted_work(case: dict, t_pred: float | None = None) -> float:
+    """The node-steps an SPH run of the case is predicted to take: work_rate times the
+    predicted simulated time (predicted_time). inf where the prediction fails."""
     t = predicted_time(case) if t_pred is None else t_pred
     if not math.isfinite(t):
         return math.inf
-    e = guards.estimate(case)
-    return float(e["nodes"]) * t / float(e["dt"])
-
-
-def finite_work(work: dict) -> dict:
-    """The predicted work with each case it could not predict (inf) given the largest finite
-    one (all 1 where none is finite): what the progress line weights the cases by."""
-    fin = [w for w in work.values() if math.isfinite(w)]
-    top = max(fin) if fin else 1.0
-    return {k: (w if math.isfinite(w) else top) for k, w in work.items()}
+    return work_rate(case) * t
 
 
 def longest_first(todo: list, work: dict | None = None) -> list:
