@@ -31,7 +31,11 @@
 !> With damage (cfg%damage = DAMAGE_JOHNSON_COOK, sph_damage) a failed node
 !> (D >= 1) has p >= 0 and no deviator, and a pair with a failed node carries
 !> only the compressive pressures (no shear, no tension, no artificial stress)
-!> and the viscosity.
+!> and the viscosity. A failed node's density does not fall while it is below
+!> the reference density rho0 (drho_i/dt >= 0 there): a failed node pulled away
+!> from its neighbours opens a crack; it does not dilate (without the floor its
+!> density fell by continuity towards 0, its volume m/rho and the pair forces
+!> A_ij ~ 1/rho_i grew without bound, and the step collapsed to a non-finite state).
 module sph_solid
   use sph_kinds, only: rk, pi
   use sph_status, only: status_t, status_set, status_ok, SPH_ERR_INPUT
@@ -436,7 +440,11 @@ contains
       if (cfg%delta > 0.0_rk) drho(i) = drho(i) + ws%ddiff(i)
       call solid_eos(cfg, rho(i), e(i), p(i), c(i))
       if (ws%any_failed) then
-        if (ws%failed(i)) p(i) = max(p(i), 0.0_rk)  ! a failed node carries no tension
+        if (ws%failed(i)) then
+          p(i) = max(p(i), 0.0_rk)  ! a failed node carries no tension
+          ! nor does it dilate below the reference density: what opens is a crack between nodes
+          if (rho(i) < cfg%rho0) drho(i) = max(drho(i), 0.0_rk)
+        end if
       end if
       c(i) = sqrt(c(i)**2 + 4.0_rk*cfg%shear_modulus/(3.0_rk*rho(i)))
       lmat(1, 1) = ws%lgrad(1, i)

@@ -65,6 +65,29 @@ def test_a_pair_with_a_failed_node_carries_no_tension():
     assert np.all(st.dv[0, left_edge] < 0.0)
 
 
+def test_a_failed_node_pulled_apart_opens_a_crack_and_does_not_dilate():
+    """Under a uniform expansion (div v = 2e5 /s) an intact block's density falls; a failed one's
+    does not fall below the density it had below the reference density (0.99 rho0); one
+    compressed above rho0 relaxes to rho0 and stops there (to within one step's change)."""
+    cfg = jc_damage_cfg()
+    rate = 1e5
+    blocks = []
+    for failed, ratio in ((False, 1.0), (True, 0.99), (True, 1.0005)):
+        st = free_block(cfg, ratio)
+        st.v = solid.core.convert(rate * (st.x - st.x.mean(axis=1, keepdims=True)))
+        if failed:
+            st.damage[:] = 1.0
+        solid.advance(cfg, st, 20, dt_fixed=1e-9)  # a strain of 2e-3 each way
+        blocks.append(st)
+    intact, low, high = blocks
+    assert np.median(intact.rho) < (1.0 - 3e-3) * cfg.rho0  # ~ exp(-4e-3) inside: the block dilated
+    assert low.rho.min() >= 0.99 * cfg.rho0
+    # the rule acts on the rate: the step that crosses rho0 still lowers the density, by at most
+    # one step's change, rho div(v) dt = 2e-4 rho0; then it holds
+    assert high.rho.min() >= (1.0 - 2e-4) * cfg.rho0 and high.rho.max() < 1.0005 * cfg.rho0
+    assert np.all(high.rho < 1.0004 * cfg.rho0)  # it did relax: compressed, a failed node pushes
+
+
 def test_failed_and_intact_nodes_conserve_momentum():
     cfg = jc_damage_cfg()
     st = free_block(cfg, 0.995, seed=1)
