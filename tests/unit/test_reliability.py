@@ -218,6 +218,33 @@ def test_resume_after_sigkill_from_a_periodic_checkpoint_is_bitwise(tmp_path):
     print(f"killed at step {int(step)} of 6000, resumed bitwise")
 
 
+def test_a_failure_in_the_core_keeps_the_last_good_checkpoint(tmp_path, monkeypatch):
+    """A step that fails in the core (here: non-finite velocities injected into the state the
+    core is handed at the fourth chunk) leaves the checkpoint of the chunk before it, finite
+    and resumable; the failed state is not written over it."""
+    from erosion import core
+    from erosion.model import solid
+
+    c = tiny_case(**{"numerics.max_steps": 400, "output.checkpoint_s": 1e-9})
+    real = solid.advance
+    calls = []
+
+    def failing(cfg, st, k, **kw):
+        calls.append(st.step)
+        if len(calls) == 4:
+            st.v[:, 0] = np.nan
+        return real(cfg, st, k, **kw)
+
+    monkeypatch.setattr(solid, "advance", failing)
+    with pytest.raises(core.CoreNonFiniteError):
+        impact.ImpactRun(impact.setup(c), tmp_path, quiet=True).run()
+    meta, arrays = checkpoint.read(tmp_path / "checkpoint.ckpt")
+    assert arrays["state.clock"][0] == calls[3] > 0, (arrays["state.clock"][0], calls)
+    assert all(np.all(np.isfinite(a)) for k, a in arrays.items() if k.startswith("state."))
+    monkeypatch.setattr(solid, "advance", real)
+    assert _resume(c, tmp_path).s.state.step == 400
+
+
 # ---------------------------------------------------------------- files read
 def _polygon_case(tmp_path, vfile):
     toml = tmp_path / "c.toml"

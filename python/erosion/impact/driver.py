@@ -446,8 +446,8 @@ class ImpactRun:
                 self.timing["step"] = self.timing.get("step", 0.0) + time.perf_counter() - t1
                 return h
             except core.CoreError:
-                self.wall = time.perf_counter() - t0
-                self.save_checkpoint()
+                # the state is that of the failed step (a non-finite one, a node out of the box):
+                # no checkpoint of it; the last one written between chunks stays as it was
                 raise
 
         def after(h) -> bool:
