@@ -1,5 +1,5 @@
 project('erosion', 'c', 'fortran',
-  version: '0.3.0',
+  version: '0.4.0',
   meson_version: '>= 1.4.0',
   default_options: ['buildtype=release', 'b_ndebug=if-release', 'warning_level=1'])
 

@@ -15,7 +15,7 @@ through :mod:`erosion.core`; everything else is plain Python. Nothing heavy
 is imported until it is used.
 """
 
-__version__ = "0.3.0"
+__version__ = "0.4.0"
 
 # Sharing the cores with other jobs: importing erosion changes nothing. At the first call into
 # the core, before libgomp is loaded, a short spin count is set only if other jobs hold the cores
