@@ -4,6 +4,11 @@ The data flow: case -> geometry (polygon, boundary points,
 normals, mass, inertia, descriptors) + target lattice -> state arrays ->
 loop { core advance ; frame ; progress ; checkpoint } -> results.h5 (+ .xdmf)
 -> analysis -> summary.json + figures.
+
+The parts: erosion.impact.prepare (the set-up: ImpactSetup, setup, flight_to), .output
+(write_results, remeasure) and .deck (the erosion-sph deck: write_deck); this module runs
+the impact (ImpactRun, run_impact) and reads an erosion-sph run back (post). Every name of
+the parts is importable from here too.
 """
 
 from __future__ import annotations
@@ -12,7 +17,6 @@ import json
 import signal
 import threading
 import time
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -21,18 +25,20 @@ from .. import __version__, core
 from ..analysis import measures as analysis
 from ..plots import animation
 from ..io import checkpoint, files as io
-from ..geometry import polygon as geometry
-from ..model import materials, solid, stepping
-from ..case import CaseError, solid_params
+from ..model import solid, stepping
+from ..case import CaseError
 from ..errors import MachineError
 from ..io.faults import machine_error
 from ..model.particle import build_polygon, read_vertices, round_corners  # noqa: F401  (erosion.impact.build_polygon)
 from . import flight
+from .deck import POST_FIELDS, _case_digest, _nml, case_from_json, write_deck  # noqa: F401
 from .end import ImpactEnd
+from .output import RUN_KEYS, remeasure, write_results  # noqa: F401
+from .prepare import MM, ImpactSetup, body_vertices, flight_to, graded_target, setup  # noqa: F401
 from ..io.progress import Progress
 from ..model.solidrun import frame_fields
 
-MM = 1.0e-3
+
 def results_part(c: dict) -> str:
     """The part of a resolved case that its results depend on, as text: a checkpoint resumes
     only the same (the limits and the ensemble's amplitudes do not change a run's results)."""
@@ -41,169 +47,6 @@ def results_part(c: dict) -> str:
 
 CHECKPOINT = "checkpoint.ckpt"   # erosion.io.checkpoint; checkpoint.pkl of older versions is never read
 LEGACY_CHECKPOINT = "checkpoint.pkl"
-
-
-@dataclass
-class ImpactSetup:
-    case: dict
-    cfg: solid.SolidConfig
-    state: solid.SolidState
-    body: solid.Body
-    polygon: geometry.Polygon          # body frame: centroid at the origin, as placed at t = 0
-    placement: geometry.Placement
-    descriptors: object
-    d: float
-    h: float
-    y_contact: float                   # height of the contact range above the top nodes
-    thickness: float
-    box: tuple
-    mass: float                        # per unit thickness
-    inertia: float
-    spacing: np.ndarray | None = None  # graded target: each node's cell size (None: d everywhere)
-    t_start: float = 0.0               # numerics.skip_flight: the time the SPH steps begin at
-
-    @property
-    def node_spacing(self):
-        """Each node's cell size (n,), or the scalar d of a uniform target."""
-        return self.d if self.spacing is None else self.spacing
-
-
-def setup(case: dict) -> ImpactSetup:
-    """Target lattice, rigid body and solver configuration of a resolved case."""
-    from .guards import check_case
-    from ..model.lattice import target_block
-
-    check_case(case)  # sanity and resources before anything of the run's size is allocated
-    t, p, im, nu, ct = case["target"], case["particle"], case["impact"], case["numerics"], case["contact"]
-    d = t["spacing_mm"] * MM
-    h = t["h_factor"] * d
-    strength = solid.STRENGTH[t["strength"]]
-    damage = solid.DAMAGE[t.get("damage", "none")]
-    if damage and strength == 0:
-        raise CaseError("target.damage = 'johnson-cook' needs a plastic target: target.strength = 'elastic' "
-                        "has no plastic strain (use johnson-cook or perfectly-plastic)")
-    if t.get("damage_length_mm", 0.0) > 0.0 and t.get("damage_spacing_mm", 0.0) > 0.0:
-        raise CaseError(f"target.damage_length_mm = {t['damage_length_mm']!r} (the nonlocal damage) and "
-                        f"target.damage_spacing_mm = {t['damage_spacing_mm']!r} (eps_f scaled by the spacing) "
-                        "exclude each other: set one of them to 0")
-    try:  # the core's parameters of the case's keys (case.SOLID_KEYS), the rest the material's
-        cfg = solid.SolidConfig.from_material(t["material"], dim=2, **solid_params(case))
-    except ValueError as exc:
-        raise CaseError(f"target.damage = {t['damage']!r}: {exc}") from None
-    length, depth = t["length_mm"] * MM, t["depth_mm"] * MM
-    graded = t["grading"] == "graded"
-    if graded:  # built once the particle is placed (the fine zone follows it); its top row is fine
-        st, y_top = None, -0.5 * d
-    else:
-        st = target_block(cfg, length, depth, d, h_over_d=t["h_factor"], fixed_layers=t["fixed_layers"],
-                          fixed_sides=t["fixed_sides"])
-        y_top = float(st.x[1].max())
-    poly = build_polygon(p)
-    # the contact distance: h_ik (the paper's; h_ik = h on the top nodes), or a number of local spacings
-    crange = 1.0 if ct["range"] == "h" else ct["range_spacings"] / t["h_factor"]
-    y_contact = y_top + crange * h  # boundary points interact with nodes within crange h_ik
-    gap = im["gap_mm"] * MM
-    try:
-        pl = geometry.place(poly, im["orientation_deg"], im["angle_deg"], im["speed"], y_contact + gap,
-                            reference_vertex=p["reference_vertex"])
-    except geometry.GeometryError as exc:
-        raise CaseError(f"particle/impact: {exc}") from None
-    desc = pl.descriptors()
-    shift = im["x_mm"] * MM - desc.point[0]
-    verts = pl.vertices + np.array([shift, 0.0])
-    centroid = pl.centroid + np.array([shift, 0.0])
-    placed = geometry.Polygon.from_vertices(verts)
-    if verts[:, 1].min() < y_contact - 1e-12:
-        raise CaseError("the particle starts inside the target's contact range: increase impact.gap_mm")
-    density = p["density"] or materials.particle_density(p["material"])
-    spacing = (p["boundary_spacing_mm"] or t["spacing_mm"] * min(1.0, crange * t["h_factor"])) * MM
-    # rounded corners (particle.corner_radius_mm): the outline, its mass, inertia and centroid and the
-    # boundary points follow the fillets; the descriptors, the placement and the corner tags the sharp corners
-    outline, reach = round_corners(placed, p, spacing)
-    bp = geometry.boundary_points(outline, spacing)
-    mp = geometry.mass_properties(outline, density, 1.0)  # per unit thickness
-    if outline is not placed:
-        centroid = np.array(mp.centroid)
-    spacing = None
-    if graded:
-        st, spacing = graded_target(t, cfg, d, im["x_mm"] * MM, pl.velocity, mp.mass,
-                                    (float(verts[:, 0].min()), float(verts[:, 0].max())))
-    # each boundary point within h of a vertex is tagged with it (1-based): impacts are told
-    # apart by the corner that touches (analysis.vertex_impacts)
-    dist = np.linalg.norm(bp.points[:, None, :] - verts[None, :, :], axis=2)
-    near = np.argmin(dist, axis=1)
-    # (a rounded corner: within h of its arc, i.e. of the sharp vertex plus the arc's tangent length)
-    corners = np.where(dist[np.arange(near.size), near] <= (h + reach[near]) * (1 + 1e-9), near + 1, 0)
-    body = solid.Body(points=(bp.points - centroid).T, normals=bp.normals.T, h=h, mass=mp.mass,
-                      corners=corners, inertia=mp.moment_of_inertia, mode=1, chi=ct["chi"], mu=ct["friction"],
-                      model=solid.CONTACT[ct["model"]], range=crange)
-    B = solid.BODY
-    body.state[[B.xc, B.yc]] = centroid
-    body.state[[B.vx, B.vy]] = pl.velocity
-    body.state[B.omega] = im["omega"]
-    box = (-3 * length, 3 * length, -3 * depth - length, 3 * length)
-    body_frame = geometry.Polygon.from_vertices(outline.vertices - centroid)
-    t_start = 0.0
-    if nu["skip_flight"]:
-        t_start = flight_to(body_frame.vertices, body.state, y_contact + d, nu["t_end"])
-        body.state[[B.xc, B.yc]] += t_start * body.state[[B.vx, B.vy]]
-        body.state[B.theta] += t_start * body.state[B.omega]
-        st.clock[1] = t_start
-    return ImpactSetup(case, cfg, st, body, body_frame, pl, desc, d, h, y_contact, p["thickness_mm"] * MM, box,
-                       mp.mass, mp.moment_of_inertia, spacing, t_start)
-
-
-def flight_to(vertices_body, bstate, level: float, t_max: float) -> float:
-    """The time at which the particle, in free flight from bstate (straight line,
-    constant spin), first brings its lowest vertex down to y = level (t_max if it
-    never does within t_max; 0 if it is there already).
-
-    Conservative: each step moves the time on by the remaining height over the
-    fastest rate at which the lowest point can fall, |vy| + |omega| R (R the largest
-    vertex radius), so the time found is never past the crossing; the iteration
-    stops within 1e-6 of the height it started from.
-    """
-    B = solid.BODY
-    rel = np.asarray(vertices_body, dtype=float)
-    xc, yc, vx, vy, th, om = (float(bstate[getattr(B, k)]) for k in ("xc", "yc", "vx", "vy", "theta", "omega"))
-    rate = abs(vy) + abs(om) * float(np.hypot(rel[:, 0], rel[:, 1]).max())
-    if rate <= 0.0:
-        return 0.0
-
-    def above(t):
-        return float(geometry.pose(rel, xc + vx * t, yc + vy * t, th + om * t)[:, 1].min()) - level
-
-    t, g = 0.0, above(0.0)
-    tol = 1e-6 * max(g, 0.0)
-    for _ in range(100000):
-        if g <= tol or t >= t_max:
-            break
-        t = min(t + g / rate, t_max)
-        g = above(t)
-    return max(t, 0.0)
-
-
-def graded_target(t: dict, cfg: solid.SolidConfig, d: float, x_vertex: float, velocity, mass: float, extent):
-    """The graded target block of a case's [target] table (erosion.model.lattice): (state, local spacing)."""
-    from ..model import lattice
-
-    zone, zdepth = lattice.fine_zone(x_vertex, velocity, mass, cfg, d, extent)
-    if t["fine_from_mm"] < t["fine_to_mm"]:
-        zone = (t["fine_from_mm"] * MM, t["fine_to_mm"] * MM)
-    if t["fine_depth_mm"] > 0:
-        zdepth = t["fine_depth_mm"] * MM
-    try:
-        return lattice.graded_block(cfg, t["length_mm"] * MM, t["depth_mm"] * MM, d, zone, zdepth,
-                                    levels=t["levels"], band=t["band_layers"], h_over_d=t["h_factor"],
-                                    fixed_layers=t["fixed_layers"], fixed_sides=t["fixed_sides"])
-    except ValueError as exc:
-        raise CaseError(f"target: {exc}") from None
-
-
-def body_vertices(s: ImpactSetup, bstate) -> np.ndarray:
-    """Vertices (N, 2) of the particle at body state bstate."""
-    B = solid.BODY
-    return geometry.pose(s.polygon.vertices, bstate[B.xc], bstate[B.yc], bstate[B.theta])
 
 
 _CONTACTS = solid.HIST.contacts
@@ -504,64 +347,6 @@ class ImpactRun:
         return self
 
 
-def write_results(run: ImpactRun) -> dict:
-    """results.h5 (+ .xdmf), summary.json and figures of a finished run."""
-    s, out = run.s, run.out
-    t1 = time.perf_counter()
-    hist = run.history()
-    res = analysis.impact_summary(s, run.frames, hist)
-    run.timing["analysis"] = time.perf_counter() - t1
-    t1 = time.perf_counter()
-    w = io.ResultsWriter(out / "results.h5", s.case["name"], s.case)
-    try:
-        for step, t, fields, _ in run.frames:
-            w.add_frame(step, t, fields)
-        w.add_group("body", {**hist, "vertices_body_frame": s.polygon.vertices,
-                             "frame_body_state": io.body_states(run.frames)},
-                    attrs={"mass_per_thickness": s.mass, "inertia_per_thickness": s.inertia,
-                           "thickness": s.thickness,
-                           "columns_frame_body_state": " ".join(solid.BODY_NAMES)})
-        prof = res.pop("_profile")
-        w.add_group("crater", {"x": prof[0], "y": prof[1], "y_floor": prof[2]})
-        w.add_group("contact", {"t_first": s.state.tcon[0], "t_last": s.state.tcon[1],
-                                "penetration": s.state.tcon[2]},
-                    attrs={"about": "per target node: first and last time in contact (-1: never), "
-                                    "deepest penetration as a fraction of the contact range h_ik"})
-        w.close()
-    except BaseException:
-        w.abort()
-        raise
-    summary = {"case": s.case["name"], "erosion_version": __version__, "summary_version": analysis.SUMMARY_VERSION,
-               "model": "sph", "n_particles": int(s.state.n),
-               "n_steps": int(s.state.step), "t_start": s.t_start, "t_end": s.state.time, "wall_time_s": run.wall,
-               "threads": core.threads(), "stop_reason": run.stop_reason,
-               "particle_steps_per_s": s.state.n * s.state.step / run.wall if run.wall > 0 else None,
-               "skipped_flight_s": float(sum(d for _, d in run.skipped_flight)),
-               "skipped_flights": len(run.skipped_flight)}
-    summary.update(res)
-    summary["timing"] = run.timing
-    run.timing["output"] = time.perf_counter() - t1
-    io.write_json(out / "summary.json", summary)
-    if s.case["output"]["gif"] is not None:
-        from ..plots import impact as plots
-
-        t1 = time.perf_counter()
-        plots.impact_figures(out, s, run.frames, hist, prof, summary, gif=s.case["output"]["gif"], anim=run.anim)
-        if s.cfg.damage:
-            from ..plots.chip import chip_figure
-
-            chip_figure(out / "chip.png", s, run.frames, summary)
-        run.timing["figures"] = time.perf_counter() - t1
-        io.write_json(out / "summary.json", summary)  # again, with the figures' time
-    if run.checkpoint_path.exists():
-        run.checkpoint_path.unlink()
-    if isinstance(run.frames, io.FrameStore):
-        run.frames.clear()
-    if run.anim is not None:
-        run.anim.clear()
-    return summary
-
-
 def run_impact(case: dict, out, quiet: bool = False, resume: bool = False, threads: int | None = None) -> dict:
     if threads is not None:
         core.set_threads(threads)
@@ -576,85 +361,6 @@ def run_impact(case: dict, out, quiet: bool = False, resume: bool = False, threa
         raise MachineError(f"{exc}; {r.kept()}") from exc
     except OSError as exc:  # one that no writer named (a folder made or emptied)
         raise MachineError(f"{machine_error(exc, exc.filename or r.out)}; {r.kept()}") from exc
-
-
-# ---------------------------------------------------------------- decks for erosion-sph
-def _nml(v) -> str:
-    if isinstance(v, bool):
-        return ".true." if v else ".false."
-    if isinstance(v, (int, np.integer)):
-        return str(int(v))
-    if isinstance(v, (float, np.floating)):
-        return repr(float(v))
-    return "'" + str(v) + "'"
-
-
-def write_deck(case: dict, deck_dir) -> Path:
-    """A deck that ``erosion-sph DIR/deck.nml`` runs to the same result as this case.
-
-    The run goes to numerics.t_end (or numerics.max_steps): the free-flight
-    stop of the Python driver is not in the program.
-    """
-    if case["numerics"]["skip_flight"]:
-        raise CaseError("--deck: numerics.skip_flight = true is not supported by erosion-sph decks (the program "
-                        "starts at t = 0); set it false (the same run, with the flight stepped)")
-    if case["numerics"]["skip_return_flight"]:
-        raise CaseError("--deck: numerics.skip_return_flight = true is not supported by erosion-sph decks (the "
-                        "program steps every flight); set it false")
-    s = setup(case)
-    d = Path(deck_dir)
-    d.mkdir(parents=True, exist_ok=True)
-    st, b = s.state, s.body
-    lines = [f"{st.n:d}"]
-    for i in range(st.n):
-        vals = (st.x[0, i], st.x[1, i], st.v[0, i], st.v[1, i], st.mass[i], st.rho[i], st.e[i], st.h[i])
-        lines.append(f"{i + 1} {int(st.itype[i])} " + " ".join(repr(float(a)) for a in vals))
-    io.write_text(d / "target.dat", "\n".join(lines) + "\n")
-    if np.any(st.gcor):  # a graded target's pair correction (erosion.model.consistency)
-        io.write_text(d / "gcor.dat", "\n".join(f"{i + 1} {float(st.gcor[0, i])!r} {float(st.gcor[1, i])!r}"
-                                                for i in range(st.n)) + "\n")
-    else:
-        (d / "gcor.dat").unlink(missing_ok=True)  # none: not one left from an earlier deck
-    lines = [f"{b.points.shape[1]:d}"]
-    for k in range(b.points.shape[1]):
-        lines.append(" ".join(repr(float(a)) for a in (*b.points[:, k], *b.normals[:, k])) + f" {int(b.corners[k])}")
-    io.write_text(d / "body.dat", "\n".join(lines) + "\n")
-    nu = case["numerics"]
-    run = {"mode": "solid", "t_end": nu["t_end"], "max_steps": nu["max_steps"], "n_frames": case["output"]["frames"],
-           "chunk": 50}
-    if s.cfg.damage:
-        raise CaseError("--deck: target.damage = 'johnson-cook' is not supported by erosion-sph decks yet "
-                        "(run the case with python -m erosion.run)")
-    cfg = {k: v for k, v in s.cfg.as_dict().items()
-           if k not in ("dim", "damage", "damage_href", "damage_length") and k not in solid.DAMAGE_KEYS}
-    body = {"bmode": int(b.mode), "hb": b.h, "mass_b": b.mass, "inertia": b.inertia, "chi": b.chi, "mu": b.mu,
-            "model": int(b.model),
-            **{k: b.state[getattr(solid.BODY, k)] for k in ("xc", "yc", "vx", "vy", "theta", "omega")}}
-    if b.range != 1.0:
-        body["crange"] = b.range
-    out = [f"! erosion-sph deck for impact case {case['name']} (erosion {__version__}) case-sha256 {_case_digest(case)}",
-           "&run"]
-    out += [f"  {k} = {_nml(v)}" for k, v in run.items()]
-    out.append("  box = " + ", ".join(repr(float(a)) for a in s.box))
-    out += ["/", "&solid"] + [f"  {k} = {_nml(v)}" for k, v in cfg.items()] + ["/", "&body"]
-    out += [f"  {k} = {_nml(v)}" for k, v in body.items()] + ["/"]
-    io.write_text(d / "deck.nml", "\n".join(out) + "\n")
-    io.write_json(d / "case.json", case)
-    return d / "deck.nml"
-
-
-def _case_digest(case: dict) -> str:
-    import hashlib
-
-    return hashlib.sha256(json.dumps(io._jsonable(case), sort_keys=True).encode()).hexdigest()
-
-
-#: erosion-sph's per-node frame columns (the core's FRAME_NAMES) -> (state array, its row or None);
-#: tests/unit/test_records.py checks that every column has an entry and every entry a column
-POST_FIELDS = {"x": ("x", 0), "y": ("x", 1), "vx": ("v", 0), "vy": ("v", 1), "rho": ("rho", None), "p": ("p", None),
-               "e": ("e", None), "tau_xx": ("tau", 0), "tau_yy": ("tau", 1), "tau_xy": ("tau", 2),
-               "tau_zz": ("tau", 3), "eps_p": ("eps_p", None), "eps_rate": ("eps_rate", None),
-               "temp": ("temp", None)}
 
 
 def post(deck_dir, out=None, figures: bool = True) -> dict:
@@ -705,104 +411,3 @@ def post(deck_dir, out=None, figures: bool = True) -> dict:
     run.hist = [read_rows(d / "history.dat", "--post history", len(solid.HIST_NAMES))]
     run.stop_reason = "erosion-sph: numerics.t_end or numerics.max_steps"
     return write_results(run)
-
-
-def case_from_json(path) -> dict:
-    from ..case import resolve
-    from ..io.readers import read_json
-
-    data = read_json(path, "case record")
-    try:
-        return resolve(data)
-    except CaseError as exc:
-        raise CaseError(f"case record {str(path)!r}: {exc}") from None
-
-
-#: summary.json keys that belong to the run itself, not to the measures: remeasure keeps them
-RUN_KEYS = ("case", "erosion_version", "model", "n_particles", "n_steps", "t_start", "t_end", "wall_time_s",
-            "threads", "stop_reason", "particle_steps_per_s", "timing", "skipped_flight_s", "skipped_flights")
-
-
-def remeasure(folder, figures: bool = True) -> dict:
-    """Measure a finished impact run again with this version's definitions (analysis.SUMMARY_VERSION),
-    from its results.h5: its first and last frames, the body history and the contact record,
-    which is all the summary reads. summary.json is rewritten with the run's own keys (RUN_KEYS)
-    kept, summary_version raised and `remeasured` = {erosion_version, from_summary_version};
-    results.h5's /crater profile is rewritten if it differs, and crater_profile.png drawn again
-    where there is one (figures). Nothing is simulated, and the run's answers do not change:
-    only the definitions of the measures do (tests/unit/test_remeasure.py: a remeasured run's
-    summary is the fresh run's). Returns the new summary. Only json and numeric arrays are read
-    from the folder."""
-    import os
-    import shutil
-
-    import h5py
-
-    from ..case import resolve
-
-    d = Path(folder)
-    res_path, sum_path = d / "results.h5", d / "summary.json"
-    for p in (res_path, sum_path):
-        if not p.is_file():
-            raise CaseError(f"remeasure {str(d)!r}: no {p.name}: not a finished impact run")
-    from ..io.readers import read_json
-
-    old = read_json(sum_path, "summary")
-    if old.get("model", "sph") != "sph":
-        raise CaseError(f"remeasure {str(d)!r}: a {old.get('model')!r} run; only SPH impact runs are remeasured "
-                        "(a rigid-plastic run takes seconds: run it again)")
-    with h5py.File(res_path, "r") as f:
-        if "case_json" not in f.attrs or "frames" not in f or "body" not in f or "contact" not in f:
-            raise CaseError(f"remeasure {str(res_path)!r}: not the results of an impact run (needs the case, "
-                            "/frames, /body and /contact)")
-        c = json.loads(f.attrs["case_json"])
-        names = sorted(f["frames"])
-        bstates = np.asarray(f["body/frame_body_state"][...], dtype=float)
-        frames = []
-        for k in (0, len(names) - 1):
-            g = f["frames"][names[k]]
-            fields = {}
-            for name, ds in g.items():
-                a = ds[...]
-                if name in ("x", "v") and a.ndim == 2:
-                    a = np.ascontiguousarray(a[:, :2].T)
-                fields[name] = a
-            frames.append(io.FrameRecord(int(g.attrs["step"]), float(g.attrs["time"]), fields, bstates[k]))
-        hist = {name: np.asarray(f["body"][name][...]) for name in solid.HIST_NAMES}
-        tcon = np.stack([np.asarray(f["contact"][k][...], dtype=float) for k in ("t_first", "t_last", "penetration")])
-        crater_old = {k: np.asarray(f["crater"][k][...]) for k in f["crater"]} if "crater" in f else {}
-    c["output"]["gif"] = bool(c["output"].get("gif"))  # a sweep's run stores None (no figures)
-    s = setup(resolve(c))
-    if frames[-1].fields["x"].shape[1] != s.state.n or tcon.shape[1] != s.state.n:
-        raise CaseError(f"remeasure {str(res_path)!r}: its frames have {frames[-1].fields['x'].shape[1]} nodes, "
-                        f"its case sets up {s.state.n}: the file is not of this case or this version")
-    s.state.tcon[...] = tcon
-    s.body.state[...] = frames[-1].body
-    res = analysis.impact_summary(s, frames, hist)
-    prof = res.pop("_profile")
-    summary = {k: old[k] for k in RUN_KEYS if k in old}
-    summary["summary_version"] = analysis.SUMMARY_VERSION
-    summary["remeasured"] = {"erosion_version": __version__, "from_summary_version": old.get("summary_version", 1)}
-    summary.update(res)
-    crater = {"x": prof[0], "y": prof[1], "y_floor": prof[2]}
-    if set(crater_old) != set(crater) or any(not np.array_equal(crater_old[k], v, equal_nan=True)
-                                             for k, v in crater.items()):
-        tmp = res_path.with_name(res_path.name + ".remeasure.tmp")
-        shutil.copyfile(res_path, tmp)
-        try:
-            with h5py.File(tmp, "r+") as f:
-                if "crater" in f:
-                    del f["crater"]
-                g = f.create_group("crater")
-                for k, v in crater.items():
-                    g.create_dataset(k, data=np.asarray(v))
-            os.replace(tmp, res_path)
-        finally:
-            if tmp.exists():
-                tmp.unlink()
-    io.write_json(sum_path, summary)
-    if figures and (d / "crater_profile.png").is_file():
-        from ..plots.impact import crater_figure
-
-        crater_figure(d / "crater_profile.png", prof[0], prof[1], s.d, frames[-1].fields["x"], summary, yf=prof[2])
-    return summary
