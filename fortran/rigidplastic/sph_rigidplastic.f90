@@ -1,6 +1,6 @@
 !> The rigid-plastic model of one impact, compiled (docs/rigid-plastic.md).
 !>
-!> The same algorithm as the reference engine in python/erosion/rigidplastic/model.py
+!> The same algorithm as the reference engine in python/erosion/rigidplastic/integrate.py (with contact.py, surface.py)
 !> (Hutchings 1977; Papini & Spelt 2000): a rigid polygon (per unit thickness,
 !> state x, y, vx, vy, theta, omega) on a rigid-perfectly plastic target of
 !> flow pressure P. The target is held by columns x_j = x0 + j dx (j = 0..n-1):

@@ -94,7 +94,8 @@ def _print_impact(s, out):
           f"energy loss {s['energy_loss']:.3f}")
     print(f"  crater: depth {s['crater_depth'] * 1e3:.3f} mm, length {s['crater_length'] * 1e3:.2f} mm, "
           f"area {s['crater_area'] * 1e6:.3f} mm^2, craters {s['craters']}, contact episodes "
-          f"{s['contact_episodes']}, removed mass {s['removed_mass'] * 1e6:.2f} mg, mechanism {s['mechanism']}")
+          f"{s['contact_episodes']}, removed mass {s['removed_mass'] * 1e6:.2f} mg (numerical separation "
+          f"{s.get('numerical_separation_mass', 0.0) * 1e6:.2f} mg), mechanism {s['mechanism']}")
     print(f"results in {out}")
 
 

@@ -262,8 +262,36 @@ def test_removed_material_is_what_failed_nodes_no_longer_hold():
     v[1, cut] = 5.0
     body2 = removal.target_body(x, v, itype, dmg, d, 1.0)
     np.testing.assert_array_equal(~body2, top | cut)
-    ch = removal.chips(x, x, ~body, np.ones(n), np.full((3, n), -1.0), d, [], 1.0)
+    ch = removal.chips(x, x, ~body, np.ones(n), np.full((3, n), -1.0), d, [], 1.0, dmg >= 1)
     assert len(ch) == 1 and ch[0]["nodes"] == int((~body).sum()) and ch[0]["impact"] == 0
+    # every link it broke ends on a failed node: cut off by failure
+    assert ch[0]["by"] == "failure" and ch[0]["broken_links"] > 0 and ch[0]["intact_broken_links"] == 0
+
+
+def test_a_chip_that_parted_without_failed_material_is_a_numerical_separation():
+    from erosion.analysis import removal
+
+    d = 0.1e-3
+    x0 = solid.lattice(0.0, 2e-3, -1e-3, 0.0, d)
+    n = x0.shape[1]
+    itype = np.where(x0[1] < -0.7e-3, 0, 1)
+    top = (x0[0] < 1e-3) & (x0[1] > -0.2e-3)  # the top two rows over x < 1 mm
+    x = x0.copy()
+    x[1, top] += 3 * d  # lifted off as a whole: intact nodes moved apart
+    no = np.zeros(n, dtype=bool)
+    body = removal.target_body(x, np.zeros((2, n)), itype, np.zeros(n), d, 1.0)
+    np.testing.assert_array_equal(~body, top)
+    tcon = np.full((3, n), -1.0)
+    ch = removal.chips(x0, x, ~body, np.ones(n), tcon, d, [], 1.0, no)
+    assert len(ch) == 1 and ch[0]["by"] == "separation"
+    assert ch[0]["intact_broken_links"] == ch[0]["broken_links"] > 0
+    # it parted along its bottom (y = -0.2 mm) and its right side (x = 1 mm)
+    assert 0.0 < ch[0]["parted_x"] < 1e-3 and -0.2e-3 <= ch[0]["parted_y"] < 0.0
+    # failed nodes along the bottom only: the right side still tore through intact nodes
+    below = (x0[0] < 1e-3) & np.isclose(x0[1], -0.25e-3)
+    ch = removal.chips(x0, x, ~body, np.ones(n), tcon, d, [], 1.0, below)
+    assert ch[0]["by"] == "separation" and 0 < ch[0]["intact_broken_links"] < ch[0]["broken_links"]
+    assert ch[0]["parted_x"] == pytest.approx(1e-3)  # the intact links that broke are those at x = 1 mm
 
 
 def test_impact_with_damage_writes_the_damage_and_keeps_the_energy_balance(tmp_path):
@@ -285,6 +313,9 @@ def test_impact_with_damage_writes_the_damage_and_keeps_the_energy_balance(tmp_p
     assert summary["failed_nodes"] > 0
     assert summary["failed_nodes"] == int((s.state.damage >= 1).sum())
     assert 0 <= summary["chip_mass"] <= summary["removed_mass"]
+    # every node off the body is in a chip, cut off by failure or parted by numerical separation
+    off = summary["removed_nodes"] + summary["numerical_separation_nodes"]
+    assert off == sum(c["nodes"] for c in summary["chips"]) or len(summary["chips"]) == 10
     # what the particle lost is in the target: the body and the removed material
     lost = (summary["particle_energy_initial_per_thickness"] - summary["particle_energy_final_per_thickness"])
     # measured 1.0 % (docs/verification.md, Measured errors): 3x that

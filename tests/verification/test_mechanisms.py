@@ -18,7 +18,7 @@ BUILT = {
     "cutting-I": {"particle.shape": "square", "impact.orientation_deg": 30.0, "impact.angle_deg": 30.0,
                   "impact.speed": 100.0},
     # the rhombus at rake +25 deg, 30 deg and 150 m/s: backward rotation, a chip machined off
-    # (measured: 12.9 mg)
+    # (measured: 12.9 mg, parted by numerical separation: the case has no failure model)
     "cutting-II": {"impact.orientation_deg": 55.0, "impact.angle_deg": 30.0, "impact.speed": 150.0},
     # a steep impact of the rhombus: backward rotation levers the particle back against its travel
     "prying-off": {"impact.orientation_deg": 40.0, "impact.angle_deg": 75.0},
@@ -35,14 +35,16 @@ def test_built_case_shows_its_mechanism(tmp_path, mechanism):
     r = impact.ImpactRun(s, tmp_path, quiet=True).run()
     res = analysis.impact_summary(s, r.frames, r.history())
     backward = res["rebound_omega"] > 0
+    # no failure model: nothing is removed, a chip leaves only by the separation of intact nodes
+    assert res["removed_mass"] == 0 and res["chip_mass"] == 0
     if mechanism == "ploughing":
-        assert res["removed_mass"] == 0 and res["crater_depth"] > 0 and res["lip_front"] > 0
+        assert res["separated_chip_mass"] == 0 and res["crater_depth"] > 0 and res["lip_front"] > 0
     elif mechanism == "cutting-I":
         assert not backward
         assert res["lip_front"] > res["crater_depth"] / 3
     elif mechanism == "cutting-II":
         assert s.descriptors.rake_deg > 0
-        assert backward and res["removed_mass"] > 0
+        assert backward and res["separated_chip_mass"] > 0
     else:
         assert backward and res["rebound_angle_deg"] > 90
     assert res["mechanism"] == mechanism

@@ -11,7 +11,9 @@ from .components import connected_components, main_body  # noqa: F401  (erosion.
 #: a changed definition is never mixed with the old one (raise it when a definition changes).
 #: 2: crater_depth is the exposed floor's (floor_profile), crater_depth_stylus the profile's.
 #: 3: both depths are the deepest level that two adjacent bins reach (crater_measures).
-SUMMARY_VERSION = 3
+#: 4: removed_mass and chip_mass count only chips cut off through failed material; the chips that
+#:    parted without failure are numerical_separation_mass (erosion.analysis.removal).
+SUMMARY_VERSION = 4
 
 
 def _cell_tops(x: np.ndarray, spacing, d: float):
@@ -342,7 +344,6 @@ def impact_summary(s, frames, hist) -> dict:
     xc, ys, yf, m, zone = target_crater(x, body, frames[0].fields["x"], s.d, length, spacing=s.spacing,
                                         smooth=s.h)
     bt = s.thickness
-    removed = float(np.sum(f["mass"][~body]) * bt)
     from ..model.solid import BODY as B
 
     b0 = frames[0].body
@@ -370,7 +371,6 @@ def impact_summary(s, frames, hist) -> dict:
         "crater_length": m["crater_length"], "crater_area": m["crater_area"],
         "crater_volume": m["crater_area"] * bt, "craters": m["craters"],
         "lip_front": m["lip_front"], "lip_back": m["lip_back"], "lip_height": m["lip_height"],
-        "removed_mass": removed, "removed_nodes": int(np.sum(~body)),
         "contact_episodes": len(hits) if hits else min(len(feet), 1),
         "impacts": hits,
         "footprints": [{"x_from": float(a), "x_to": float(b), "t_from": float(c), "t_to": float(e)}
@@ -397,14 +397,15 @@ def classify(r: dict) -> str:
 
     * prying-off: backward rotation and rebound angle above 90 deg (the particle levers back);
     * cutting-II (machining): backward rotation and a chip formed by the particle
-      (chip_mass > 0: removed material that the particle touched, erosion.analysis.removal);
+      (chip_mass + separated_chip_mass > 0: material that the particle touched and that left
+      the target, cut off by failure or parted by numerical separation; erosion.analysis.removal);
     * cutting-I: forward rotation and a front lip at least a third of the crater depth,
       or a chip formed in front of the impact that cut it;
     * ploughing: otherwise (material displaced to the lips, no chip).
     Summaries without chip_mass (older runs) use removed_mass.
     """
     backward = r["rebound_omega"] > 0
-    chip = r.get("chip_mass", r["removed_mass"]) > 0
+    chip = r.get("chip_mass", r["removed_mass"]) + r.get("separated_chip_mass", 0.0) > 0
     if backward and r["rebound_angle_deg"] > 90:
         return "prying-off"
     if backward and chip:

@@ -13,6 +13,15 @@
   the impact during which its first node was touched, and lies in front of
   or behind that impact's touched nodes (initial positions, along the
   direction of travel).
+* How a chip parted (:func:`partings`): its *broken links* are the links of
+  the initial lattice (1.5 d) from its nodes to nodes outside it. A chip is
+  *cut off by failure* when every broken link has a failed node at one end:
+  it parted through failed material. Any other chip parted where intact
+  nodes simply moved apart, which the material law did not allow but the
+  SPH scheme did: a *numerical separation*. Only chips cut off by failure
+  count as removed material (removed_mass, chip_mass); the others are
+  reported apart (numerical_separation_mass, separated_chip_mass, with where
+  they parted).
 
 Without failed nodes the body is the connected group of the fixed layers, as
 in analysis.main_body, and the removed mass is what it was before damage.
@@ -63,16 +72,46 @@ def target_body(x: np.ndarray, v: np.ndarray, itype: np.ndarray, damage, d: floa
     return _group_of_fixed(lab, itype)
 
 
+def partings(x0: np.ndarray, lab: np.ndarray, failed: np.ndarray, d) -> dict:
+    """How each chip parted: {label: (broken, intact_broken, x, y)} for every chip label of lab
+    (>= 0; -1 outside the chips). broken: the links of the initial lattice (x0, 1.5 d) from the
+    chip to nodes outside it; intact_broken: those with no failed node at either end; x, y: the
+    mean initial midpoint of the intact ones (where the chip parted without failure; nan if none)."""
+    n = lab.size
+    radius = np.broadcast_to(LINK * np.asarray(d, dtype=float), (n,))
+    from .. import core
+
+    pairs = np.asarray(core.neighbour_pairs(np.asfortranarray(x0), np.ascontiguousarray(radius), 1.0, "cells"))
+    pairs = pairs.reshape(-1, 2).astype(np.int64)
+    i, j = pairs[:, 0], pairs[:, 1]
+    cut = (lab[i] != lab[j]) & ((lab[i] >= 0) | (lab[j] >= 0))
+    i, j = i[cut], j[cut]
+    intact = ~(failed[i] | failed[j])
+    mid = 0.5 * (x0[:, i] + x0[:, j])
+    out = {}
+    for g in np.unique(lab[lab >= 0]):
+        mine = (lab[i] == g) | (lab[j] == g)
+        ok = mine & intact
+        xm = mid[:, ok].mean(axis=1) if np.any(ok) else (np.nan, np.nan)
+        out[int(g)] = (int(mine.sum()), int(ok.sum()), float(xm[0]), float(xm[1]))
+    return out
+
+
 def chips(x0: np.ndarray, x: np.ndarray, removed: np.ndarray, mass: np.ndarray, tcon: np.ndarray, d: float,
-          impacts: list, direction: float) -> list:
+          impacts: list, direction: float, failed: np.ndarray | None = None) -> list:
     """The chips (connected groups of removed nodes), largest first.
 
     Each: mass (per unit thickness), nodes, x0/y0 (initial centroid), touched
     (nodes the particle touched), impact (1-based, the impact during which its
     first node was touched; 0: never touched), side ("front"/"back" of that
-    impact's touched nodes along the direction of travel; "" if untouched).
+    impact's touched nodes along the direction of travel; "" if untouched);
+    how it parted (:func:`partings`): by ("failure": every broken link has a failed end;
+    "separation": some do not), broken_links, intact_broken_links, and parted_x/parted_y
+    (the mean initial midpoint of its intact broken links; None if none).
     """
     lab = _labels(x, removed, d)
+    failed = np.zeros(removed.size, dtype=bool) if failed is None else np.asarray(failed, dtype=bool)
+    how = partings(x0, lab, failed, d)
     out = []
     for g in np.unique(lab[lab >= 0]):
         m = lab == g
@@ -92,8 +131,12 @@ def chips(x0: np.ndarray, x: np.ndarray, removed: np.ndarray, mass: np.ndarray, 
             touched = (tcon[0] >= a - 1e-12) & (tcon[0] <= b + 1e-12)
             xt = x0[0][touched].mean() if np.any(touched) else c0[0]
             side = "front" if direction * (c0[0] - xt) > 0 else "back"
+        broken, loose, px, py = how[int(g)]
         out.append({"mass": float(w.sum()), "nodes": int(m.sum()), "x0": float(c0[0]), "y0": float(c0[1]),
-                    "touched": int(hit.sum()), "impact": impact, "side": side})
+                    "touched": int(hit.sum()), "impact": impact, "side": side,
+                    "by": "separation" if loose else "failure", "broken_links": broken,
+                    "intact_broken_links": loose, "parted_x": px if loose else None,
+                    "parted_y": py if loose else None})
     out.sort(key=lambda c: -c["mass"])
     return out
 
@@ -106,8 +149,11 @@ def removal_summary(s, frames, hist, body: np.ndarray, impacts: list, direction:
     failed = np.zeros(body.size, dtype=bool) if dmg is None else np.asarray(dmg) >= 1.0
     removed = ~body
     x0 = frames[0].fields["x"]
-    ch = chips(x0, f["x"], removed, f["mass"], s.state.tcon, s.node_spacing, impacts, direction)
-    formed = [c for c in ch if c["impact"] > 0]
+    ch = chips(x0, f["x"], removed, f["mass"], s.state.tcon, s.node_spacing, impacts, direction, failed)
+    cut = [c for c in ch if c["by"] == "failure"]
+    loose = [c for c in ch if c["by"] == "separation"]
+    formed = [c for c in cut if c["impact"] > 0]
+    touched = [c for c in ch if c["impact"] > 0]  # by failure or by separation: the mechanism's evidence
     m = f["mass"]
     ke = 0.5 * m * np.sum(np.asarray(f["v"]) ** 2, axis=0)
     ie = m * np.asarray(f["e"])
@@ -115,11 +161,16 @@ def removal_summary(s, frames, hist, body: np.ndarray, impacts: list, direction:
     ke0 = 0.5 * m * np.sum(np.asarray(e0["v"]) ** 2, axis=0)
     ie0 = m * np.asarray(e0["e"])
     out = {
+        "removed_mass": float(sum(c["mass"] for c in cut) * bt),
+        "removed_nodes": int(sum(c["nodes"] for c in cut)),
+        "numerical_separation_mass": float(sum(c["mass"] for c in loose) * bt),
+        "numerical_separation_nodes": int(sum(c["nodes"] for c in loose)),
+        "separated_chip_mass": float(sum(c["mass"] for c in loose if c["impact"] > 0) * bt),
         "failed_nodes": int(failed.sum()),
         "removed_failed_nodes": int((failed & removed).sum()),
         "chip_mass": float(sum(c["mass"] for c in formed) * bt),
-        "chip_impact": int(formed[0]["impact"]) if formed else 0,
-        "chip_side": formed[0]["side"] if formed else "",
+        "chip_impact": int(touched[0]["impact"]) if touched else 0,
+        "chip_side": touched[0]["side"] if touched else "",
         "chips": [{**c, "mass": c["mass"] * bt} for c in ch[:10]],
         "removed_kinetic_energy": float(ke[removed].sum() * bt),
         "removed_energy_gain": float((ke + ie - ke0 - ie0)[removed].sum() * bt),

@@ -36,8 +36,11 @@ COLUMNS = [
     ("crater_area", "m^2", "crater area per unit thickness"),
     ("lip_front", "m", "lip height ahead of the crater"),
     ("lip_back", "m", "lip height behind the crater"),
-    ("removed_mass", "kg", "mass no longer connected to the target (chips)"),
+    ("removed_mass", "kg", "mass of the chips cut off from the target through failed material"),
     ("chip_mass", "kg", "removed mass that the particle touched (a chip it formed)"),
+    ("numerical_separation_mass", "kg", "mass of the chips that parted from the target without failed "
+     "material between (not removed: the scheme separated intact nodes)"),
+    ("separated_chip_mass", "kg", "numerical_separation_mass that the particle touched"),
     ("erosion_ratio", "", "displaced target mass per unit mass of erodent: rho_t crater_area / particle mass "
      "per unit thickness"),
     ("erosion_ratio_removed", "", "removed target mass per unit mass of erodent (runs with a failure model)"),

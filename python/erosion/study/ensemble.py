@@ -29,7 +29,8 @@ from . import stats
 
 #: the numeric results summarised over an ensemble (summary keys)
 QUANTITIES = ("erosion_ratio", "erosion_ratio_removed", "crater_area", "crater_depth", "crater_length",
-              "rebound_speed", "rebound_angle_deg", "rebound_omega", "energy_loss", "removed_mass")
+              "rebound_speed", "rebound_angle_deg", "rebound_omega", "energy_loss", "removed_mass",
+              "numerical_separation_mass")
 #: the mechanisms whose probabilities are given (docs/mechanisms.md)
 MECHANISMS = ("cutting-I", "cutting-II", "ploughing", "prying-off")
 
@@ -106,8 +107,9 @@ def erosion_ratios(summary: dict, case: dict) -> dict:
 def summarise(rows: list, quantities=QUANTITIES) -> dict:
     """The statistics of a group of runs (rows of a study table, the failed ones left out):
     for each quantity QTY, QTY_mean, QTY_sd, QTY_ci_low, QTY_ci_high (Student's t, 95 %);
-    for each mechanism and for the backward sense of rotation (rebound_omega > 0) and a chip
-    shed (chip_mass, else removed_mass, > 0), p_NAME with its Wilson interval p_NAME_ci_low,
+    for each mechanism and for the backward sense of rotation (rebound_omega > 0), a chip cut off
+    by failure (chip_mass, else removed_mass, > 0) and a numerical separation
+    (numerical_separation_mass > 0), p_NAME with its Wilson interval p_NAME_ci_low,
     p_NAME_ci_high; n (runs done) and n_failed."""
     done = [r for r in rows if r.get("status", "done") == "done"]
     out = {"n": len(done), "n_failed": len(rows) - len(done)}
@@ -118,6 +120,7 @@ def summarise(rows: list, quantities=QUANTITIES) -> dict:
     flags = {f"p_{m}": [r.get("mechanism") == m for r in done] for m in MECHANISMS}
     flags["p_backward"] = [_num(r.get("rebound_omega")) > 0 for r in done]
     flags["p_chip"] = [_num(r.get("chip_mass", r.get("removed_mass"))) > 0 for r in done]
+    flags["p_separation"] = [_num(r.get("numerical_separation_mass", 0.0)) > 0 for r in done]
     for name, f in flags.items():
         w = stats.wilson(sum(f), len(f))
         out.update({name: w["p"], f"{name}_ci_low": w["ci_low"], f"{name}_ci_high": w["ci_high"]})

@@ -24,6 +24,7 @@ QUANTITIES = [
     ("rebound_omega", "rad/s", 1.0),
     ("energy_loss", "", 1.0),
     ("removed_mass", "mg", 1e6),
+    ("numerical_separation_mass", "mg", 1e6),
     ("penetration", "um", 1e6),
 ]
 #: default tolerances on the relative change between the two finest levels
