@@ -13,7 +13,7 @@ def _errors(book):
     case = bookcases.shock_tube(book=book)
     fluid.advance(case.config, case.state, case.dt, 40)
     s = case.state
-    assert s.time == pytest.approx(0.2, rel=1e-6)
+    assert s.time == pytest.approx(0.2, rel=1e-12)  # 40 steps of 0.005: measured exact; round-off floor
     return shock_tube_errors(s.x[0], s.rho, s.v[0], s.p, s.time), case
 
 
@@ -29,17 +29,20 @@ def test_corrected_shocktube_no_worse_than_the_book():
 
 def test_corrected_shocktube_is_close_to_exact_and_conserves():
     e, case = _errors(book=False)
-    # Within 10% of the book's errors and a real shock tube (not a frozen one).
+    # Within 10% of the book's errors and a real shock tube (not a frozen one): measured 0.0164, 0.0232,
+    # 0.0192 (docs/verification.md, the corrected shock tube's row), 2 to 5 % above the book's
     for k in BOOK:
         assert e[k] < 1.1 * BOOK[k], (k, e[k])
     s = case.state
     assert s.x[0].max() > 0.6  # the right state has moved
-    # Total energy sum m (u + v^2/2) is conserved by the SPH equations (up to the time staggering).
+    # Total energy sum m (u + v^2/2) is conserved by the SPH equations (up to the time staggering):
+    # measured 2.56e-4 (docs/verification.md, Measured errors): 3x that
     e0 = np.sum(s.mass * np.where(np.arange(s.n) < 320, 2.5, 1.795))
     e1 = np.sum(s.mass * (s.u + 0.5 * s.v[0] ** 2))
-    assert e1 == pytest.approx(e0, rel=2e-3)
-    # Momentum: the free ends are symmetric in pressure force only at t=0; check it is small.
-    assert abs(np.sum(s.mass * s.v[0])) < 0.05 * np.sum(s.mass * np.abs(s.v[0]))
+    assert e1 == pytest.approx(e0, rel=8e-4)
+    # Momentum: the pair forces are antisymmetric and nothing else pushes, so the total stays at its
+    # initial 0 to round-off (measured 1.4e-16 of sum m |v|); the bound a round-off floor
+    assert abs(np.sum(s.mass * s.v[0])) < 1e-12 * np.sum(s.mass * np.abs(s.v[0]))
 
 
 def test_corrected_sound_speed_is_the_ideal_gas_one():
@@ -47,7 +50,7 @@ def test_corrected_sound_speed_is_the_ideal_gas_one():
     fluid.advance(case.config, case.state, case.dt, 1)
     s = case.state
     u0 = np.where(np.arange(s.n) < 320, 2.5, 1.795)  # step 1 evaluates the rates at t = 0
-    np.testing.assert_allclose(s.c, np.sqrt(1.4 * 0.4 * u0), rtol=1e-12)
+    np.testing.assert_allclose(s.c, np.sqrt(1.4 * 0.4 * u0), rtol=1e-12)  # measured 2.2e-16: round-off floor
 
 
 @pytest.mark.parametrize("nsym", [0, 1, 2])
@@ -70,14 +73,16 @@ def test_symmetry_terms_of_a_homologous_expansion(nsym):
     cfg = FluidConfig(dim=1, nnps=2, nsym=nsym, summation_density=False, visc_artificial=False)
     dt, steps = 1.0e-3, 200
     fluid.advance(cfg, st, dt, steps)
-    np.testing.assert_allclose(st.x[0], r0 * (1 + a * st.time), rtol=1e-12)  # no forces on a cold gas
+    # no forces on a cold gas: measured 1.9e-14, the bound a round-off floor
+    np.testing.assert_allclose(st.x[0], r0 * (1 + a * st.time), rtol=1e-12)
     s = np.log(1 + a * (st.time - 0.5 * dt))  # the continuity density lives at half steps
     if nsym == 1:
         expected = (1 - s) * np.exp(-s)
     else:
         expected = (np.exp(-s) - nsym * np.exp(-nsym * s)) / (1 - nsym)
     interior = slice(n // 4, 3 * n // 4)
-    np.testing.assert_allclose(st.rho[interior], expected, rtol=1e-3)
+    # measured 2.6e-4, 2.9e-4, 3.1e-4 at nsym 0, 1, 2 (docs/verification.md, Measured errors): about 3x that
+    np.testing.assert_allclose(st.rho[interior], expected, rtol=8e-4)
     # and the true continuity solution (1 + a t)^-(1 + nsym) differs for nsym > 0: the check can fail
     if nsym:
         assert abs(st.rho[n // 2] - np.exp(-(1 + nsym) * s)) > 3e-3
