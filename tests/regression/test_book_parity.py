@@ -3,6 +3,7 @@
 Every field of every particle must agree with the reference to 1e-5 of that
 field's range; fields that are constant, or vary by less than the reference
 can print (8 significant digits), are held to half the last printed digit.
+The test holds each field closer, to about 3x its measured deviation (RANGE_BOUND).
 """
 
 import numpy as np
@@ -13,6 +14,11 @@ from erosion.io import files as io
 
 pytestmark = pytest.mark.reference
 
+#: a field's largest deviation over its range, where it is not within the print resolution: measured
+#: 9.5e-8 in the shock tube (p; the book code's single precision) and 2.2e-8 in the shear cavity (v, 500
+#: steps; docs/verification.md, the book code's rows): about 3x that
+RANGE_BOUND = {"shocktube-book": 3e-7, "shearcavity-book": 6.5e-8}
+
 
 @pytest.mark.parametrize("name,steps,sub", parity.REFERENCE_RUNS)
 def test_book_case_matches_reference(liuliu, name, steps, sub):
@@ -22,6 +28,14 @@ def test_book_case_matches_reference(liuliu, name, steps, sub):
     print(f"\n{name} {steps} steps: max deviation (absolute, /range) {report}")
     bad = [f for f, r in res.items() if not r["ok"]]
     assert not bad, f"fields off the reference: {bad}: {report}"
+    # each field within RANGE_BOUND of its range, or else (constant, or at the file's 8 digits: the shear
+    # cavity's rho, p, u; measured up to 1.0 of it) within half the last printed digit
+    def near(r):
+        rel = r["max_dev_over_range"]
+        return (rel is not None and rel < RANGE_BOUND[name]) or r["max_dev_over_print_resolution"] <= 1 + 1e-6
+
+    far = [f for f, r in res.items() if not near(r)]
+    assert not far, f"fields beyond {RANGE_BOUND[name]:.1e} of their range: {far}: {report}"
 
 
 @pytest.mark.parametrize("name,sub", [("shocktube-book", "shocktube"), ("shearcavity-book", "shearcavity")])
@@ -41,6 +55,7 @@ def test_virtual_particle_files_are_the_books(tmp_path, liuliu):
     ref = io.read_book_files(liuliu / "shearcavity", "_vp")
     ours = io.read_book_files(tmp_path, "_vp")
     for k in ("x", "v", "mass", "rho", "p", "u", "h", "itype"):
+        # measured: the same printed digits (0); the bound one last digit of the files' 8, their resolution
         np.testing.assert_allclose(ours[k], ref[k], rtol=1e-7, atol=1e-12, err_msg=k)
 
 
@@ -50,6 +65,7 @@ def test_shocktube_book_errors_match_the_books(liuliu):
 
     case = parity.run_reference("shocktube-book", 40)
     e = shock_tube_errors(case.state.x[0], case.state.rho, case.state.v[0], case.state.p, case.state.time)
+    # measured 0.0160, 0.0223, 0.0188 (docs/verification.md); the book prints two digits: half the last one
     assert e["rho"] == pytest.approx(0.016, abs=5e-4)
     assert e["v"] == pytest.approx(0.022, abs=5e-4)
     assert e["p"] == pytest.approx(0.019, abs=5e-4)
