@@ -26,8 +26,10 @@ def test_rings_with_artificial_stress_rebound_whole(tmp_path):
     s = verification.rings(tmp_path, dx=2.0e-3, art_stress=True, quiet=True)
     print({k: s[k] for k in ("momentum_change_max", "energy_change_max", "rebound_speed_left", "gap_final",
                              "fragments")})
+    # momentum and energy to round-off: measured 2.9e-17 of the scale and 4.4e-16 (docs/verification.md,
+    # the rings' row); the bounds a round-off floor
     assert s["momentum_change_max"] < 1e-12 * s["momentum_scale"]
-    assert s["energy_change_max"] < 0.03
+    assert s["energy_change_max"] < 1e-12
     assert s["separated"] and s["rebound_speed_left"] > 0.2 * s["approach_speed_each"]
     assert s["fragments"] == 2
     assert s["particles_exchanged"] <= 0.01 * s["n_particles"]
@@ -37,7 +39,7 @@ def test_rings_without_artificial_stress_break_up(tmp_path):
     """The tensile instability: without the artificial stress the rings fracture."""
     s = verification.rings(tmp_path, dx=2.0e-3, art_stress=False, quiet=True, figures=False)
     print({k: s[k] for k in ("energy_change_max", "rebound_speed_left", "gap_final", "fragments")})
-    assert s["momentum_change_max"] < 1e-12 * s["momentum_scale"]
+    assert s["momentum_change_max"] < 1e-12 * s["momentum_scale"]  # measured 1.3e-16: a round-off floor
     assert s["fragments"] > 2
 
 
@@ -45,6 +47,7 @@ def test_flat_punch_plastic_zone_pile_up_and_pressure(tmp_path):
     s = verification.punch(tmp_path, d=0.1e-3, quiet=True)
     print({k: s[k] for k in ("mean_contact_pressure", "prandtl_pressure", "pressure_ratio", "pile_up_height",
                              "plastic_nodes")})
+    # measured 1.136 (docs/verification.md, the punch's row: 1.14): 14 % above Prandtl's, the bounds 2.2x that
     assert 0.8 < s["pressure_ratio"] < 1.3
     assert s["pile_up_height"] > 0.0
     assert s["plastic_nodes"] > 50
@@ -57,8 +60,9 @@ def test_fixed_layers_do_not_move_and_free_surface_stays_at_rest():
     st = verification.target_block(cfg, 2e-3, 1e-3, 0.1e-3)
     x0 = st.x.copy()
     solid.advance(cfg, st, 200)
-    # An unloaded block stays put: no spurious motion from the free surface or the layers.
-    assert np.abs(st.x - x0).max() < 1e-3 * 0.1e-3
+    # An unloaded block stays put: no spurious motion from the free surface or the layers (measured:
+    # none, 0; the bound a round-off floor)
+    assert np.abs(st.x - x0).max() < 1e-12 * 0.1e-3
     assert np.all(st.v[:, st.itype == 0] == 0.0)
 
 
@@ -110,8 +114,10 @@ def test_time_step_obeys_the_cfl_and_acceleration_limits():
     c_l = cfg.longitudinal_speed
     h = st.h.min()
     dt = hist[:, solid.HIST.dt]
-    assert np.all(dt <= 0.3 * h / c_l * 1.0001)
-    assert np.all(dt > 0.2 * h / c_l)
+    # measured: the step 0.3 h / c_L less 7.9e-4 to 1.24e-3 of it (the moving nodes' signal speed), never
+    # above it; the upper bound a round-off floor, the lower 3x the largest shortfall
+    assert np.all(dt <= 0.3 * h / c_l * (1 + 1e-12))
+    assert np.all(dt > 0.3 * (1 - 3.7e-3) * h / c_l)
 
 
 def test_verlet_skin_does_not_change_the_impact(tmp_path):
