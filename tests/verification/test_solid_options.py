@@ -31,12 +31,13 @@ def rates(**kw):
 def test_the_corrected_gradient_is_exact_for_a_linear_field_up_to_the_free_edges():
     cfg, st = rates(grad_corr=True)
     exact = -cfg.rho0 * np.trace(G)  # the rates of the step, at the initial density
-    np.testing.assert_allclose(st.drho, exact, rtol=1e-9)
+    # measured 6.7e-16 (drho), 1.1e-15 and 2.7e-15 (dtau): round-off, the bounds a round-off floor
+    np.testing.assert_allclose(st.drho, exact, rtol=1e-12)
     # the deviatoric rate 2G (eps - tr/3) of the exact field at every node (tau = 0: no rotation terms)
     eps = 0.5 * (G + G.T)
     tr = np.trace(G) / 3.0
-    np.testing.assert_allclose(st.dtau[0], 2 * cfg.shear_modulus * (eps[0, 0] - tr), rtol=1e-9)
-    np.testing.assert_allclose(st.dtau[2], 2 * cfg.shear_modulus * eps[0, 1], rtol=1e-9)
+    np.testing.assert_allclose(st.dtau[0], 2 * cfg.shear_modulus * (eps[0, 0] - tr), rtol=1e-12)
+    np.testing.assert_allclose(st.dtau[2], 2 * cfg.shear_modulus * eps[0, 1], rtol=1e-12)
     # without it the nodes of a free edge see a cut kernel: their divergence is off
     _, st0 = rates()
     assert np.abs(st0.drho / exact - 1).max() > 0.1
@@ -66,7 +67,7 @@ def test_the_density_diffusion_leaves_a_uniform_density_and_spreads_a_bump():
     assert diff[np.argmax(rho0)] < 0 and diff[np.argmin(rho0)] > 0  # from the peak towards the low density
     # sum_i V_i (diffusion)_i = 0 with the volumes of the step: pairwise antisymmetric
     vol = a.mass / rho0
-    assert abs(np.sum(vol * diff)) < 1e-12 * np.sum(vol * np.abs(diff))
+    assert abs(np.sum(vol * diff)) < 1e-12 * np.sum(vol * np.abs(diff))  # measured 7.3e-17: a round-off floor
 
 
 def test_driven_nodes_keep_their_velocity_and_move_with_it():
@@ -79,7 +80,7 @@ def test_driven_nodes_keep_their_velocity_and_move_with_it():
     x0 = st.x.copy()
     solid.advance(cfg, st, 50)
     assert np.all(st.v[1, top] == 5.0) and np.all(st.v[0, top] == 0.0)
-    np.testing.assert_allclose(st.x[1, top] - x0[1, top], 5.0 * st.time, rtol=1e-12)
+    np.testing.assert_allclose(st.x[1, top] - x0[1, top], 5.0 * st.time, rtol=1e-12)  # measured 7.5e-15: round-off
     assert np.all(st.x[:, st.itype == 0] == x0[:, st.itype == 0])
     inner = st.itype == 1
     assert st.v[1, inner].max() > 0.0  # the grip pulls the free nodes along
@@ -104,10 +105,11 @@ def test_the_balsara_switch_turns_the_viscosity_off_in_shear_and_keeps_it_in_com
     de0, inner = _heating("none", shear)
     de1, _ = _heating("balsara", shear)
     assert de0[inner].min() > 0.0  # the plain viscosity heats a shear flow
-    assert np.abs(de1[inner]).max() < 1e-6 * de0[inner].min()
+    assert np.abs(de1[inner]).max() < 1e-12 * de0[inner].min()  # measured 5.6e-17: a round-off floor
     squeeze = np.array([[-1.0e6, 0.0], [0.0, -1.0e6]])
     de0, inner = _heating("none", squeeze)
     de1, _ = _heating("balsara", squeeze)
     assert de0[inner].min() > 0.0
+    # measured 1.99e-3 at every node (f = 2e6 / (2e6 + 4e3)); the bound 2.5x that
     np.testing.assert_allclose(de1[inner], de0[inner], rtol=5e-3)
     assert np.all(de1[inner] < de0[inner])  # f < 1: only ever less viscosity
