@@ -70,11 +70,13 @@ def test_the_total_lagrangian_neck_approaches_the_continuums_with_its_profile(ru
     fe, _ = runs
     at = {d: r["probes"][0] for d, r in tl_runs.items()}
     assert all(p["failed_nodes"] == 0 and p["time"] == pytest.approx(1.0e-5) for p in at.values())
-    # measured: the section's mean eps_p 0.442 and 0.480 at 0.05 and 0.025 mm against 0.522
+    # measured: the section's mean eps_p 0.442 and 0.480 at 0.05 and 0.025 mm against 0.522 (7.9 % short:
+    # the bound 1.3x that)
     assert at[5.0e-5]["mean"] < at[2.5e-5]["mean"] < fe["mean"]
     assert at[2.5e-5]["mean"] == pytest.approx(fe["mean"], rel=0.10)
     # the notch's surface strains more than the centre, as in the continuum (0.532 and 0.445
-    # against 0.605 and 0.487), and the largest strain is the continuum's within 15 %
+    # against 0.605 and 0.487: 11.9 % short, the bound 1.7x that), and the largest strain is the
+    # continuum's within 15 % (measured 0.586 against 0.669: 12.3 % short, the bound 1.2x that)
     assert at[2.5e-5]["surface"] > at[2.5e-5]["centre"] and fe["surface"] > fe["centre"]
     assert at[2.5e-5]["surface"] == pytest.approx(fe["surface"], rel=0.2)
     assert at[2.5e-5]["max_zone"]["value"] == pytest.approx(fe["max_zone"]["value"], rel=0.15)
@@ -83,13 +85,14 @@ def test_the_total_lagrangian_neck_approaches_the_continuums_with_its_profile(ru
 @pytest.mark.slow
 def test_the_total_lagrangian_bar_fails_its_first_particle_near_the_continuums_time(tl_runs):
     # the finite elements: 12.46, 12.41 and 12.00 us at NX = 16, 32 and 64 (docs/damage.md);
-    # measured here 15.50 and 13.40 us at 0.05 and 0.025 mm
+    # measured here 15.50 and 13.40 us at 0.05 and 0.025 mm (7.6 % late: the bound 1.3x that)
     t = {d: r["first_failure"]["time"] for d, r in tl_runs.items()}
     assert t[5.0e-5] > t[2.5e-5]
     assert t[2.5e-5] == pytest.approx(12.46e-6, rel=0.10)
     for r in tl_runs.values():
         e = r["energy"]
-        assert abs(e["kinetic"] + e["internal"] - e["kinetic0"] - e["work"] - e["hourglass_work"]) < 1e-3 * e["work"]
+        # measured 2.4e-4 and 1.5e-4 of the work (docs/verification.md, Measured errors): 3x that
+        assert abs(e["kinetic"] + e["internal"] - e["kinetic0"] - e["work"] - e["hourglass_work"]) < 7e-4 * e["work"]
 
 
 def test_the_command_line_runs_each_method_and_prints_a_line_a_run(capsys):
