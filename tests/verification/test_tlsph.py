@@ -41,9 +41,10 @@ def test_the_deformation_gradient_is_exact_for_an_affine_motion_at_every_particl
     A = np.array([[1.3, 0.4], [-0.2, 0.8]])
     x = A @ body.X + np.array([[2.0e-3], [-1.0e-3]])
     F = body.deformation_gradient(x)
-    assert np.abs(F - A).max() < 1e-12  # the surface particles too: the kernel correction
+    # the surface particles too: the kernel correction (measured 1.2e-15 on either backend: a round-off floor)
+    assert np.abs(F - A).max() < 1e-12
     vgrad = body.gradient_sum(A @ body.X) @ body.linv
-    assert np.abs(vgrad - A).max() < 1e-12
+    assert np.abs(vgrad - A).max() < 1e-12  # measured 1.1e-15
 
 
 def test_the_forces_are_the_gradient_of_a_stored_energy_and_keep_momentum():
@@ -58,7 +59,7 @@ def test_the_forces_are_the_gradient_of_a_stored_energy_and_keep_momentum():
         return float((body.vol * 0.5 * mu * ((F - np.eye(2)) ** 2).sum(axis=(1, 2))).sum())
 
     f = body.forces(mu * (body.deformation_gradient(x) - np.eye(2)))
-    assert np.abs(f.sum(axis=1)).max() < 1e-9 * np.abs(f).max()
+    assert np.abs(f.sum(axis=1)).max() < 1e-12 * np.abs(f).max()  # measured 1.1e-16: a round-off floor
     eps = 1.0e-9
     for k in rng.choice(body.n, 6, replace=False):
         for a in range(2):
@@ -66,7 +67,8 @@ def test_the_forces_are_the_gradient_of_a_stored_energy_and_keep_momentum():
             xp[a, k] += eps
             xm[a, k] -= eps
             dedx = (energy(xp) - energy(xm)) / (2.0 * eps)
-            assert f[a, k] == pytest.approx(-dedx, rel=1e-5, abs=1e-6 * np.abs(f).max())
+            # the central difference: measured 3.4e-9 relative, 1.9e-10 of the largest force: 3x that
+            assert f[a, k] == pytest.approx(-dedx, rel=1e-8, abs=6e-10 * np.abs(f).max())
 
 
 def test_a_uniform_stress_gives_no_force_inside_the_body():
@@ -76,7 +78,7 @@ def test_a_uniform_stress_gives_no_force_inside_the_body():
     P = np.broadcast_to(np.array([[2.0e8, 3.0e7], [3.0e7, -1.0e8]]), (body.n, 2, 2)).copy()
     f = body.forces(P)
     inner = (col >= 6) & (col <= 10) & (row >= 6) & (row <= 10)
-    assert np.abs(f[:, inner]).max() < 1e-9 * np.abs(f).max()
+    assert np.abs(f[:, inner]).max() < 1e-12 * np.abs(f).max()  # measured 1.4e-16: a round-off floor
     assert np.abs(f[:, ~inner]).max() > 1e-3 * np.abs(f).max()  # the traction at the edges
 
 
@@ -85,6 +87,7 @@ def test_the_hourglass_penalty_is_zero_on_affine_motions_and_resists_a_particle_
     A = np.array([[1.2, 0.3], [0.1, 0.9]])
     x = A @ body.X
     f, energy = body.hourglass(x, body.deformation_gradient(x), 1.0e11)
+    # measured 2.6e-16 of the scale and 2.3e-25 J: round-off, the bounds a floor
     assert np.abs(f).max() < 1e-12 * 1.0e11 * 1e-3 and energy < 1e-20
     # a checkerboard mode: every other particle moved the same way
     u = np.zeros_like(body.X)
@@ -100,6 +103,7 @@ def test_the_cores_pair_sums_are_the_numpy_ones():
     rng = np.random.default_rng(5)
     x = bf.X + 0.05e-3 * rng.standard_normal(bf.X.shape)
     P = rng.standard_normal((bf.n, 2, 2)) * 1e8
+    # measured 2.5e-16, 6.7e-16, 3.6e-16, 2.2e-16 and 4.4e-16: round-off, the bounds a floor
     assert np.abs(bf.linv - bn.linv).max() < 1e-12 * np.abs(bn.linv).max()
     F = bn.deformation_gradient(x)
     assert np.abs(bf.deformation_gradient(x) - F).max() < 1e-13
@@ -162,15 +166,16 @@ def test_the_cores_fused_step_names_a_bad_list():
 def test_the_fused_step_is_the_numpy_material_law_to_round_off(rate_law):
     """The core's fused step (backend "fused", the default) against the core's pair sums with the
     numpy material law (febar.MaterialPoints): the notched bar at 0.1 mm to 6 us, yielded across its
-    notch (951 steps; measured: every field and energy the same to 3e-12)."""
+    notch (951 steps; measured: every field the same to 2.7e-12 of its largest, every energy to 8.8e-14,
+    the time exactly; round-off, the bounds 3x the fields' and a floor of 1e-12 for the energies)."""
     kw = dict(notch="mapped", rate_law=rate_law, fields=True, until="time", max_time=6.0e-6)
     fused, ref = (tlsph.run_tl_bar(1.0e-4, backend=b, **kw) for b in ("fused", "fortran"))
     assert fused["steps"] == ref["steps"] and fused["time"] == pytest.approx(ref["time"], rel=1e-12)
     for k in ("work", "kinetic", "internal", "hourglass_energy"):
-        assert fused["energy"][k] == pytest.approx(ref["energy"][k], rel=1e-10)
+        assert fused["energy"][k] == pytest.approx(ref["energy"][k], rel=1e-12)
     for k in ("eps_p", "damage", "p", "tau", "x"):
         a, b = fused["fields"][k], ref["fields"][k]
-        assert np.abs(a - b).max() <= 1e-10 * np.abs(b).max()
+        assert np.abs(a - b).max() <= 8e-12 * np.abs(b).max()
     assert fused["neck"]["mean"] > 0.1  # the bar has yielded: the law was exercised
 
 
@@ -196,7 +201,10 @@ def test_the_fused_step_fails_the_same_particle_at_the_same_step():
     alternate between plastic and elastic steps (docs/model.md), and round-off decides some of those
     steps: measured, the plastic strains differ by up to 9e-6 of the largest, the energies by 3e-8.
     The particles that fail first are mirror images of each other, reaching eps_f at the same step,
-    and which of them is the most strained is round-off's choice: the two backends may name either."""
+    and which of them is the most strained is round-off's choice: the two backends may name either.
+    The bounds are 3x the largest differences among six runs (both backends, and the grip speed
+    changed by 1e-14 to 3e-14: round-off's spread): failure ratio 2.9e-8, work and internal energy
+    3.3e-8, plastic strains 9.0e-6 of the largest."""
     kw = dict(notch="mapped", fields=True, until="first", max_time=4.0e-5)
     fused, ref = (tlsph.run_tl_bar(1.0e-4, backend=b, **kw) for b in ("fused", "fortran"))
     ff, fr = fused["first_failure"], ref["first_failure"]
@@ -204,10 +212,10 @@ def test_the_fused_step_fails_the_same_particle_at_the_same_step():
     images = _mirror_images(X, fr["failed_node"])
     assert len(images) == 4  # off both mirror lines: four particles, any of which round-off may fail first
     assert ff["steps"] == fr["steps"] and ff["failed_node"] in images
-    assert ff["ratio"] == pytest.approx(fr["ratio"], rel=1e-6)
+    assert ff["ratio"] == pytest.approx(fr["ratio"], rel=9e-8)
     for k in ("work", "internal"):
-        assert fused["energy"][k] == pytest.approx(ref["energy"][k], rel=1e-6)
-    assert np.abs(fused["fields"]["eps_p"] - ref["fields"]["eps_p"]).max() <= 1e-4 * ref["fields"]["eps_p"].max()
+        assert fused["energy"][k] == pytest.approx(ref["energy"][k], rel=1e-7)
+    assert np.abs(fused["fields"]["eps_p"] - ref["fields"]["eps_p"]).max() <= 2.7e-5 * ref["fields"]["eps_p"].max()
 
 
 def test_the_fused_step_gives_the_same_bar_on_one_thread_and_on_two():
@@ -223,7 +231,7 @@ def test_the_bar_keeps_its_energy_and_yields_in_its_notch():
     r = tlsph.run_tl_bar(5.0e-5, max_time=4.0e-6, alpha=1.0)
     e = r["energy"]
     balance = e["kinetic"] + e["internal"] - e["kinetic0"] - e["work"] - e["hourglass_work"]
-    assert abs(balance) < 0.002 * e["work"]
+    assert abs(balance) < 1.5e-3 * e["work"]  # measured 5.2e-4 (docs/verification.md, Measured errors): 3x that
     assert not r["failed"] and r["neck"]["mean"] > 0.02
     # the notch's section strains more than the bar's far rows: the largest strain lies near it
     assert abs(r["neck"]["max_zone"]["y_mm"]) < 0.2
@@ -248,12 +256,13 @@ def test_the_mapped_bar_fills_the_notched_bar_with_smooth_notches():
     d = 5.0e-5
     X, vol, row, col, itype, v, ny = tlsph.mapped_bar(d, 3, 20.0)
     area = tlsph.WIDTH * (tlsph.LENGTH + 6 * d) - np.pi * tlsph.NOTCH_RADIUS**2
-    assert vol.sum() == pytest.approx(area, rel=2e-3)  # the rows sample the notch's arc at their mid height
+    # the rows sample the notch's arc at their mid height: measured 6.1e-4 short, the bound 3x that
+    assert vol.sum() == pytest.approx(area, rel=1.8e-3)
     # each row's outer particles half a row spacing inside the bar's edge at that height
     y = X[1]
     half = 0.5 * tlsph.WIDTH - np.sqrt(np.maximum(tlsph.NOTCH_RADIUS**2 - (y - 0.5 * ny * d) ** 2, 0.0))
     edge = col == col.max()
-    assert np.allclose(X[0][edge], half[edge] * (1.0 - 1.0 / (col.max() + 1)), rtol=1e-12)
+    assert np.allclose(X[0][edge], half[edge] * (1.0 - 1.0 / (col.max() + 1)), rtol=1e-12)  # measured: exact
     assert set(np.unique(itype)) == {-1, 0, 1} and np.all(v[1][itype == -1] == 20.0) and np.all(v[:, itype == 0] == 0)
     with pytest.raises(ValueError, match="notch"):
         tlsph.run_tl_bar(d, notch="smooth")
@@ -345,6 +354,7 @@ def test_the_notched_bar_breaks_in_its_notch_when_its_pairs_are_cut_and_not_when
     for r in runs.values():
         e = r["energy"]
         balance = e["kinetic"] + e["internal"] - e["kinetic0"] - e["work"] - e["hourglass_work"]
+        # measured 1.41e-3 (cut, 2 us past its fracture) and 1.2e-4 (kept): the bound 1.4x the larger
         assert abs(balance) < 0.002 * e["work"]
     with pytest.raises(ValueError, match="crack"):
         tlsph.run_tl_bar(1.0e-4, crack="open")
@@ -388,7 +398,8 @@ def test_the_crack_rules_parameters_change_the_crack_and_are_checked():
     for r in runs.values():
         e = r["energy"]
         balance = e["kinetic"] + e["internal"] - e["kinetic0"] - e["work"] - e["hourglass_work"]
-        assert abs(balance) < 0.002 * e["work"]
+        # measured 4.3e-4 (cell_reach 1) and 2.3e-4 (0.5) (docs/verification.md, Measured errors): 3x that
+        assert abs(balance) < 1.3e-3 * e["work"]
     assert 0 < b["cut_pairs"] < a["cut_pairs"]
     # a cell of half the reach is met by a subset of the pairs, fewer of them
     body, col, row = _body(nx=11, ny=11)
