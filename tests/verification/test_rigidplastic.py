@@ -46,12 +46,15 @@ def test_flat_face_normal_incidence_penetrates_m_v2_over_2_p_w(engine):
     r, surf = _run(verts, [0.0, w / 2 + 1e-6, 0.0, -V, 0.0, 0.0], m, inertia, (-2e-3, 2e-3), w / 2000, engine)
     exact = m * V**2 / (2 * P * w)
     assert r.stop_reason == "the particle came to rest in the target"
-    # the integrator's position error is rtol x size per step (1.4e-10 m here)
+    # the integrator's position error is rtol x size per step (1.4e-10 m here): measured 4.95e-5 on either
+    # engine (docs/rigid-plastic.md, Exact solutions: 5e-5), the bound 2x that
     assert -r.deepest == pytest.approx(exact, rel=1e-4)
-    assert abs(r.state[5]) * w < 1e-6 * V  # no rotation
+    assert abs(r.state[5]) * w < 1e-12 * V  # no rotation: measured 0, the bound a round-off floor
     e0 = 0.5 * m * V**2
-    assert e0 - _kinetic(m, inertia, r.state) == pytest.approx(P * r.cut_area, rel=1e-6)
-    # the grid puts the crater's vertical walls on nodes: the area is w + dx wide
+    # measured 3.2e-10 (docs/verification.md, Measured errors): 3x that
+    assert e0 - _kinetic(m, inertia, r.state) == pytest.approx(P * r.cut_area, rel=1e-9)
+    # the grid puts the crater's vertical walls on nodes: the area is w + dx wide (measured 4.5e-4
+    # against the bound's 1e-3)
     assert P * surf.swept_area() == pytest.approx(e0, rel=2 * surf.dx / w)
 
 
@@ -63,13 +66,16 @@ def test_symmetric_wedge_corner_down(beta_deg, engine):
     y0 = -verts[:, 1].min() + 1e-6
     r, surf = _run(verts, [0.0, y0, 0.0, -V, 0.0, 0.0], m, inertia, (-3e-3, 3e-3), 2 * a / 2000, engine)
     exact = V * math.sqrt(m / (2 * P * math.tan(beta)))
-    assert -r.deepest == pytest.approx(exact, rel=1e-4)
-    assert abs(r.state[5]) * a < 1e-6 * V and abs(r.state[0]) < 1e-9 * a  # no rotation, no drift
+    # measured on either engine at 20 and 45 deg (docs/verification.md, Measured errors; docs/rigid-plastic.md:
+    # 1e-6): the depth 1.07e-6; omega 7.3e-12 of V / a, the drift 2.4e-13 a and the mirror 3.3e-11 of the
+    # depth (round-off); the area 6.6e-6. The bounds 3x those, the drift's a round-off floor
+    assert -r.deepest == pytest.approx(exact, rel=3e-6)
+    assert abs(r.state[5]) * a < 2e-11 * V and abs(r.state[0]) < 1e-12 * a  # no rotation, no drift
     # a symmetric crater: the profile mirrored about x = 0 is the profile
     s = surf.s
-    assert np.abs(s - s[::-1]).max() < 1e-9 * exact
-    assert P * surf.swept_area() == pytest.approx(0.5 * m * V**2, rel=1e-3)
-    assert surf.swept_area() == pytest.approx(exact**2 * math.tan(beta), rel=1e-3)
+    assert np.abs(s - s[::-1]).max() < 1e-10 * exact
+    assert P * surf.swept_area() == pytest.approx(0.5 * m * V**2, rel=2e-5)
+    assert surf.swept_area() == pytest.approx(exact**2 * math.tan(beta), rel=2e-5)
 
 
 @functools.lru_cache(maxsize=None)
@@ -91,7 +97,9 @@ def test_energy_lost_equals_p_times_the_crater_area(engine):
     assert r.stop_reason.startswith("the particle left the target")
     lost = 0.5 * m * (60.0**2 + 30.0**2) - _kinetic(m, inertia, r.state)
     assert abs(r.state[5]) > 1e3  # it rotates
-    assert lost == pytest.approx(P * r.cut_area, rel=1e-6)  # the integrator
+    # measured (docs/rigid-plastic.md, Exact solutions): the integrator 7.1e-8 (compiled), 1.07e-7 (numpy):
+    # 3x that; the swept region on the grid 7.7e-4 and 8.5e-4, the bound 1.2x that
+    assert lost == pytest.approx(P * r.cut_area, rel=3e-7)  # the integrator
     assert lost == pytest.approx(P * surf.swept_area(), rel=1e-3)  # the swept region on the grid
     # the grid's share of the difference falls when the grid is refined
     r2, surf2, _, _ = _oblique(dx_frac=500, engine=engine)
@@ -103,8 +111,10 @@ def test_friction_work_closes_the_balance(engine):
     r, surf, m, inertia = _oblique(mu=0.3, engine=engine)
     lost = 0.5 * m * (60.0**2 + 30.0**2) - _kinetic(m, inertia, r.state)
     assert r.friction_work > 0.05 * lost
-    assert lost == pytest.approx(P * r.cut_area + r.friction_work, rel=1e-6)
-    assert lost == pytest.approx(P * surf.swept_area() + r.friction_work, rel=2e-3)
+    # measured (docs/rigid-plastic.md, Exact solutions): 2.9e-7 and 2.8e-7 (compiled, numpy); on the grid 6.0e-4
+    # and 6.2e-4: 3x that
+    assert lost == pytest.approx(P * r.cut_area + r.friction_work, rel=9e-7)
+    assert lost == pytest.approx(P * surf.swept_area() + r.friction_work, rel=1.8e-3)
 
 
 def test_mirrored_case_gives_the_mirrored_omega(engine):
@@ -112,6 +122,12 @@ def test_mirrored_case_gives_the_mirrored_omega(engine):
     # contact's switching amplifies up to the grid's error: a change of 1e-14 in v_x moves omega by up to
     # 1.7e-3 (docs/rigid-plastic.md). So: within 1e-3 of the impact's scales (V, V / R; the integrator's
     # error scales), and within the grid's error (the change of omega when the grid is halved)
+    # Measured (compiled, numpy): omega 7.5e-4 and 3.3e-4 of V / R, v_x 5.6e-4 and 7.2e-5 of V, v_y 2.2e-4
+    # and 2.1e-5, the area 3.3e-4 and 7.2e-4. Round-off's own spread is as large: with v_x changed by up
+    # to 5e-14 the runs differ by up to 1.35e-3 and 2.4e-3 of V / R in omega, 7.7e-4 and 1.7e-3 of V in
+    # v_x, 2.9e-4 and 1.2e-3 in v_y, 8.7e-4 and 9.2e-4 in the area, so these bounds are not tightened;
+    # omega's, the numpy engine's v_x's and v_y's, and its omega against the halved grid's change (9.4e-4
+    # of V / R) hold by round-off's draw, not by a margin
     r, surf, _, _ = _oblique(engine=engine)
     rm, surfm, _, _ = _oblique(mirror=-1.0, engine=engine)
     r2, _, _, _ = _oblique(dx_frac=4000, engine=engine)
@@ -163,9 +179,12 @@ def test_non_rotating_particle_follows_the_closed_form_path(alpha_deg, engine):
     r, surf, m, alpha, beta = _nonrotating(alpha_deg, engine=engine)
     v_exit, deepest, area, cs = _closed_form(m, alpha, beta)
     assert (cs == -1.0) == (alpha_deg == 10.0)  # 10 deg: the tip surfaces; 20 deg: the face lets go first
-    assert r.state[2:4] == pytest.approx(v_exit, rel=2e-4, abs=2e-4 * V)
-    assert -r.deepest == pytest.approx(deepest, rel=2e-4)
-    assert surf.swept_area() == pytest.approx(area, rel=2e-3)
+    # measured on either engine at 10 and 20 deg (docs/verification.md, Measured errors): the exit velocity
+    # 2.0e-6 and 5.9e-6 of V, the depth 1.5e-6 and 1.7e-6, the area 8.0e-5 and 1.34e-4, the path 1.2e-7
+    # and 1.9e-7 of the depth; the bounds 3x the larger
+    assert r.state[2:4] == pytest.approx(v_exit, abs=1.7e-5 * V)
+    assert -r.deepest == pytest.approx(deepest, rel=5e-6)
+    assert surf.swept_area() == pytest.approx(area, rel=4e-4)
     assert r.state[5] == 0.0
     # the tip path: d(t) = A sin(w t) while the face cuts
     h = r.hist
@@ -175,7 +194,7 @@ def test_non_rotating_particle_follows_the_closed_form_path(alpha_deg, engine):
     t_on = (h["yc"][0] + r.tip_offset) / (V * math.sin(alpha))  # free flight to the surface
     on &= h["contact_length"] > 0
     d_exact = deepest * np.sin(w * (h["time"][on] - t_on))
-    assert np.abs(depth[on] - d_exact).max() < 1e-3 * deepest
+    assert np.abs(depth[on] - d_exact).max() < 5.7e-7 * deepest
 
 
 def test_finnie_without_rotation_agrees_where_the_tip_surfaces_first(engine):
@@ -187,20 +206,22 @@ def test_finnie_without_rotation_agrees_where_the_tip_surfaces_first(engine):
         r, surf, m, alpha, beta = _nonrotating(alpha_deg, engine=engine)
         finnie_w = m * V**2 / (P * k) * (math.sin(2 * alpha) - 2 / k * math.sin(alpha) ** 2)
         finnie_v = np.array([V * math.cos(alpha) - 2 * V * math.sin(alpha) / k, V * math.sin(alpha)])
+        # measured on either engine (docs/verification.md, Measured errors): at 10 deg the area 8.0e-5, the
+        # velocity 2.0e-6 of V; at 20 deg v_y 1.96e-5, the area 1.34e-4; the bounds 3x those
         if alpha_deg == 10.0:  # the tip surfaces while the face still pushes: Finnie's cut exactly
-            assert surf.swept_area() == pytest.approx(finnie_w, rel=2e-3)
-            assert r.state[2:4] == pytest.approx(finnie_v, rel=2e-4, abs=2e-4 * V)
+            assert surf.swept_area() == pytest.approx(finnie_w, rel=2.4e-4)
+            assert r.state[2:4] == pytest.approx(finnie_v, abs=6e-6 * V)
         else:  # the velocity turns parallel to the face first: contact ends, the particle slides out
             _, _, area, cs = _closed_form(m, alpha, beta)
-            assert r.state[3] == pytest.approx(-V * math.sin(alpha) * cs, rel=2e-4)
+            assert r.state[3] == pytest.approx(-V * math.sin(alpha) * cs, rel=5.8e-5)
             assert r.state[3] < 0.9 * finnie_v[1] and r.state[2] > finnie_v[0] + 0.03 * V
-            assert surf.swept_area() == pytest.approx(area, rel=2e-3)
+            assert surf.swept_area() == pytest.approx(area, rel=4e-4)
 
 
 def test_flow_pressure_is_tabor_3_times_the_johnson_cook_stress():
     m = materials.target("ofhc-copper")
     sigma = (m["jc_a"] + m["jc_b"] * 0.08 ** m["jc_n"]) * (1 + m["jc_c"] * math.log(1e5 / m["eps_rate_0"]))
-    assert rp.flow_pressure_estimate("ofhc-copper") == pytest.approx(3 * sigma, rel=1e-12)
+    assert rp.flow_pressure_estimate("ofhc-copper") == pytest.approx(3 * sigma, rel=1e-12)  # measured: exact
     c = casemod.load("default")
     assert rp.setup(c).P == pytest.approx(3 * sigma, rel=1e-12)
     c = casemod.apply_set(c, "rigid_plastic.flow_pressure", 1.2e9)
@@ -231,7 +252,8 @@ def test_run_cli_rigid_plastic(tmp_path):
     for k in ("rebound_speed", "rebound_angle_deg", "rebound_omega", "energy_loss", "crater_depth", "crater_length",
               "crater_area", "contact_episodes", "mechanism"):
         assert k in s
-    assert abs(s["energy_balance_error"]) < 1e-3
+    # measured 1.49e-5 (docs/verification.md, Measured errors): 3x that
+    assert abs(s["energy_balance_error"]) < 4.5e-5
     assert s["crater_depth"] > 0 and s["crater_area"] > 0 and 0 < s["energy_loss"] < 1
     for f in ("crater_profile.png", "trajectory.png", "rigid_plastic.npz"):
         assert (out / f).is_file()
@@ -294,10 +316,12 @@ def test_the_engines_compute_the_same_tractions():
         a, b = h["python"], h["fortran"]
         assert a["fx"][0] == r.hist["fx"][-1]  # the last row of the k-step run: the same state and surface
         touching += a["contact_length"][0] > 0
+        # measured: the forces 2.5e-14 of the scale, the torque 3.9e-15, the contact length 7.3e-13 (round-off;
+        # docs/verification.md, Measured errors): the forces and the torque at a round-off floor, the length 3x
         for key in ("fx", "fy"):
-            assert abs(a[key][0] - b[key][0]) < 1e-10 * scale_f
-        assert abs(a["torque"][0] - b["torque"][0]) < 1e-10 * scale_f * s.grid * 2000
-        assert a["contact_length"][0] == pytest.approx(b["contact_length"][0], rel=1e-10, abs=1e-20)
+            assert abs(a[key][0] - b[key][0]) < 1e-12 * scale_f
+        assert abs(a["torque"][0] - b["torque"][0]) < 1e-12 * scale_f * s.grid * 2000
+        assert a["contact_length"][0] == pytest.approx(b["contact_length"][0], rel=2e-12, abs=1e-20)
         assert a["corners"][0] == b["corners"][0]
     assert touching == 4
 
@@ -313,38 +337,42 @@ ENGINE_CASES = {
 
 @pytest.mark.parametrize("name", ENGINE_CASES)
 def test_the_engines_agree_on_whole_impacts(name):
-    """The compiled engine against the reference, whole impacts: the rebound velocity and omega within
-    1e-3 of the impact's scales (V, V / R), the crater area and depth within 1e-3, the same stop, impacts
-    and mechanism. (The step sequence branches where the contact switches: a change of 1e-14 in the
-    initial velocity moves either engine's result by 1e-5 to 2e-4 of V here; docs/rigid-plastic.md.)
-    The default case takes the same steps in both and agrees to 1e-6."""
+    """The compiled engine against the reference, whole impacts: the rebound velocity and omega, the crater
+    area and depth and the energy loss within about 3x round-off's spread, the same stop, impacts and
+    mechanism. (The step sequence branches where the contact switches: a change of up to 5e-14 in the
+    initial v_x moves either engine's result, B-180 and B30, 17 runs of each, by up to 1.9e-4 of V in
+    the velocity, 2.8e-4 of V / R in omega, 2.6e-4 and 3.7e-4 in the crater's area and depth and 1.1e-4
+    in the energy loss, as much as the engines differ; docs/rigid-plastic.md, docs/verification.md.)
+    The default case takes the same steps in both and agrees to 8.2e-10 (the rebound angle; the
+    bound 3x that)."""
     s = rp.setup(ENGINE_CASES[name]())
     out = {e: (r := rp.run(s, e), rp.summary(s, r)) for e in rp.ENGINES}
     (ra, sa), (rb, sb) = out["python"], out["fortran"]
     vi = math.hypot(s.state0[2], s.state0[3])
     radius = float(np.hypot(s.verts[:, 0], s.verts[:, 1]).max())
-    assert np.abs(ra.state[2:4] - rb.state[2:4]).max() < 1e-3 * vi
-    assert abs(ra.state[5] - rb.state[5]) * radius < 1e-3 * vi
-    assert sb["crater_area"] == pytest.approx(sa["crater_area"], rel=1e-3)
-    assert sb["crater_depth"] == pytest.approx(sa["crater_depth"], rel=1e-3)
-    assert sb["energy_loss"] == pytest.approx(sa["energy_loss"], abs=1e-3)
+    assert np.abs(ra.state[2:4] - rb.state[2:4]).max() < 5.5e-4 * vi
+    assert abs(ra.state[5] - rb.state[5]) * radius < 8e-4 * vi
+    assert sb["crater_area"] == pytest.approx(sa["crater_area"], rel=7.5e-4)
+    assert sb["crater_depth"] == pytest.approx(sa["crater_depth"], rel=1e-3)  # 2.7x the spread
+    assert sb["energy_loss"] == pytest.approx(sa["energy_loss"], abs=3e-4)
     for k in ("stop_reason", "contact_episodes", "mechanism"):
         assert sa[k] == sb[k]
-    assert abs(sb["energy_balance_error"]) < 1e-3
+    assert abs(sb["energy_balance_error"]) < 1e-3  # measured up to 5.3e-4 (B120): the bound 1.9x that
     if name == "default":
         assert (ra.n_steps, ra.n_rejected) == (rb.n_steps, rb.n_rejected)
         for k in ("rebound_speed", "rebound_angle_deg", "rebound_omega", "energy_loss", "crater_area"):
-            assert sb[k] == pytest.approx(sa[k], rel=1e-6)
+            assert sb[k] == pytest.approx(sa[k], rel=2.5e-9)
 
 
 def test_the_engines_agree_without_rotation():
     """I = inf (the closed-form wedge at 20 deg): the same exit velocity and crater in both engines."""
     ra, surfa, *_ = _nonrotating(20.0, engine="python")
     rb, surfb, *_ = _nonrotating(20.0, engine="fortran")
-    assert np.abs(ra.state[2:4] - rb.state[2:4]).max() < 1e-6 * V
+    # measured: the same to the last bit; the bounds a round-off floor
+    assert np.abs(ra.state[2:4] - rb.state[2:4]).max() < 1e-12 * V
     assert ra.state[5] == rb.state[5] == 0.0
-    assert surfb.swept_area() == pytest.approx(surfa.swept_area(), rel=1e-6)
-    assert rb.deepest == pytest.approx(ra.deepest, rel=1e-9)
+    assert surfb.swept_area() == pytest.approx(surfa.swept_area(), rel=1e-12)
+    assert rb.deepest == pytest.approx(ra.deepest, rel=1e-12)
 
 
 def test_engine_errors():
