@@ -266,6 +266,12 @@ def test_removed_material_is_what_failed_nodes_no_longer_hold():
     assert len(ch) == 1 and ch[0]["nodes"] == int((~body).sum()) and ch[0]["impact"] == 0
     # every link it broke ends on a failed node: cut off by failure
     assert ch[0]["by"] == "failure" and ch[0]["broken_links"] > 0 and ch[0]["intact_broken_links"] == 0
+    # the piece breaks in two in flight (intact nodes part): each half is still a piece cut off by failure
+    xf = x.copy()
+    xf[1, top] += 1e-3
+    xf[0, top & (x[0] > 0.5e-3)] += 1e-3
+    ch = removal.chips(x, xf, top, np.ones(n), np.full((3, n), -1.0), d, [], 1.0, dmg >= 1)
+    assert len(ch) == 2 and all(c["by"] == "failure" for c in ch) and sum(c["nodes"] for c in ch) == top.sum()
 
 
 def test_a_chip_that_parted_without_failed_material_is_a_numerical_separation():

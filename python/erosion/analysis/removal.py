@@ -14,9 +14,10 @@
   or behind that impact's touched nodes (initial positions, along the
   direction of travel).
 * How a chip parted (:func:`partings`): its *broken links* are the links of
-  the initial lattice (1.5 d) from its nodes to nodes outside it. A chip is
-  *cut off by failure* when every broken link has a failed node at one end:
-  it parted through failed material. Any other chip parted where intact
+  the initial lattice (1.5 d) from the piece it came from (the removed nodes
+  it was joined to at the start) to the body. A chip is *cut off by failure*
+  when every broken link has a failed node at one end: its piece parted from
+  the target through failed material. Any other chip parted where intact
   nodes simply moved apart, which the material law did not allow but the
   SPH scheme did: a *numerical separation*. Only chips cut off by failure
   count as removed material (removed_mass, chip_mass); the others are
@@ -73,10 +74,13 @@ def target_body(x: np.ndarray, v: np.ndarray, itype: np.ndarray, damage, d: floa
 
 
 def partings(x0: np.ndarray, lab: np.ndarray, failed: np.ndarray, d) -> dict:
-    """How each chip parted: {label: (broken, intact_broken, x, y)} for every chip label of lab
-    (>= 0; -1 outside the chips). broken: the links of the initial lattice (x0, 1.5 d) from the
-    chip to nodes outside it; intact_broken: those with no failed node at either end; x, y: the
-    mean initial midpoint of the intact ones (where the chip parted without failure; nan if none)."""
+    """How each chip parted from the target: {label: (broken, intact_broken, x, y)} for every
+    chip label of lab (>= 0; -1: the body). The chip's *piece* is the connected group, on the
+    initial lattice (x0, 1.5 d links), of the removed nodes it came from (a piece that broke up
+    in flight gives several chips, each judged by its piece). broken: the links of the initial
+    lattice from the piece to the body; intact_broken: those with no failed node at either end;
+    x, y: the mean initial midpoint of the intact ones (where the piece parted from the target
+    without failure; nan if none)."""
     n = lab.size
     radius = np.broadcast_to(LINK * np.asarray(d, dtype=float), (n,))
     from .. import core
@@ -84,13 +88,17 @@ def partings(x0: np.ndarray, lab: np.ndarray, failed: np.ndarray, d) -> dict:
     pairs = np.asarray(core.neighbour_pairs(np.asfortranarray(x0), np.ascontiguousarray(radius), 1.0, "cells"))
     pairs = pairs.reshape(-1, 2).astype(np.int64)
     i, j = pairs[:, 0], pairs[:, 1]
-    cut = (lab[i] != lab[j]) & ((lab[i] >= 0) | (lab[j] >= 0))
+    off = lab >= 0
+    inside = off[i] & off[j]
+    piece = components.graph_components(n, i[inside], j[inside])  # nodes of the body: each its own
+    cut = off[i] != off[j]  # a link from a removed node to the body
     i, j = i[cut], j[cut]
+    owner = np.where(off[i], piece[i], piece[j])
     intact = ~(failed[i] | failed[j])
     mid = 0.5 * (x0[:, i] + x0[:, j])
     out = {}
-    for g in np.unique(lab[lab >= 0]):
-        mine = (lab[i] == g) | (lab[j] == g)
+    for g in np.unique(lab[off]):
+        mine = np.isin(owner, np.unique(piece[lab == g]))
         ok = mine & intact
         xm = mid[:, ok].mean(axis=1) if np.any(ok) else (np.nan, np.nan)
         out[int(g)] = (int(mine.sum()), int(ok.sum()), float(xm[0]), float(xm[1]))
