@@ -44,7 +44,9 @@ def test_the_bootstrap_of_a_curve_finds_a_clear_maximum_and_its_ratio():
     assert top["value"] == 30.0 and top["ci_low"] == 30.0 and top["ci_high"] == 30.0
     r = stats.bootstrap_curve(angles, samples, stats.ratio_to_maximum(90.0), 500, seed=1)
     assert r["ci_low"] < r["value"] < r["ci_high"]
-    assert r["value"] == pytest.approx(1 / 3, abs=0.02) and r["ci_high"] - r["ci_low"] < 0.02
+    # the ratio's standard error is (1/3) sqrt((0.05/sqrt(50))^2 + (0.05/(3 sqrt(50)))^2) = 2.5e-3
+    # (measured: 0.3371, interval width 0.0092 against 2 x 1.96 x 2.5e-3 = 0.0097): 3 standard errors
+    assert r["value"] == pytest.approx(1 / 3, abs=7.5e-3) and r["ci_high"] - r["ci_low"] < 0.015
     # two angles equal within their noise: the interval spans both
     tie = stats.bootstrap_curve([20.0, 40.0], [1 + 0.3 * rng.standard_normal(20), 1 + 0.3 * rng.standard_normal(20)],
                                 stats.angle_of_maximum, 500, seed=1)

@@ -84,7 +84,7 @@ def test_regular_polygon_and_shape_factor():
         assert p.area == pytest.approx(0.5 * n * r * r * math.sin(2 * math.pi / n))
         np.testing.assert_allclose(p.centroid, 0.0, atol=1e-15)
         np.testing.assert_allclose(p.vertices[0], [0.0, -r], atol=1e-15)
-    assert shapes.regular_polygon(256, r).shape_factor == pytest.approx(1.0, abs=1e-4)
+    assert shapes.regular_polygon(256, r).shape_factor == pytest.approx(1.0, abs=1e-4)  # 1 - 5.0e-5 (polygon)
     assert shapes.square(1.0).shape_factor == pytest.approx(math.pi / 4)
 
 
@@ -390,9 +390,10 @@ def test_descriptors_report_input_order_for_clockwise_vertices():
 )
 def test_stand_in_shape_factors_and_size(name, sf):
     p = shapes.get(name)
-    assert p.shape_factor == pytest.approx(sf, abs=5e-4)
+    # the shape factors are given to 4 decimals: half the last digit (measured 2.1e-6 at most)
+    assert p.shape_factor == pytest.approx(sf, abs=5e-5)
     assert 5 <= p.n_vertices <= 8
-    assert p.feret_diameters[1] == pytest.approx(shapes.STAND_IN_SIZE, rel=1e-5)
+    assert p.feret_diameters[1] == pytest.approx(shapes.STAND_IN_SIZE, rel=5e-6)  # measured 1.7e-6
     np.testing.assert_allclose(p.centroid, 0.0, atol=1e-9)
     q = shapes.get(name, size=1e-3)
     assert q.feret_diameters[1] == pytest.approx(1e-3)

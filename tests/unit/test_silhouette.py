@@ -86,7 +86,9 @@ def check_result(res, true_px):
     assert res.n_vertices == len(true_px)
     assert res.vertices_mm.shape == (len(true_px), 2)
     # every recovered vertex near a true one, and each true vertex found once
-    assert nearest(res.vertices_px, true_px).max() < 2.0
+    # measured over the images of this file: 0.37 px (vertices), 1.5e-3 (area), 8.3e-4 (mask area),
+    # 1.8e-4 (shape factor); the bounds are 3x that
+    assert nearest(res.vertices_px, true_px).max() < 1.1
     assert len(set(np.argmin(np.hypot(*(res.vertices_px[:, None] - true_px[None]).transpose(2, 0, 1)),
                              axis=1))) == len(true_px)
     # vertices_mm: the same polygon, centred on its centroid; compared up to translation
@@ -94,12 +96,12 @@ def check_result(res, true_px):
     np.testing.assert_allclose(poly.centroid, 0.0, atol=1e-12)
     assert not poly.was_clockwise
     centred_true = (np.asarray(true_px) - true.centroid) * PX_MM
-    assert nearest(res.vertices_mm, centred_true).max() < 2.0 * PX_MM
+    assert nearest(res.vertices_mm, centred_true).max() < 1.1 * PX_MM
     np.testing.assert_allclose(res.vertices_mm / PX_MM + res.centroid_px, res.vertices_px, atol=1e-9)
     # area (mm^2) and shape factor
-    assert res.area_mm2 == pytest.approx(true.area * PX_MM**2, rel=0.02)
-    assert res.mask_area_mm2 == pytest.approx(true.area * PX_MM**2, rel=0.02)
-    assert res.shape_factor == pytest.approx(true.shape_factor, abs=0.01)
+    assert res.area_mm2 == pytest.approx(true.area * PX_MM**2, rel=4.5e-3)
+    assert res.mask_area_mm2 == pytest.approx(true.area * PX_MM**2, rel=2.5e-3)
+    assert res.shape_factor == pytest.approx(true.shape_factor, abs=5.5e-4)
     assert res.shape_factor == pytest.approx(poly.shape_factor)
     # vertex 0 is the lowest
     assert np.argmin(res.vertices_mm[:, 1]) == 0
