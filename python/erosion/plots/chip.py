@@ -44,7 +44,7 @@ def chip_figure(path, s, frames, summary, body=None, title: str = ""):
                     linewidths=0)
     rv = view & removed
     ax.scatter(x[0][rv], x[1][rv], c=dmg[rv], s=3 * ms, cmap="inferno_r", vmin=0.0, vmax=1.0,
-               edgecolors="tab:blue", linewidths=0.8, label="removed")
+               edgecolors="tab:blue", linewidths=0.8, label="off the body")
     _outline(ax, outline, color="0.4", lw=1)
     fig.colorbar(sc, ax=ax, label="damage D (1: failed)")
     ax.set_xlim(x_lo, x_hi)
@@ -65,7 +65,8 @@ def chip_figure(path, s, frames, summary, body=None, title: str = ""):
     top = max(float(x[1][removed].max()) if np.any(removed) else 0.0, float(outline[:, 1].max() * 1e3))
     ax2.set_ylim(-0.25 * (top + 2.0), top + 1.0)
     ax2.set_xlabel("x (mm)")
-    ax2.set_title(f"removed {mass:.2f} mg (blue rims), chip {summary.get('chip_mass', 0.0) * 1e6:.2f} mg",
+    sep = summary.get("numerical_separation_mass", 0.0) * 1e6
+    ax2.set_title(f"off the body (blue rims): removed {mass:.2f} mg, numerical separation {sep:.2f} mg",
                   fontsize=10)
     fig.tight_layout()
     _save(fig, path)
