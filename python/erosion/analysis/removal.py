@@ -25,7 +25,8 @@
   they parted).
 
 Without failed nodes the body is the connected group of the fixed layers, as
-in analysis.main_body, and the removed mass is what it was before damage.
+in analysis.main_body, nothing is removed, and whatever left the body is a
+numerical separation.
 """
 
 from __future__ import annotations
