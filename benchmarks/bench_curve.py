@@ -24,12 +24,20 @@ same at 1.25 um scaled by the measured cost per node-step and 8 x the node-steps
 fine nodes, 2 x the steps; an estimate, not a measurement). The run cost varies with the
 angle and the orientation (long sliding contacts cost most), so the extrapolation from 8
 impacts has an uncertainty of its own: the summary gives the spread of the runs' times.
+Each curve line also carries "multirate_bound": the most that stepping every node at its own
+level's time step could save, sum(n steps) / sum(sum_k n_k / 2^k steps), with n_k the run's
+nodes whose smoothing length is 2^k to 2^(k+1) times the finest (from the run's first
+frame) and its step count; the stable step of a node grows with its h, so a level k node
+could take 2^k times fewer steps. It is an upper bound: it ignores the interfaces' extra
+work. ``--bound-only DIR`` prints it for the finished runs of an existing curve or sweep
+folder (DIR/cases/*) without running anything.
 --against OTHER/bin/python measures the same reduced curve with another build (e.g. the
 previous commit's) in the same run, alternating build by build, and adds the ratio of the
 wall times. Nothing else should run on the machine meanwhile (say what did when you quote it).
 
 Usage: python benchmarks/bench_curve.py [--angles 30,90] [--orientations 4] [--workers 2]
        [--spacing-mm 0.0025] [--repeats 1] [--against OTHER/bin/python] [--keep DIR]
+       python benchmarks/bench_curve.py --bound-only DIR
 """
 
 from __future__ import annotations
@@ -38,6 +46,7 @@ import argparse
 import json
 import math
 import os
+import re
 import statistics
 import subprocess
 import sys
@@ -95,6 +104,35 @@ def breakdown(out: Path, wall: float, workers: int) -> dict:
     }
 
 
+def multirate_bound(out: Path) -> dict:
+    """Node-steps now over node-steps if each level stepped at its own step (see above)."""
+    import h5py
+    import numpy as np
+
+    now = per_level = 0.0
+    by_angle: dict = {}
+    for p in sorted((out / "cases").glob("*/summary.json")):
+        s = json.loads(p.read_text())
+        h5 = p.parent / "results.h5"
+        if not h5.exists():
+            continue
+        with h5py.File(h5, "r") as f:
+            first = sorted(f["frames"])[0]
+            h = f["frames"][first]["h"][:]
+        level = np.floor(np.log2(h / h.min()) + 1e-9).astype(int)
+        counts = np.bincount(level)
+        a, b = float(h.size * s["n_steps"]), float(sum(c / 2.0**k for k, c in enumerate(counts)) * s["n_steps"])
+        now, per_level = now + a, per_level + b
+        angle = re.search(r"_a(\d+)_", s["case"])  # a curve's runs: study_B_a30_o002
+        key = f"{angle.group(1)} deg" if angle else "all"
+        x = by_angle.setdefault(key, [0.0, 0.0])
+        x[0], x[1] = x[0] + a, x[1] + b
+    if not per_level:
+        raise SystemExit(f"bench_curve: no finished runs with results.h5 in {out}")
+    return {"multirate_bound": now / per_level, "node_steps": now,
+            "multirate_bound_by_group": {k: v[0] / v[1] for k, v in sorted(by_angle.items())}}
+
+
 def extrapolate(b: dict) -> dict:
     per_run = b["wall_s"] * b["workers"] / b["runs"]  # what one impact costs a worker, idle included
     documented = per_run * DOCUMENTED_RUNS / b["workers"]
@@ -112,7 +150,13 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=1)
     ap.add_argument("--against", default=None, help="the python of another build to measure side by side")
     ap.add_argument("--keep", default=None, help="keep the curves' folders under this directory")
+    ap.add_argument("--bound-only", default=None, metavar="DIR",
+                    help="print the multi-rate bound of the finished runs in DIR/cases and stop")
     args = ap.parse_args(argv)
+    if args.bound_only:
+        print(json.dumps({"bench": "curve-multirate-bound", "folder": args.bound_only,
+                          **multirate_bound(Path(args.bound_only))}), flush=True)
+        return 0
     builds = [("this", sys.executable)] + ([("against", args.against)] if args.against else [])
     root = Path(args.keep) if args.keep else Path(tempfile.mkdtemp(prefix="bench_curve_"))
     results: dict = {name: [] for name, _ in builds}
@@ -124,6 +168,7 @@ def main(argv=None) -> int:
             wall = run_curve(python, out, args)
             b = breakdown(out, wall, args.workers)
             b.update(extrapolate(b))
+            b["multirate_bound"] = multirate_bound(out)["multirate_bound"]
             b.update({"bench": "curve", "build": name, "python": python, "repeat": rep,
                       "angles": args.angles, "orientations": args.orientations, "spacing_mm": args.spacing_mm})
             results[name].append(b)
