@@ -82,3 +82,31 @@ def test_one_case_and_none_done(study, tmp_path):
     empty = tmp_path / "empty"
     empty.mkdir()
     assert sweep_plots.study_figures(empty, [dict(r, status="failed")]) == []
+
+
+def test_realisations_are_placed_at_their_case_and_drawn_side_by_side(study, tmp_path):
+    """Realisations carry perturbed orientations and speeds: the figures place each at its case's
+    nominal values (so a perturbed speed does not make a group of its own), and the mechanism map
+    draws every realisation of a case in the case's slot."""
+    out, table = study
+    rows = []
+    for r in table:
+        for k in range(3):
+            rows.append(dict(r, realisation=k, orientation_deg=r["orientation_deg"] + 0.1 * (k + 1),
+                             speed=r["speed"] * (1 + 1e-4 * (k - 1)), nominal_orientation_deg=r["orientation_deg"],
+                             nominal_speed=r["speed"], nominal_angle_deg=r["angle_deg"],
+                             rebound_omega=(-1) ** k * 1e4))
+    perturbed = sweep_plots.Layout(rows)
+    assert "speed" in perturbed.gkeys  # what went wrong without the nominal values: a group per speed
+    placed = [sweep.at_nominal(r) for r in rows]
+    assert [p["orientation_deg"] for p in placed] == [r["orientation_deg"] for r in table for _ in range(3)]
+    lay = sweep_plots.Layout(placed)
+    assert lay.xkey == "orientation_deg" and lay.xvalues == [0.0, 90.0]
+    assert [lab for lab, _ in lay.groups] == ["particle A (quartz)", "particle B (sic)"]
+    assert all(len(rs) == 6 for _, rs in lay.groups)  # 2 orientations x 3 realisations
+    dst = tmp_path / "ens"
+    shutil.copytree(out, dst, ignore=shutil.ignore_patterns("*.png"))
+    written = sweep_plots.study_figures(dst, [p for p in placed if p["realisation"] == 0], realisations=placed)
+    assert [p.name for p in written] == list(FIGURES)
+    check_figures(dst)
+    assert sweep.at_nominal({"speed": 99.9}) == {"speed": 99.9}  # a row of a study without realisations

@@ -213,15 +213,19 @@ def _angle_ticks(ax, lay: Layout):
 
 # ---------------------------------------------------------------- 4 mechanism map
 def mechanisms(out: Path, lay: Layout):
+    """The mechanism map: a marker per run, coloured by mechanism, pointing up for backward
+    rotation; with realisations (a table column), a case's realisations side by side in its slot."""
     ng = len(lay.groups)
+    n_real = 1 + max((int(_num(r.get("realisation", 0)) or 0) for r in lay.all), default=0)
     fig, ax = plt.subplots(figsize=(max(7.5, 0.6 * len(lay.xvalues) + 4.0), 2.0 + 0.75 * ng), layout="constrained")
     seen = set()
     xs_all = lay.xvalues or [0.0]
     dx = (max(xs_all) - min(xs_all)) / max(len(xs_all) - 1, 1) if len(xs_all) > 1 else 1.0
+    step = 0.8 * dx / n_real  # the realisations of a case share 80 % of its slot
     for k, (lab, rs) in enumerate(lay.groups):
         yk = ng - 1 - k
         for r in rs:
-            x = _num(r.get(lay.xkey))
+            x = _num(r.get(lay.xkey)) + (_num(r.get("realisation", 0)) - 0.5 * (n_real - 1)) * step
             if r.get("status") != "done":
                 ax.plot(x, yk, "x", color="0.3", ms=8, mew=1.5)
                 seen.add("failed")
@@ -232,8 +236,8 @@ def mechanisms(out: Path, lay: Layout):
             seen.add(mech)
             w = _num(r.get("rebound_omega"))
             mk = "^" if w > 0 else ("v" if w < 0 else "s")
-            ax.plot(x, yk, mk, color=col, ms=11, mec="k", mew=0.6)
-            if np.isfinite(w):
+            ax.plot(x, yk, mk, color=col, ms=11 if n_real == 1 else max(5, 12 - 1.5 * n_real), mec="k", mew=0.6)
+            if np.isfinite(w) and n_real == 1:
                 ax.annotate(f"{w / 1e3:.0f}", (x, yk), xytext=(0, -12), textcoords="offset points", ha="center",
                             va="top", fontsize=6.5, color="0.25")
     ax.set_yticks(range(ng))
@@ -254,7 +258,9 @@ def mechanisms(out: Path, lay: Layout):
     if "failed" in seen:
         h.append(Line2D([], [], ls="", marker="x", color="0.3", ms=8, mew=1.5, label="failed"))
     fig.legend(handles=h, loc="outside right center", fontsize=7.5, title="mechanism / rotation", title_fontsize=8)
-    fig.suptitle(_sup(lay, "Mechanism map (numbers: rebound \u03c9 in 10$^3$ rad/s, + = backward)"), fontsize=10)
+    title = ("Mechanism map (numbers: rebound \u03c9 in 10$^3$ rad/s, + = backward)" if n_real == 1 else
+             f"Mechanism map, {n_real} realisations a case side by side")
+    fig.suptitle(_sup(lay, title), fontsize=10)
     _save(fig, out / "sweep_mechanisms.png")
 
 
@@ -344,14 +350,17 @@ FIGURES = ("sweep_morphology.png", "sweep_profiles.png", "sweep_energy_rake.png"
            "sweep_trajectories.png", "sweep_omega.png")
 
 
-def study_figures(out, table) -> list:
+def study_figures(out, table, realisations=None) -> list:
     """Draw the study's figures into out; returns the paths written.
 
-    A figure that cannot be drawn is reported on stderr and the others are
-    still drawn; with no finished case nothing is drawn.
+    realisations: the rows of every realisation (each at its case's nominal values); the
+    mechanism map then shows them all, the other figures the rows of ``table``. A figure that
+    cannot be drawn is reported on stderr and the others are still drawn; with no finished
+    case nothing is drawn.
     """
     out = Path(out)
     lay = Layout(list(table))
+    lay_all = Layout(list(realisations)) if realisations else lay
     if not lay.done:
         print("sweep figures: no finished case, nothing drawn", file=sys.stderr)
         return []
@@ -359,7 +368,7 @@ def study_figures(out, table) -> list:
     jobs = [("sweep_morphology.png", lambda: morphology(out, lay, data)),
             ("sweep_profiles.png", lambda: profiles(out, lay, data)),
             ("sweep_energy_rake.png", lambda: energy_rake(out, lay)),
-            ("sweep_mechanisms.png", lambda: mechanisms(out, lay)),
+            ("sweep_mechanisms.png", lambda: mechanisms(out, lay_all)),
             ("sweep_trajectories.png", lambda: trajectories(out, lay, data)),
             ("sweep_omega.png", lambda: omega(out, lay, data))]
     return draw(out, jobs)

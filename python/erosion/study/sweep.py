@@ -190,8 +190,11 @@ def _run_study(cases, out, workers, threads, scheduler, quiet, figures, stop_aft
     if figures and any(r["status"] == "done" for r in table):
         from ..plots import study as sweep_plots
 
-        # the morphology and the other case figures show each case's first realisation
-        sweep_plots.study_figures(out, [r for r in table if r.get("realisation", 0) == 0])
+        # every figure places a realisation at its case's nominal orientation, angle and speed; the
+        # mechanism map shows every realisation, the other case figures each case's first
+        nominal = [at_nominal(r) for r in table]
+        sweep_plots.study_figures(out, [r for r in nominal if r.get("realisation", 0) == 0],
+                                  realisations=nominal if several else None)
         if several:
             from ..plots import ensemble as ensemble_plots
 
@@ -293,6 +296,17 @@ def main(argv=None) -> int:
         print("interrupted: finished cases are kept; run the same command again to resume", file=sys.stderr)
         return 130
     return sweepcli.report(table, out, time.perf_counter() - t0)
+
+
+def at_nominal(row: dict) -> dict:
+    """The row of a realisation with its case's orientation, angle and speed before the
+    perturbation (a row without them is returned as it is)."""
+    out = dict(row)
+    for k in ("orientation_deg", "angle_deg", "speed"):
+        v = row.get("nominal_" + k)
+        if v not in (None, ""):
+            out[k] = v
+    return out
 
 
 def sweep(case="study", vary: dict | None = None, sets: dict | None = None, out=None, workers: int | None = None,
