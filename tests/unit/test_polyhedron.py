@@ -13,8 +13,8 @@ from erosion.geometry.section import GeometryError
 RHO = 7850.0  # kg/m^3
 # Tolerances: about three times the error measured here (in the comments); where that error
 # is below one machine epsilon (or 0), a floor of 1e-15 (4.5 epsilons) keeps the test from
-# depending on the order of floating-point sums. The brief of these checks asked for 1e-12
-# (analytic) and 1e-10 (trimesh); the errors are round-off.
+# depending on the order of floating-point sums. The errors are round-off, far below the
+# 1e-12 (analytic) and 1e-10 (trimesh) a mass-property check would usually allow.
 
 
 def rel(a, b):
