@@ -39,7 +39,7 @@ from .expand import (ALIASES, MAX_CASES, MAX_VALUES, PARTICLES, StudyCase, Sweep
                      _label_value, _particle_sets, build_cases, parse_values)
 from .pool import RETRIES, check_scheduler, run_dask, run_pool  # noqa: F401
 from .sweepcli import build_parser, check_counts  # noqa: F401
-from .table import RP_SUFFIX, _fmt, _order, row, write_ensemble, write_table  # noqa: F401
+from .table import RP_SUFFIX, _fmt, _order, at_nominal, row, write_ensemble, write_table  # noqa: F401
 from .worker import finished, run_one  # noqa: F401
 
 
@@ -296,17 +296,6 @@ def main(argv=None) -> int:
         print("interrupted: finished cases are kept; run the same command again to resume", file=sys.stderr)
         return 130
     return sweepcli.report(table, out, time.perf_counter() - t0)
-
-
-def at_nominal(row: dict) -> dict:
-    """The row of a realisation with its case's orientation, angle and speed before the
-    perturbation (a row without them is returned as it is)."""
-    out = dict(row)
-    for k in ("orientation_deg", "angle_deg", "speed"):
-        v = row.get("nominal_" + k)
-        if v not in (None, ""):
-            out[k] = v
-    return out
 
 
 def sweep(case="study", vary: dict | None = None, sets: dict | None = None, out=None, workers: int | None = None,

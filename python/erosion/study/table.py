@@ -40,6 +40,16 @@ def row(sc: StudyCase, s: dict, model: str = "sph") -> dict:
     return r
 
 
+def at_nominal(row: dict) -> dict:
+    """The row of a realisation with its case's orientation, angle and speed before the
+    perturbation (a row without them is returned as it is)."""
+    out = dict(row)
+    for k in ("orientation_deg", "angle_deg", "speed"):
+        v = row.get("nominal_" + k)
+        if v not in (None, ""):
+            out[k] = v
+    return out
+
 
 def write_table(out: Path, rows: list, name: str = "sweep") -> None:
     """OUT/NAME.csv and OUT/NAME.h5: a row per run."""
@@ -97,8 +107,9 @@ def write_ensemble(out: Path, rows: list) -> list:
         first = rs[0]
         rec = {k: first.get(k, "") for k in head}
         rec["label"] = str(first["label"]).rsplit("_r", 1)[0] if model == "sph" else first["label"]
+        placed = at_nominal(first)
         for k in ("orientation_deg", "angle_deg", "speed"):
-            rec[k] = first.get("nominal_" + k, first.get(k, ""))
+            rec[k] = placed.get(k, "")
         rec.update(ensemble.summarise(rs))
         table.append(rec)
     cols = list(dict.fromkeys(k for t in table for k in t))
