@@ -110,3 +110,7 @@ def test_realisations_are_placed_at_their_case_and_drawn_side_by_side(study, tmp
     assert [p.name for p in written] == list(FIGURES)
     check_figures(dst)
     assert sweep.at_nominal({"speed": 99.9}) == {"speed": 99.9}  # a row of a study without realisations
+    placed[0]["realisation"] = ""  # a blank cell of a table read back: drawn as the first realisation
+    (dst / "sweep_mechanisms.png").unlink()
+    sweep_plots.mechanisms(dst, sweep_plots.Layout(placed))
+    assert (dst / "sweep_mechanisms.png").stat().st_size > 15 * 1024

@@ -216,7 +216,11 @@ def mechanisms(out: Path, lay: Layout):
     """The mechanism map: a marker per run, coloured by mechanism, pointing up for backward
     rotation; with realisations (a table column), a case's realisations side by side in its slot."""
     ng = len(lay.groups)
-    n_real = 1 + max((int(_num(r.get("realisation", 0)) or 0) for r in lay.all), default=0)
+    def realisation(r) -> int:
+        k = _num(r.get("realisation", 0))
+        return int(k) if np.isfinite(k) else 0
+
+    n_real = 1 + max((realisation(r) for r in lay.all), default=0)
     fig, ax = plt.subplots(figsize=(max(7.5, 0.6 * len(lay.xvalues) + 4.0), 2.0 + 0.75 * ng), layout="constrained")
     seen = set()
     xs_all = lay.xvalues or [0.0]
@@ -225,7 +229,7 @@ def mechanisms(out: Path, lay: Layout):
     for k, (lab, rs) in enumerate(lay.groups):
         yk = ng - 1 - k
         for r in rs:
-            x = _num(r.get(lay.xkey)) + (_num(r.get("realisation", 0)) - 0.5 * (n_real - 1)) * step
+            x = _num(r.get(lay.xkey)) + (realisation(r) - 0.5 * (n_real - 1)) * step
             if r.get("status") != "done":
                 ax.plot(x, yk, "x", color="0.3", ms=8, mew=1.5)
                 seen.add("failed")
